@@ -13,6 +13,7 @@ import gzip
 import os
 import shutil
 import tempfile
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -259,7 +260,10 @@ def read_bvh(path: PathLike, joint: str = "Hand_R", *, unit: LengthUnit = "cm", 
         z_up: turn the BVH's y-up frame into the z-up frame used by marker data
             (x stays, y becomes -z, z becomes y).
     """
-    import bvhio
+    with warnings.catch_warnings():
+        # bvhio imports PyGLM under its old name; the warning is bvhio's business, not the user's.
+        warnings.filterwarnings("ignore", message="Importing PyGLM", category=PendingDeprecationWarning)
+        import bvhio
 
     file = _existing(path)
     factor = _unit_factor(unit)

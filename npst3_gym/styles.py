@@ -1,15 +1,19 @@
-"""Style demonstrations: loading recordings as 10-Hz windows in mm, and the paper's four styles.
+"""Style demonstrations: the bundled four, user recordings as 10-Hz windows, and the paper's four.
 
 A demonstration is any motion: a file (CSV, the original's Vicon ``.log``, C3D, BVH) or an
 (N, 3) array in mm. :func:`load_demo` turns it into consecutive 5-s windows at 10 Hz, each
-starting at the origin. :func:`paper_styles` rebuilds the four styles of the NPST3 paper from
-the original logs exactly as the original code does.
+starting at the origin; :func:`load_style` picks the one window a policy is trained on, from
+a bundled name (:func:`list_styles`), a file or an array. :func:`paper_styles` rebuilds the
+four styles of the NPST3 paper from the original logs exactly as the original code does.
 """
 
 from __future__ import annotations
 
+import json
 import os
+from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -18,6 +22,7 @@ from npst3_gym.motion import (
     RATE_HZ,
     RT_MM,
     ResampleMethod,
+    WINDOW_SAMPLES,
     fit_in_threshold,
     resample,
     split_windows,
@@ -125,3 +130,64 @@ def paper_styles(directory: PathLike, *, rt_mm: float = RT_MM) -> dict[str, NDAr
         chosen.append(windows[window])
     scaled, _ = fit_in_threshold(np.stack(chosen), rt_mm, joint=True)
     return dict(zip(PAPER_STYLES, scaled, strict=True))
+
+
+def _bundled_folder() -> Path:
+    return Path(str(resources.files("npst3_gym.style_demos")))
+
+
+def list_styles() -> list[str]:
+    """Names of the bundled style demonstrations (synthetic; see ``style_demos/README.md``)."""
+    return sorted(path.stem for path in _bundled_folder().glob("*.json"))
+
+
+def bundled_demo(name: str) -> tuple[NDArray[np.float64], dict[str, Any]]:
+    """A bundled demonstration: its whole (N, 3) motion in mm at 10 Hz and its metadata."""
+    known = list_styles()
+    if name not in known:
+        raise ValueError(f"unknown style {name!r}; the bundled styles are {known} (or pass a demo file or an array)")
+    folder = _bundled_folder()
+    metadata = json.loads((folder / f"{name}.json").read_text())
+    motion = read_motion(folder / f"{name}.csv").resampled(RATE_HZ)
+    return motion, metadata
+
+
+def load_style(style: PathLike | ArrayLike, window: int | None = None, *, fit: bool = True) -> NDArray[np.float64]:
+    """One style window: (50, 3) in mm at 10 Hz, starting at the origin.
+
+    Args:
+        style: a bundled name (``list_styles()``), a path to a demo file (any format
+            :func:`load_demo` reads), a (50, 3) array in mm (returned as given, checked only),
+            or a longer (N, 3) array in mm at 10 Hz.
+        window: which consecutive 5-s window of the demo; default: the bundled demo's
+            ``default_window``, or the first window of a file or array.
+        fit: scale a window that leaves +-RT down to fit, as the original does.
+
+    Raises:
+        ValueError: an unknown name (the error lists the bundled ones), a window out of range,
+            or a bad array.
+    """
+    if isinstance(style, str) and style in list_styles():
+        motion, metadata = bundled_demo(style)
+        windows = split_windows(motion)
+        chosen = int(metadata.get("default_window", 0)) if window is None else window
+    elif isinstance(style, (str, os.PathLike)):
+        path = Path(style)
+        if not path.is_file():
+            raise ValueError(
+                f"unknown style {str(style)!r}: not a bundled style {list_styles()} and no such file"
+            )
+        windows = load_demo(path)
+        chosen = 0 if window is None else window
+    else:
+        array = validate_motion(style, name="style", min_samples=WINDOW_SAMPLES)
+        if array.shape[0] == WINDOW_SAMPLES and window in (None, 0):
+            return array
+        windows = load_demo(array)
+        chosen = 0 if window is None else window
+    if not 0 <= chosen < windows.shape[0]:
+        raise ValueError(f"window {chosen} does not exist; this demo has windows 0..{windows.shape[0] - 1}")
+    picked = windows[chosen]
+    if fit:
+        picked = fit_in_threshold(picked[None], joint=True)[0][0]
+    return picked

@@ -1,0 +1,116 @@
+import numpy as np
+import pytest
+import torch
+
+from npst3_gym.encoder import Encoder, MotionAutoencoder, load_encoder, save_weights
+from npst3_gym.motion import pad
+
+
+def test_architecture_is_the_originals():
+    module = MotionAutoencoder()
+    assert module.encode_conv.weight.shape == (256, 3, 5)
+    assert module.decode_conv.weight.shape == (3, 256, 5)
+    assert module.dropout.p == 0.2
+    batch = torch.zeros(4, 50, 3)
+    assert module.features(batch).shape == (4, 25, 256)
+    assert module(batch).shape == (4, 50, 3)
+
+
+def test_features_match_the_original_code(reference, authors_encoder, test_line):
+    expected = reference / "expected"
+    np.testing.assert_allclose(authors_encoder.features(test_line), np.load(expected / "feat_line.npy"), atol=1e-4)
+    np.testing.assert_allclose(
+        authors_encoder.features(pad(test_line[:26])), np.load(expected / "feat_line_prefix26_zeropad.npy"), atol=1e-4
+    )
+    happy = np.load(expected / "style_0_happy_mm.npy")
+    np.testing.assert_allclose(authors_encoder.features(happy), np.load(expected / "feat_style_0_happy.npy"), atol=1e-4)
+
+
+def test_split_keras_encoder_file_gives_the_same_features(reference, authors_encoder, test_line):
+    half = load_encoder(reference / "weights" / "encoder.h5")
+    np.testing.assert_array_equal(half.features(test_line), authors_encoder.features(test_line))
+    with pytest.raises(ValueError, match="only the encoder half"):
+        half.reconstruct(test_line)
+
+
+def test_authors_autoencoder_reconstructs_a_line_closely(authors_encoder, test_line):
+    error = np.sqrt(np.mean((authors_encoder.reconstruct(test_line) - test_line) ** 2))
+    assert error < 0.05 * np.ptp(test_line)
+
+
+@pytest.fixture
+def encoder() -> Encoder:
+    torch.manual_seed(0)
+    return Encoder(MotionAutoencoder(), source="random")
+
+
+def test_shapes_single_and_batched(encoder):
+    batch = np.random.default_rng(1).normal(size=(3, 50, 3)) * 100
+    features = encoder.features(batch)
+    assert features.shape == (3, 25, 256) and features.dtype == np.float32
+    np.testing.assert_allclose(encoder.features(batch[1]), features[1], rtol=1e-5, atol=1e-5)
+    assert encoder.reconstruct(batch).shape == (3, 50, 3)
+    assert encoder.reconstruct(batch[0]).shape == (50, 3)
+
+
+def test_reconstruct_is_deterministic_dropout_off(encoder):
+    window = np.random.default_rng(2).normal(size=(50, 3)) * 100
+    np.testing.assert_array_equal(encoder.reconstruct(window), encoder.reconstruct(window))
+
+
+@pytest.mark.parametrize("bad", [np.zeros((49, 3)), np.zeros((2, 50, 2)), np.full((50, 3), np.nan)])
+def test_bad_motion_is_a_clear_error(encoder, bad):
+    with pytest.raises(ValueError, match="motion_mm"):
+        encoder.features(bad)
+
+
+def test_own_weights_round_trip(tmp_path, encoder):
+    path = encoder.save(tmp_path / "enc.pt", {"note": "test"})
+    loaded = load_encoder(path)
+    window = np.random.default_rng(3).normal(size=(50, 3)) * 100
+    np.testing.assert_array_equal(loaded.features(window), encoder.features(window))
+    np.testing.assert_array_equal(loaded.reconstruct(window), encoder.reconstruct(window))
+    assert load_encoder(loaded) is loaded
+
+
+def test_missing_file(tmp_path):
+    with pytest.raises(FileNotFoundError, match="not found"):
+        load_encoder(tmp_path / "nope.pt")
+
+
+def test_corrupt_file(tmp_path, encoder):
+    path = encoder.save(tmp_path / "enc.pt")
+    path.write_bytes(path.read_bytes()[:200])
+    with pytest.raises(ValueError, match="truncated"):
+        load_encoder(path)
+
+
+def test_foreign_torch_file(tmp_path):
+    path = tmp_path / "other.pt"
+    torch.save({"weights": torch.zeros(3)}, path)
+    with pytest.raises(ValueError, match="not an npst3-gym encoder"):
+        load_encoder(path)
+
+
+def test_wrong_shaped_weights(tmp_path):
+    path = save_weights(MotionAutoencoder(channels=128), tmp_path / "small.pt")
+    with pytest.raises(ValueError, match="shape"):
+        load_encoder(path)
+
+
+def test_pickled_code_is_refused(tmp_path):
+    class Evil:
+        def __reduce__(self):
+            return (print, ("owned",))
+
+    path = tmp_path / "evil.pt"
+    torch.save({"format": "npst3-gym-encoder/1", "state_dict": Evil()}, path)
+    with pytest.raises(ValueError, match="not a readable"):
+        load_encoder(path)
+
+
+def test_not_a_keras_file(tmp_path):
+    path = tmp_path / "x.h5"
+    path.write_bytes(b"not hdf5")
+    with pytest.raises(ValueError, match="Keras"):
+        load_encoder(path)

@@ -1,0 +1,15 @@
+import subprocess
+import sys
+
+
+def test_import_is_cheap():
+    code = "import sys, npst3_gym; assert 'torch' not in sys.modules and 'pybullet' not in sys.modules, sorted(sys.modules)"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+def test_pure_math_modules_load_no_torch():
+    code = (
+        "import sys, npst3_gym.losses, npst3_gym.motion, npst3_gym.styles, npst3_gym.readers; "
+        "heavy = {'torch', 'pybullet', 'scipy', 'pandas', 'ezc3d', 'bvhio'} & set(sys.modules); assert not heavy, heavy"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
