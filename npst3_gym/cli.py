@@ -26,7 +26,9 @@ def _train_encoder(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools.")
+    parser = argparse.ArgumentParser(
+        prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools."
+    )
     commands = parser.add_subparsers(dest="command", required=True)
 
     demo = commands.add_parser(

@@ -13,8 +13,13 @@ from numpy.typing import NDArray
 from npst3_gym.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
 
 
-def linear_content(rng: np.random.Generator, *, samples: int = WINDOW_SAMPLES, change_probability: float = 0.02,
-                   max_step_mm: float = ACTION_BOUND_MM / 5) -> NDArray[np.float64]:
+def linear_content(
+    rng: np.random.Generator,
+    *,
+    samples: int = WINDOW_SAMPLES,
+    change_probability: float = 0.02,
+    max_step_mm: float = ACTION_BOUND_MM / 5,
+) -> NDArray[np.float64]:
     """The original's random content: a piecewise-constant velocity.
 
     Each axis moves with a random per-step velocity drawn uniformly in +-``max_step_mm``
@@ -30,8 +35,9 @@ def linear_content(rng: np.random.Generator, *, samples: int = WINDOW_SAMPLES, c
     return points
 
 
-def smooth_content(rng: np.random.Generator, *, samples: int = WINDOW_SAMPLES, knots: int = 4,
-                   reach_mm: float = 0.5 * RT_MM) -> NDArray[np.float64]:
+def smooth_content(
+    rng: np.random.Generator, *, samples: int = WINDOW_SAMPLES, knots: int = 4, reach_mm: float = 0.5 * RT_MM
+) -> NDArray[np.float64]:
     """A smooth random motion: a Catmull-Rom spline through ``knots`` random points after the origin.
 
     The knots lie in +-``reach_mm`` (default RT/2). The motion is slowed down, by scaling it
@@ -45,7 +51,9 @@ def smooth_content(rng: np.random.Generator, *, samples: int = WINDOW_SAMPLES, k
     segment = np.minimum(position.astype(int), knots - 1)
     u = (position - segment)[:, None]
     p0, p1, p2, p3 = (padded[segment + k] for k in range(4))
-    points = 0.5 * ((2 * p1) + (-p0 + p2) * u + (2 * p0 - 5 * p1 + 4 * p2 - p3) * u**2 + (-p0 + 3 * p1 - 3 * p2 + p3) * u**3)
+    points = 0.5 * (
+        (2 * p1) + (-p0 + p2) * u + (2 * p0 - 5 * p1 + 4 * p2 - p3) * u**2 + (-p0 + 3 * p1 - 3 * p2 + p3) * u**3
+    )
     points -= points[0]
     largest_step = float(np.max(np.abs(np.diff(points, axis=0))))
     if largest_step > ACTION_BOUND_MM:

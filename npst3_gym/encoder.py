@@ -54,6 +54,20 @@ class MotionAutoencoder(nn.Module):
         hidden = torch.relu(self.encode_conv(motion_mm.transpose(1, 2)))
         return self.pool(hidden).transpose(1, 2)
 
+    @torch.no_grad()
+    def rescale_features(self, factor: float) -> None:
+        """Multiply the features by ``factor`` > 0 while leaving the reconstruction unchanged.
+
+        ReLU and max-pooling commute with a positive scale, so scaling the encoder conv by
+        ``factor`` and the decoder kernel by 1 / ``factor`` changes only the feature scale, which
+        the autoencoder's training leaves arbitrary but the style-transfer loss weights depend on.
+        """
+        if not factor > 0:
+            raise ValueError(f"factor must be > 0; got {factor}")
+        self.encode_conv.weight.mul_(factor)
+        self.encode_conv.bias.mul_(factor)
+        self.decode_conv.weight.div_(factor)
+
     def forward(self, motion_mm: torch.Tensor) -> torch.Tensor:
         """Reconstruction (B, 50, 3) in mm."""
         code = self.dropout(self.features(motion_mm)).transpose(1, 2)
@@ -83,7 +97,8 @@ class Encoder:
             array = array[None]
         if array.ndim != 3 or array.shape[1:] != (WINDOW_SAMPLES, 3):
             raise ValueError(
-                f"motion_mm must have shape ({WINDOW_SAMPLES}, 3) or (B, {WINDOW_SAMPLES}, 3) in mm; got {np.shape(motion_mm)}. "
+                f"motion_mm must have shape ({WINDOW_SAMPLES}, 3) or (B, {WINDOW_SAMPLES}, 3) in mm; "
+                f"got {np.shape(motion_mm)}. "
                 "Pad shorter motions with npst3_gym.motion.pad"
             )
         if not np.all(np.isfinite(array)):
@@ -182,11 +197,14 @@ def _load_state(module: MotionAutoencoder, state: dict[str, torch.Tensor], path:
     missing = sorted(set(expected) - set(state))
     unexpected = sorted(set(state) - set(expected))
     if missing or unexpected:
-        raise ValueError(f"{path}: weight names do not match the autoencoder (missing {missing}, unexpected {unexpected})")
+        raise ValueError(
+            f"{path}: weight names do not match the autoencoder (missing {missing}, unexpected {unexpected})"
+        )
     for name, tensor in state.items():
         if tuple(tensor.shape) != tuple(expected[name].shape):
             raise ValueError(
-                f"{path}: tensor {name} has shape {tuple(tensor.shape)}, the autoencoder needs {tuple(expected[name].shape)}"
+                f"{path}: tensor {name} has shape {tuple(tensor.shape)}, "
+                f"the autoencoder needs {tuple(expected[name].shape)}"
             )
         if not torch.isfinite(tensor).all():
             raise ValueError(f"{path}: tensor {name} contains NaN or infinite values")
@@ -213,7 +231,11 @@ def _load_keras_h5(path: Path) -> Encoder:
     module = MotionAutoencoder()
     encoder_kernels = [k for k in kernels if k[0].shape == (KERNEL_SIZE, 3, FEATURE_CHANNELS)]
     decoder_kernels = [k for k in kernels if k[0].shape == (KERNEL_SIZE, FEATURE_CHANNELS, 3)]
-    if len(encoder_kernels) != 1 or len(decoder_kernels) > 1 or len(kernels) != len(encoder_kernels) + len(decoder_kernels):
+    if (
+        len(encoder_kernels) != 1
+        or len(decoder_kernels) > 1
+        or len(kernels) != len(encoder_kernels) + len(decoder_kernels)
+    ):
         shapes = [k[0].shape for k in kernels]
         raise ValueError(
             f"{path}: expected Conv1D kernels of shape (5, 3, 256) and optionally (5, 256, 3); found {shapes}"

@@ -60,6 +60,7 @@ class TrainingConfig:
     markers: list[str] = field(default_factory=lambda: ["RFIN"])
     joint: str = "Hand_R"
     checkpoint_every: int = 25
+    feature_scale_reference: str | None = None
 
     def __post_init__(self) -> None:
         if self.epochs < 1:
@@ -171,7 +172,7 @@ def split_by_file(items: list[FileWindows], config: TrainingConfig) -> tuple[lis
         if missing:
             raise ValueError(f"validation files {missing} are not among the inputs")
     else:
-        count = int(round(config.validation_fraction * len(items)))
+        count = round(config.validation_fraction * len(items))
         if config.validation_fraction > 0 and len(items) > 1:
             count = min(max(count, 1), len(items) - 1)
         order = np.random.default_rng(config.seed).permutation(len(items))
@@ -268,15 +269,18 @@ def train_encoder(
     items = load_windows(files, cfg)
     train_items, validation_items = split_by_file(items, cfg)
     train = np.concatenate([i.windows for i in train_items]).astype(np.float32)
-    validation = (np.concatenate([i.windows for i in validation_items]) if validation_items
-                  else np.zeros((0, WINDOW_SAMPLES, 3)))
+    validation = (
+        np.concatenate([i.windows for i in validation_items]) if validation_items else np.zeros((0, WINDOW_SAMPLES, 3))
+    )
 
     torch.manual_seed(cfg.seed)
     module = MotionAutoencoder()
     optimizer = torch.optim.Adam(module.parameters(), lr=cfg.learning_rate)
     generator = torch.Generator().manual_seed(cfg.seed)
-    # A checkpoint is resumed only under the same settings; the epoch count may grow.
-    settings = json.dumps({k: v for k, v in asdict(cfg).items() if k != "epochs"}, sort_keys=True)
+    # A checkpoint is resumed only under the same training settings; the epoch count may grow and
+    # the feature-scale post-processing may change.
+    post = {"epochs", "feature_scale_reference"}
+    settings = json.dumps({k: v for k, v in asdict(cfg).items() if k not in post}, sort_keys=True)
     start_epoch, history = 0, []
     checkpoint = out / "checkpoint.pt"
     if resume and checkpoint.is_file():
@@ -290,8 +294,14 @@ def train_encoder(
     writer = SummaryWriter(str(out / "tb"))
     data = torch.from_numpy(train)
     started = time.time()
-    bar = tqdm(range(start_epoch, cfg.epochs), initial=start_epoch, total=cfg.epochs, disable=not progress,
-               desc="train-encoder", unit="epoch")
+    bar = tqdm(
+        range(start_epoch, cfg.epochs),
+        initial=start_epoch,
+        total=cfg.epochs,
+        disable=not progress,
+        desc="train-encoder",
+        unit="epoch",
+    )
     for epoch in bar:
         module.train()
         order = torch.randperm(data.shape[0], generator=generator)
@@ -308,40 +318,91 @@ def train_encoder(
         last = epoch + 1 == cfg.epochs
         if (epoch + 1) % cfg.checkpoint_every == 0 or last:
             validation_mse = _mse(module, validation)
-            history.append({"epoch": epoch + 1, "train_augmented_mse_mm2": train_loss,
-                            "validation_mse_mm2": validation_mse})
+            history.append(
+                {"epoch": epoch + 1, "train_augmented_mse_mm2": train_loss, "validation_mse_mm2": validation_mse}
+            )
             writer.add_scalar("mse_mm2/validation", validation_mse, epoch + 1)
             bar.set_postfix(train=f"{train_loss:.1f}", val=f"{validation_mse:.1f}")
-            torch.save({"settings": settings, "epoch": epoch + 1, "model": module.state_dict(),
-                        "optimizer": optimizer.state_dict(), "generator": generator.get_state(),
-                        "torch_rng": torch.get_rng_state(),
-                        "history": json.dumps(history)}, checkpoint.with_suffix(".tmp"))
+            torch.save(
+                {
+                    "settings": settings,
+                    "epoch": epoch + 1,
+                    "model": module.state_dict(),
+                    "optimizer": optimizer.state_dict(),
+                    "generator": generator.get_state(),
+                    "torch_rng": torch.get_rng_state(),
+                    "history": json.dumps(history),
+                },
+                checkpoint.with_suffix(".tmp"),
+            )
             os.replace(checkpoint.with_suffix(".tmp"), checkpoint)
     writer.close()
 
     card: dict[str, Any] = {
         "model": "npst3-gym MotionAutoencoder (Conv1d 3-256 k5, MaxPool 2, Dropout 0.2, Upsample 2, Conv1d 256-3 k5)",
-        "input": f"(B, {WINDOW_SAMPLES}, 3) positions in mm at {RATE_HZ:g} Hz, each window zero-started and fitted in +-{RT_MM:g} mm",
+        "input": f"(B, {WINDOW_SAMPLES}, 3) positions in mm at {RATE_HZ:g} Hz, "
+        f"each window zero-started and fitted in +-{RT_MM:g} mm",
         "config": asdict(cfg),
         "epochs_trained": cfg.epochs,
+        "resumed_from_epoch": start_epoch,
         "seconds_this_run": round(time.time() - started, 1),
         "train_mse_mm2": _mse(module, train.astype(np.float64)),
         "validation_mse_mm2": _mse(module, validation),
         "history": history,
         "windows": {"train": int(train.shape[0]), "validation": int(validation.shape[0])},
         "files": [
-            {"path": _portable(i.path), "sha256": i.sha256, "split": "validation" if i in validation_items else "train",
-             "tracks": i.tracks, "duration_s": round(i.duration_s, 3), "windows": int(i.windows.shape[0])}
+            {
+                "path": _portable(i.path),
+                "sha256": i.sha256,
+                "split": "validation" if i in validation_items else "train",
+                "tracks": i.tracks,
+                "duration_s": round(i.duration_s, 3),
+                "windows": int(i.windows.shape[0]),
+            }
             for i in items
         ],
         "licences": list(licence_notes),
         "libraries": library_versions(),
         "command": command,
     }
+    if cfg.feature_scale_reference:
+        card["feature_scale"] = match_feature_scale(module, train.astype(np.float64), cfg.feature_scale_reference)
     weights = save_weights(module, out / "encoder.pt", {"model_card": "model_card.json"})
     card["weights_sha256"] = sha256_of(weights)
     (out / "model_card.json").write_text(json.dumps(card, indent=2) + "\n")
     return card
+
+
+def feature_rms(module: Any, windows: NDArray[np.float64]) -> float:
+    """Root mean square of the encoder features over windows (B, 50, 3) in mm."""
+    import torch
+
+    with torch.inference_mode():
+        features = module.eval().features(torch.from_numpy(windows.astype(np.float32)))
+    return float(torch.sqrt(torch.mean(features.double() ** 2)))
+
+
+def match_feature_scale(module: Any, windows: NDArray[np.float64], reference: PathLike) -> dict[str, Any]:
+    """Rescale ``module``'s features so that their RMS over ``windows`` equals the reference encoder's.
+
+    The loss weights of the paper (content 100, style 1, ...) were tuned on the authors' encoder,
+    whose feature scale is an accident of its training; matching one statistic on our own
+    training windows keeps those weights meaningful. Reconstructions do not change.
+    """
+    from npst3_gym.encoder import load_encoder
+
+    target = feature_rms(load_encoder(reference).module, windows)
+    before = feature_rms(module, windows)
+    module.rescale_features(target / before)
+    return {
+        "reason": "match the feature RMS of the reference encoder on the training windows, so that the paper's "
+        "loss weights balance the terms as they did with the original encoder",
+        "reference": _portable(str(reference)),
+        "reference_sha256": sha256_of(reference),
+        "feature_rms_before": before,
+        "feature_rms_target": target,
+        "factor": target / before,
+    }
 
 
 def _portable(path: str) -> str:
@@ -352,10 +413,30 @@ def _portable(path: str) -> str:
         return path
 
 
+#: The recipe of the bundled encoder: folders and globs under a human-motion data folder, and settings.
+BUNDLED_RECIPE: dict[str, Any] = {
+    "inputs": ["cmu_mocap_c3d/*.c3d", "hdm05_c3d/*.c3d"],
+    "markers": ["RFIN", "LFIN"],
+    "validation_files": ["85_12.c3d", "HDM_mm_01-02_03_120.c3d"],
+    "out": "runs/encoder-bundled",
+    "licences": [
+        "CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu; created with funding from NSF EIA-0196217): "
+        "free for research, may be included in commercial products, not resold as data",
+        "HDM05 (Mueller et al., Univ. Bonn tech. report CG-2007-2, 2007): CC BY-SA 3.0",
+    ],
+}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m npst3_gym.encoder_training", description=__doc__.split("\n\n")[0])
-    parser.add_argument("inputs", nargs="+", help="motion files or glob patterns (quote globs)")
-    parser.add_argument("--out", required=True, help="output folder (weights, model card, checkpoint, tb/)")
+    parser.add_argument("inputs", nargs="*", help="motion files or glob patterns (quote globs)")
+    parser.add_argument(
+        "--bundled",
+        metavar="DATA_DIR",
+        help="use the bundled encoder's recipe on DATA_DIR (../shared/data/human_motion): its files, markers, "
+        "validation files, licences and output folder",
+    )
+    parser.add_argument("--out", help="output folder (weights, model card, checkpoint, tb/)")
     parser.add_argument("--epochs", type=int, default=1000)
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--lr", type=float, default=1e-4)
@@ -368,21 +449,50 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--markers", nargs="+", default=["RFIN"], help="C3D marker labels to use")
     parser.add_argument("--joint", default="Hand_R", help="BVH joint name")
     parser.add_argument("--checkpoint-every", type=int, default=25, help="epochs between checkpoints")
+    parser.add_argument(
+        "--match-feature-scale",
+        metavar="ENCODER",
+        help="after training, rescale the features to the RMS that this encoder (.pt or Keras .h5) gives on the "
+        "training windows (the reconstruction is unchanged)",
+    )
     parser.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")
     parser.add_argument("--licence", action="append", default=[], help="a licence line for the model card")
     parser.add_argument("--install", action="store_true", help="also copy weights and card into the package")
     args = parser.parse_args(argv)
+    if args.bundled:
+        args.inputs = [str(Path(args.bundled) / pattern) for pattern in BUNDLED_RECIPE["inputs"]]
+        args.markers = BUNDLED_RECIPE["markers"]
+        args.validation_files = BUNDLED_RECIPE["validation_files"]
+        args.licence = BUNDLED_RECIPE["licences"]
+        args.out = args.out or BUNDLED_RECIPE["out"]
+    if not args.inputs or not args.out:
+        parser.error("give motion files and --out, or --bundled DATA_DIR")
     try:
         config = TrainingConfig(
-            epochs=args.epochs, batch_size=args.batch_size, learning_rate=args.lr, stride=args.stride,
-            phases=not args.no_phases, validation_fraction=args.validation_fraction,
-            validation_files=list(args.validation_files), seed=args.seed, rotate=not args.no_augment,
-            mirror=not args.no_augment, scale_range=(1.0, 1.0) if args.no_augment else (0.7, 1.3),
-            markers=list(args.markers), joint=args.joint, checkpoint_every=args.checkpoint_every,
+            epochs=args.epochs,
+            batch_size=args.batch_size,
+            learning_rate=args.lr,
+            stride=args.stride,
+            phases=not args.no_phases,
+            validation_fraction=args.validation_fraction,
+            validation_files=list(args.validation_files),
+            seed=args.seed,
+            rotate=not args.no_augment,
+            mirror=not args.no_augment,
+            scale_range=(1.0, 1.0) if args.no_augment else (0.7, 1.3),
+            markers=list(args.markers),
+            joint=args.joint,
+            checkpoint_every=args.checkpoint_every,
+            feature_scale_reference=args.match_feature_scale,
         )
-        card = train_encoder(args.inputs, args.out, config, resume=not args.fresh,
-                             licence_notes=args.licence,
-                             command=" ".join(["python -m npst3_gym.encoder_training", *map(str, argv or sys.argv[1:])]))
+        card = train_encoder(
+            args.inputs,
+            args.out,
+            config,
+            resume=not args.fresh,
+            licence_notes=args.licence,
+            command=" ".join(["python -m npst3_gym.encoder_training", *map(str, argv or sys.argv[1:])]),
+        )
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

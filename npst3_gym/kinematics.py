@@ -60,7 +60,7 @@ def motion_stats(motion_mm: ArrayLike, rate_hz: float = RATE_HZ) -> MotionStats:
         raise ValueError(f"motion_mm must have shape (N >= 4, 3); got {motion.shape}")
     velocity, acceleration, jerk = derivatives(motion, rate_hz)
     speed = np.linalg.norm(velocity, axis=-1)
-    window = int(round(5 * rate_hz))
+    window = round(5 * rate_hz)
     starts = range(0, max(motion.shape[0] - window + 1, 1), window)
     extent = float(np.median([np.ptp(motion[s : s + window], axis=0).max() for s in starts]))
     return MotionStats(
@@ -126,8 +126,9 @@ class StyleClassifier:
         if len(self.labels) < 2:
             raise ValueError("a classifier needs windows of at least two styles")
         self._mean = features.mean(axis=0)
-        residuals = np.concatenate([features[names == label] - features[names == label].mean(axis=0)
-                                    for label in self.labels])
+        residuals = np.concatenate(
+            [features[names == label] - features[names == label].mean(axis=0) for label in self.labels]
+        )
         self._scale = np.sqrt(np.mean(residuals**2, axis=0)) + 1e-6
         scaled = (features - self._mean) / self._scale
         self._centroids = np.stack([scaled[names == label].mean(axis=0) for label in self.labels])

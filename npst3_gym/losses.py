@@ -95,8 +95,9 @@ class LossOptions:
                 raise ValueError(f"loss option {name} must be one of {valid}; got {getattr(self, name)!r}")
 
 
-def prefix_windows(motion_mm: ArrayLike, lengths: ArrayLike, padding: Padding = "zeros",
-                   window: int = WINDOW_SAMPLES) -> NDArray[np.float64]:
+def prefix_windows(
+    motion_mm: ArrayLike, lengths: ArrayLike, padding: Padding = "zeros", window: int = WINDOW_SAMPLES
+) -> NDArray[np.float64]:
     """The prefixes ``motion[0:n]`` for each ``n`` in ``lengths``, padded at the end to ``window`` samples.
 
     Args:
@@ -124,7 +125,7 @@ def prefix_windows(motion_mm: ArrayLike, lengths: ArrayLike, padding: Padding = 
 
 
 def _pad_time(motion: NDArray[np.float64], window: int) -> NDArray[np.float64]:
-    out = np.zeros(motion.shape[:-2] + (window, 3))
+    out = np.zeros((*motion.shape[:-2], window, 3))
     out[..., : motion.shape[-2], :] = motion
     return out
 
@@ -143,14 +144,21 @@ def gram_matrix(features: ArrayLike, kind: GramKind = "time", rt_mm: float = RT_
     raise ValueError(f"gram must be one of {GRAM_KINDS}; got {kind!r}")
 
 
-def content_loss(generated_features: ArrayLike, content_features: ArrayLike, rt_mm: float = RT_MM) -> NDArray[np.float64]:
+def content_loss(
+    generated_features: ArrayLike, content_features: ArrayLike, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
     """mean(((G - C) / RT)^2) over the last two axes (the feature map)."""
     diff = _features(generated_features, rt_mm) - _features(content_features, rt_mm)
     return np.mean(diff**2, axis=(-2, -1))
 
 
-def style_loss(generated_features: ArrayLike, style_features: ArrayLike, gram: GramKind = "time",
-               rt_mm: float = RT_MM, style_gram: ArrayLike | None = None) -> NDArray[np.float64]:
+def style_loss(
+    generated_features: ArrayLike,
+    style_features: ArrayLike,
+    gram: GramKind = "time",
+    rt_mm: float = RT_MM,
+    style_gram: ArrayLike | None = None,
+) -> NDArray[np.float64]:
     """mean((Gram(G) - Gram(S))^2) of features divided by RT.
 
     ``style_gram`` may carry a precomputed Gram of the style features (then ``style_features``
@@ -175,8 +183,9 @@ def _lengths(n: ArrayLike) -> NDArray[np.int64]:
     return lengths
 
 
-def velocity_loss(generated_mm: ArrayLike, style_mm: ArrayLike, n: ArrayLike, kind: VelocityKind = "absolute",
-                  rt_mm: float = RT_MM) -> NDArray[np.float64]:
+def velocity_loss(
+    generated_mm: ArrayLike, style_mm: ArrayLike, n: ArrayLike, kind: VelocityKind = "absolute", rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
     """Velocity term at ``n`` samples: the last step of the generated motion against the style's.
 
     ``kind="absolute"`` (the code) compares |step| per axis; ``"signed"`` (the paper's Eq. 6)
@@ -194,16 +203,20 @@ def velocity_loss(generated_mm: ArrayLike, style_mm: ArrayLike, n: ArrayLike, ki
     return np.mean((gen_step - style_step) ** 2, axis=-1)
 
 
-def position_loss(generated_mm: ArrayLike, content_mm: ArrayLike, n: ArrayLike, rt_mm: float = RT_MM) -> NDArray[np.float64]:
+def position_loss(
+    generated_mm: ArrayLike, content_mm: ArrayLike, n: ArrayLike, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
     """mean over axes of ((g[n-1] - c[n-1]) / RT)^2: how far the newest sample is from the content's."""
     lengths = np.asarray(n, dtype=np.int64)
     diff = _sample(np.asarray(generated_mm, dtype=np.float64), lengths - 1) - _sample(
-        np.asarray(content_mm, dtype=np.float64), lengths - 1)
+        np.asarray(content_mm, dtype=np.float64), lengths - 1
+    )
     return np.mean((diff / rt_mm) ** 2, axis=-1)
 
 
-def end_position_loss(generated_mm: ArrayLike, content_mm: ArrayLike, n: ArrayLike, window: int = WINDOW_SAMPLES,
-                      rt_mm: float = RT_MM) -> NDArray[np.float64]:
+def end_position_loss(
+    generated_mm: ArrayLike, content_mm: ArrayLike, n: ArrayLike, window: int = WINDOW_SAMPLES, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
     """The end-position constraint: the position term at the window's last sample, 0 before it."""
     lengths = np.asarray(n, dtype=np.int64)
     last = np.minimum(lengths, window)

@@ -61,11 +61,12 @@ def validate_motion(
     try:
         array = np.asarray(motion, dtype=np.float64)
     except (TypeError, ValueError) as error:
-        raise ValueError(f"{name} must be a numeric array of shape (N, 3) in mm; got {type(motion).__name__}") from error
+        raise ValueError(
+            f"{name} must be a numeric array of shape (N, 3) in mm; got {type(motion).__name__}"
+        ) from error
     if array.ndim != 2 or array.shape[1] != 3:
         raise ValueError(
-            f"{name} must have shape (N, 3) (rows of x, y, z in mm); got shape {array.shape}. "
-            "Pass one point per row."
+            f"{name} must have shape (N, 3) (rows of x, y, z in mm); got shape {array.shape}. Pass one point per row."
         )
     if length is not None and array.shape[0] != length:
         raise ValueError(f"{name} must have exactly {length} samples; got {array.shape[0]}")
@@ -158,7 +159,7 @@ def resample(
             raise ValueError('method="decimate" needs rate_hz; with timestamps use method="lowpass"')
         rate = _check_rate(rate_hz)
         ratio = rate / target
-        step = int(round(ratio))
+        step = round(ratio)
         if step < 1 or abs(ratio - step) > 1e-9 * max(ratio, 1.0):
             raise ValueError(
                 f'method="decimate" keeps every k-th sample, so rate_hz ({rate:g}) must be an integer multiple '
@@ -183,7 +184,9 @@ def resample(
     return np.stack([np.interp(out_times, times, filtered[:, axis]) for axis in range(3)], axis=1)
 
 
-def _lowpass(motion: NDArray[np.float64], times: NDArray[np.float64], rate_hz: float, cutoff_hz: float) -> NDArray[np.float64]:
+def _lowpass(
+    motion: NDArray[np.float64], times: NDArray[np.float64], rate_hz: float, cutoff_hz: float
+) -> NDArray[np.float64]:
     from scipy import signal
 
     # A non-uniform recording is first put on a uniform grid at its mean rate, so the filter is well defined.

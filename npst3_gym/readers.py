@@ -78,8 +78,13 @@ def _existing(path: PathLike) -> Path:
     return file
 
 
-def _finish(positions: NDArray[np.float64], source: str, *, rate_hz: float | None = None,
-            timestamps_s: NDArray[np.float64] | None = None) -> Recording:
+def _finish(
+    positions: NDArray[np.float64],
+    source: str,
+    *,
+    rate_hz: float | None = None,
+    timestamps_s: NDArray[np.float64] | None = None,
+) -> Recording:
     positions = validate_motion(positions, name=f"positions read from {source}", min_samples=2)
     if timestamps_s is not None:
         timestamps_s = validate_timestamps(timestamps_s, positions.shape[0], name=f"timestamps in {source}")
@@ -139,8 +144,12 @@ def read_csv(
         times = table[chosen].to_numpy(dtype=np.float64)
     if times is None and rate_hz is None:
         raise ValueError(f"{file}: give rate_hz (the sampling rate) or add a time column in seconds named t")
-    return _finish(positions, str(file), rate_hz=None if times is not None else float(rate_hz),  # type: ignore[arg-type]
-                   timestamps_s=times)
+    return _finish(
+        positions,
+        str(file),
+        rate_hz=None if times is not None else float(rate_hz),  # type: ignore[arg-type]
+        timestamps_s=times,
+    )
 
 
 def _is_number(text: str) -> bool:
@@ -171,7 +180,9 @@ def read_vicon_log(path: PathLike) -> Recording:
             if not fields:
                 continue
             if len(fields) < 6:
-                raise ValueError(f"{file}:{number}: expected a name, seconds, nanoseconds and x y z; got {line.strip()!r}")
+                raise ValueError(
+                    f"{file}:{number}: expected a name, seconds, nanoseconds and x y z; got {line.strip()!r}"
+                )
             try:
                 rows.append([float(v) for v in fields[1:6]])
             except ValueError as error:
@@ -305,8 +316,14 @@ def _bvh_frame_time(path: Path) -> float:
     raise ValueError(f"{path}: no 'Frame Time:' line in the MOTION section")
 
 
-def read_motion(path: PathLike, *, marker: str = "RFIN", joint: str = "Hand_R", unit: LengthUnit | None = None,
-                rate_hz: float | None = None) -> Recording:
+def read_motion(
+    path: PathLike,
+    *,
+    marker: str = "RFIN",
+    joint: str = "Hand_R",
+    unit: LengthUnit | None = None,
+    rate_hz: float | None = None,
+) -> Recording:
     """Read a motion file of any supported format, chosen by its suffix.
 
     ``.csv``/``.txt`` → :func:`read_csv` (``unit`` default mm, needs a time column or
@@ -317,7 +334,9 @@ def read_motion(path: PathLike, *, marker: str = "RFIN", joint: str = "Hand_R", 
     suffix = Path(file.stem).suffix if file.suffix == ".gz" else file.suffix
     kind = FORMATS.get(suffix.lower())
     if kind is None:
-        raise ValueError(f"{file}: unknown motion format {suffix!r}; supported suffixes are {sorted(FORMATS)} (+ .bvh.gz)")
+        raise ValueError(
+            f"{file}: unknown motion format {suffix!r}; supported suffixes are {sorted(FORMATS)} (+ .bvh.gz)"
+        )
     if kind == "csv":
         return read_csv(file, unit=unit or "mm", rate_hz=rate_hz)
     if kind == "vicon":

@@ -68,8 +68,13 @@ CALIBRATION: dict[str, Calibration] = {
 }
 
 
-def _sinusoids(rng: np.random.Generator, t: NDArray[np.float64], band_hz: tuple[float, float],
-               amplitude_mm: Sequence[float], count: int = 4) -> NDArray[np.float64]:
+def _sinusoids(
+    rng: np.random.Generator,
+    t: NDArray[np.float64],
+    band_hz: tuple[float, float],
+    amplitude_mm: Sequence[float],
+    count: int = 4,
+) -> NDArray[np.float64]:
     """A smooth random path: per axis, ``count`` sinusoids with frequencies in ``band_hz``."""
     out = np.zeros((t.size, 3))
     for axis in range(3):
@@ -77,13 +82,20 @@ def _sinusoids(rng: np.random.Generator, t: NDArray[np.float64], band_hz: tuple[
         phases = rng.uniform(0, 2 * np.pi, count)
         weights = rng.uniform(0.5, 1.0, count)
         weights /= np.sqrt(np.sum(weights**2))
-        out[:, axis] = amplitude_mm[axis] * np.sum(weights[:, None] * np.sin(
-            2 * np.pi * frequencies[:, None] * t[None, :] + phases[:, None]), axis=0)
+        out[:, axis] = amplitude_mm[axis] * np.sum(
+            weights[:, None] * np.sin(2 * np.pi * frequencies[:, None] * t[None, :] + phases[:, None]), axis=0
+        )
     return out
 
 
-def _strokes(rng: np.random.Generator, t: NDArray[np.float64], stroke_s: tuple[float, float],
-             hold_s: tuple[float, float], reach_mm: Sequence[float], bias_mm: Sequence[float]) -> NDArray[np.float64]:
+def _strokes(
+    rng: np.random.Generator,
+    t: NDArray[np.float64],
+    stroke_s: tuple[float, float],
+    hold_s: tuple[float, float],
+    reach_mm: Sequence[float],
+    bias_mm: Sequence[float],
+) -> NDArray[np.float64]:
     """Point-to-point minimum-jerk strokes to random targets, separated by holds."""
     out = np.zeros((t.size, 3))
     position = np.zeros(3)
@@ -104,8 +116,13 @@ def _strokes(rng: np.random.Generator, t: NDArray[np.float64], stroke_s: tuple[f
     return out
 
 
-def _punches(rng: np.random.Generator, t: NDArray[np.float64], stroke_s: tuple[float, float],
-             hold_s: tuple[float, float], length_mm: tuple[float, float]) -> NDArray[np.float64]:
+def _punches(
+    rng: np.random.Generator,
+    t: NDArray[np.float64],
+    stroke_s: tuple[float, float],
+    hold_s: tuple[float, float],
+    length_mm: tuple[float, float],
+) -> NDArray[np.float64]:
     """Strikes out from a guard position and back, mostly forward (+x): minimum-jerk strokes."""
     targets = []
     for index in range(int(t[-1] / stroke_s[0]) + 2):
@@ -156,7 +173,8 @@ def _sad(rng: np.random.Generator, t: NDArray[np.float64]) -> NDArray[np.float64
 
 
 DESCRIPTIONS: dict[str, str] = {
-    "angry": "short, forceful strikes out from a guard position and back, mostly forward, with abrupt stops: fast, high acceleration, jerky",
+    "angry": "short, forceful strikes out from a guard position and back, mostly forward, with abrupt stops: "
+    "fast, high acceleration, jerky",
     "happy": "large, smooth, fast rhythmic sweeps with an upward bounce: expansive and flowing",
     "calm": "slow, smooth, sustained wide drift",
     "sad": "slow, small and low: a contracted motion that sinks, with hesitant small corrections",
@@ -170,8 +188,9 @@ _SHAPES: dict[str, Callable[[np.random.Generator, NDArray[np.float64]], NDArray[
 }
 
 
-def generate_style(style: str, *, seconds: float = DEMO_SECONDS, seed: int = DEMO_SEED,
-                   calibration: Calibration | None = None) -> NDArray[np.float64]:
+def generate_style(
+    style: str, *, seconds: float = DEMO_SECONDS, seed: int = DEMO_SEED, calibration: Calibration | None = None
+) -> NDArray[np.float64]:
     """One synthetic demonstration: (N, 3) positions in mm at 10 Hz starting at the origin.
 
     Args:
@@ -190,13 +209,18 @@ def generate_style(style: str, *, seconds: float = DEMO_SECONDS, seed: int = DEM
     shape = _SHAPES[style](rng, fine)
     micro = _sinusoids(rng, fine, (1.5, 4.5), (1.0, 1.0, 1.0), count=12) * np.sqrt(2)  # 1 mm RMS per axis
     path = shape * knobs.amplitude + micro * knobs.micro_mm
-    step = int(round(FINE_HZ / RATE_HZ))
-    motion = path[::step][: int(round(seconds * RATE_HZ))]
+    step = round(FINE_HZ / RATE_HZ)
+    motion = path[::step][: round(seconds * RATE_HZ)]
     return motion - motion[0]
 
 
-def calibrate(targets: dict[str, tuple[float, float]], *, iterations: int = 30, seed: int = DEMO_SEED,
-              seconds: float = DEMO_SECONDS) -> dict[str, Calibration]:
+def calibrate(
+    targets: dict[str, tuple[float, float]],
+    *,
+    iterations: int = 30,
+    seed: int = DEMO_SEED,
+    seconds: float = DEMO_SECONDS,
+) -> dict[str, Calibration]:
     """Fit shape scale and micro-motion per style so that median speed and jerk (mm/s, mm/s^3) hit ``targets``.
 
     The base shape carries the speed and the micro-motion most of the jerk, so each iteration
@@ -221,7 +245,9 @@ def default_window(motion_mm: NDArray[np.float64]) -> int:
     scores = []
     for window in windows:
         stats = motion_stats(window)
-        scores.append(abs(np.log(stats.speed_median / whole.speed_median)) + abs(np.log(stats.jerk_median / whole.jerk_median)))
+        scores.append(
+            abs(np.log(stats.speed_median / whole.speed_median)) + abs(np.log(stats.jerk_median / whole.jerk_median))
+        )
     return int(np.argmin(scores))
 
 
@@ -250,11 +276,16 @@ def write_demos(out_dir: str | Path, *, seed: int = DEMO_SEED, seconds: float = 
             "default_window": default_window(motion),
             "window_samples": WINDOW_SAMPLES,
             "description": DESCRIPTIONS[style],
-            "provenance": f"synthetic: npst3_gym.style_generator.generate_style({style!r}, seconds={seconds:g}, seed={seed}); "
-                          "no human recording is included",
+            "provenance": "synthetic: npst3_gym.style_generator.generate_style("
+            f"{style!r}, seconds={seconds:g}, seed={seed}); "
+            "no human recording is included",
             "calibration": {"amplitude": CALIBRATION[style].amplitude, "micro_mm": CALIBRATION[style].micro_mm},
-            "stats": {"speed_median_mm_s": round(stats.speed_median, 1), "jerk_median_mm_s3": round(stats.jerk_median, 1),
-                      "acceleration_median_mm_s2": round(stats.acceleration_median, 1), "extent_mm": round(stats.extent_mm, 1)},
+            "stats": {
+                "speed_median_mm_s": round(stats.speed_median, 1),
+                "jerk_median_mm_s3": round(stats.jerk_median, 1),
+                "acceleration_median_mm_s2": round(stats.acceleration_median, 1),
+                "extent_mm": round(stats.extent_mm, 1),
+            },
         }
         (folder / f"{style}.json").write_text(json.dumps(meta, indent=2) + "\n")
         written += [csv, folder / f"{style}.json"]
@@ -289,17 +320,23 @@ def human_targets(styles_dir: str | Path) -> dict[str, tuple[float, float]]:
 def calibration_table(styles_dir: str | Path, demos_dir: str | Path) -> str:
     """Markdown table: each bundled demo's statistics beside its human counterpart's."""
     human = human_motions(styles_dir)
-    rows = ["| style | source | median speed (mm/s) | median acceleration (mm/s²) | median jerk (mm/s³) | "
-            "extent per 5-s window (mm) | speed ratio | jerk ratio |",
-            "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |"]
+    rows = [
+        "| style | source | median speed (mm/s) | median acceleration (mm/s²) | median jerk (mm/s³) | "
+        "extent per 5-s window (mm) | speed ratio | jerk ratio |",
+        "| --- | --- | ---: | ---: | ---: | ---: | ---: | ---: |",
+    ]
     for name in STYLE_NAMES:
         ours = motion_stats(_read_demo(Path(demos_dir) / f"{name}.csv"))
         theirs = motion_stats(human[name])
-        rows.append(f"| {name} | human (original) | {theirs.speed_median:.0f} | {theirs.acceleration_median:.0f} | "
-                    f"{theirs.jerk_median:.0f} | {theirs.extent_mm:.0f} | | |")
-        rows.append(f"| {name} | synthetic (ours) | {ours.speed_median:.0f} | {ours.acceleration_median:.0f} | "
-                    f"{ours.jerk_median:.0f} | {ours.extent_mm:.0f} | {ours.speed_median / theirs.speed_median:.2f} | "
-                    f"{ours.jerk_median / theirs.jerk_median:.2f} |")
+        rows.append(
+            f"| {name} | human (original) | {theirs.speed_median:.0f} | {theirs.acceleration_median:.0f} | "
+            f"{theirs.jerk_median:.0f} | {theirs.extent_mm:.0f} | | |"
+        )
+        rows.append(
+            f"| {name} | synthetic (ours) | {ours.speed_median:.0f} | {ours.acceleration_median:.0f} | "
+            f"{ours.jerk_median:.0f} | {ours.extent_mm:.0f} | {ours.speed_median / theirs.speed_median:.2f} | "
+            f"{ours.jerk_median / theirs.jerk_median:.2f} |"
+        )
     return "\n".join(rows)
 
 
@@ -319,7 +356,9 @@ def demo_accuracy(demos_dir: str | Path, folds: int = 4) -> float:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m npst3_gym.style_generator", description="Synthetic style demonstrations.")
+    parser = argparse.ArgumentParser(
+        prog="python -m npst3_gym.style_generator", description="Synthetic style demonstrations."
+    )
     commands = parser.add_subparsers(dest="command", required=True)
     generate = commands.add_parser("generate", help="write the four demos (CSV + JSON)")
     generate.add_argument("--out", default="style_demos")
@@ -336,11 +375,15 @@ def main(argv: Sequence[str] | None = None) -> int:
                 print(path)
         elif args.command == "calibrate":
             fitted = calibrate(human_targets(args.human))
-            print(json.dumps({k: {"amplitude": v.amplitude, "micro_mm": v.micro_mm} for k, v in fitted.items()}, indent=2))
+            print(
+                json.dumps({k: {"amplitude": v.amplitude, "micro_mm": v.micro_mm} for k, v in fitted.items()}, indent=2)
+            )
         else:
             print(calibration_table(args.human, args.demos))
-            print(f"\nkinematic classifier, 4-fold cross-validated accuracy on the demos' 5-s windows: "
-                  f"{demo_accuracy(args.demos):.1%}")
+            print(
+                f"\nkinematic classifier, 4-fold cross-validated accuracy on the demos' 5-s windows: "
+                f"{demo_accuracy(args.demos):.1%}"
+            )
     except (ValueError, FileNotFoundError) as error:
         print(f"error: {error}", file=sys.stderr)
         return 2

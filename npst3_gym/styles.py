@@ -21,8 +21,8 @@ from numpy.typing import ArrayLike, NDArray
 from npst3_gym.motion import (
     RATE_HZ,
     RT_MM,
-    ResampleMethod,
     WINDOW_SAMPLES,
+    ResampleMethod,
     fit_in_threshold,
     resample,
     split_windows,
@@ -126,7 +126,9 @@ def paper_styles(directory: PathLike, *, rt_mm: float = RT_MM) -> dict[str, NDAr
         motion = resample(recording.positions_mm, rate_hz=PAPER_LOG_RATE_HZ, method="decimate")
         windows = split_windows(motion)
         if window >= windows.shape[0]:
-            raise ValueError(f"{folder / file_name} has {windows.shape[0]} windows; the paper's {name} style is window {window}")
+            raise ValueError(
+                f"{folder / file_name} has {windows.shape[0]} windows; the paper's {name} style is window {window}"
+            )
         chosen.append(windows[window])
     scaled, _ = fit_in_threshold(np.stack(chosen), rt_mm, joint=True)
     return dict(zip(PAPER_STYLES, scaled, strict=True))
@@ -174,15 +176,13 @@ def load_style(style: PathLike | ArrayLike, window: int | None = None, *, fit: b
     elif isinstance(style, (str, os.PathLike)):
         path = Path(style)
         if not path.is_file():
-            raise ValueError(
-                f"unknown style {str(style)!r}: not a bundled style {list_styles()} and no such file"
-            )
+            raise ValueError(f"unknown style {str(style)!r}: not a bundled style {list_styles()} and no such file")
         windows = load_demo(path)
         chosen = 0 if window is None else window
     else:
         array = validate_motion(style, name="style", min_samples=WINDOW_SAMPLES)
         if array.shape[0] == WINDOW_SAMPLES and window in (None, 0):
-            return array
+            return array.copy()
         windows = load_demo(array)
         chosen = 0 if window is None else window
     if not 0 <= chosen < windows.shape[0]:

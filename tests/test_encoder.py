@@ -114,3 +114,28 @@ def test_not_a_keras_file(tmp_path):
     path.write_bytes(b"not hdf5")
     with pytest.raises(ValueError, match="Keras"):
         load_encoder(path)
+
+
+def test_bundled_encoder_loads_and_its_card_matches_the_weights():
+    import json
+
+    from npst3_gym.encoder import bundled_weights_path
+    from npst3_gym.encoder_training import sha256_of
+
+    encoder = load_encoder()
+    assert encoder.features(np.zeros((50, 3))).shape == (25, 256)
+    card = json.loads((bundled_weights_path().parent / "encoder_model_card.json").read_text())
+    assert card["weights_sha256"] == sha256_of(bundled_weights_path())
+    assert card["epochs_trained"] == 1000 and card["validation_mse_mm2"] < card["windows"]["validation"]
+    assert {f["split"] for f in card["files"]} == {"train", "validation"}
+    assert all("shared" not in lic for lic in card["licences"]) and len(card["licences"]) == 2
+
+
+def test_rescaling_features_keeps_the_reconstruction(encoder):
+    window = np.random.default_rng(4).normal(size=(50, 3)) * 100
+    before_features, before_output = encoder.features(window), encoder.reconstruct(window)
+    encoder.module.rescale_features(0.25)
+    np.testing.assert_allclose(encoder.features(window), 0.25 * before_features, rtol=1e-5, atol=1e-5)
+    np.testing.assert_allclose(encoder.reconstruct(window), before_output, rtol=1e-4, atol=1e-3)
+    with pytest.raises(ValueError, match="> 0"):
+        encoder.module.rescale_features(0.0)

@@ -57,8 +57,12 @@ def test_training_resumes_from_its_checkpoint(tmp_path, recordings):
 
 
 def test_split_is_by_file_never_by_window(tmp_path, recordings):
-    card = train_encoder([str(p) for p in recordings], tmp_path / "out",
-                         TrainingConfig(epochs=1, validation_fraction=0.34, batch_size=64), progress=False)
+    card = train_encoder(
+        [str(p) for p in recordings],
+        tmp_path / "out",
+        TrainingConfig(epochs=1, validation_fraction=0.34, batch_size=64),
+        progress=False,
+    )
     validation = [f for f in card["files"] if f["split"] == "validation"]
     assert len(validation) == 1
     assert card["windows"]["validation"] == validation[0]["windows"]
@@ -71,3 +75,22 @@ def test_bad_inputs(tmp_path, capsys):
         TrainingConfig(epochs=0)
     assert main([str(tmp_path / "missing.c3d"), "--out", str(tmp_path / "o")]) == 2
     assert "not found" in capsys.readouterr().err
+
+
+def test_feature_scale_matches_a_reference_encoder(tmp_path, recordings):
+    import torch
+
+    from npst3_gym.encoder import Encoder, MotionAutoencoder
+    from npst3_gym.encoder_training import feature_rms, load_windows
+
+    torch.manual_seed(5)
+    reference = Encoder(MotionAutoencoder()).save(tmp_path / "ref.pt")
+    config = TrainingConfig(
+        epochs=1, batch_size=64, validation_files=["take_2.csv"], feature_scale_reference=str(reference)
+    )
+    card = train_encoder([str(p) for p in recordings], tmp_path / "out", config, progress=False)
+    windows = np.concatenate([i.windows for i in load_windows(recordings, config)])
+    train = windows[: card["windows"]["train"]]  # take_0 and take_1 come first
+    ours = load_encoder(tmp_path / "out" / "encoder.pt").module
+    assert feature_rms(ours, train) == pytest.approx(card["feature_scale"]["feature_rms_target"], rel=1e-4)
+    assert card["feature_scale"]["reference_sha256"] == sha256_of(reference)

@@ -3,7 +3,10 @@ import sys
 
 
 def test_import_is_cheap():
-    code = "import sys, npst3_gym; assert 'torch' not in sys.modules and 'pybullet' not in sys.modules, sorted(sys.modules)"
+    code = (
+        "import sys, npst3_gym; "
+        "assert 'torch' not in sys.modules and 'pybullet' not in sys.modules, sorted(sys.modules)"
+    )
     subprocess.run([sys.executable, "-c", code], check=True)
 
 

@@ -1,0 +1,44 @@
+"""The bundled files reach users: build a wheel, install it (not editable) in a fresh venv, load them."""
+
+import subprocess
+import sys
+import sysconfig
+import venv
+from pathlib import Path
+
+from conftest import PROJECT
+
+CHECK = """
+import numpy as np, npst3_gym, npst3_gym.encoder as e, npst3_gym.styles as s
+assert "site-packages" in npst3_gym.__file__ and "{project}" not in npst3_gym.__file__, npst3_gym.__file__
+encoder = e.load_encoder()
+assert s.list_styles() == ["angry", "calm", "happy", "sad"], s.list_styles()
+for name in s.list_styles():
+    assert encoder.features(s.load_style(name)).shape == (25, 256)
+print("ok", npst3_gym.__file__)
+"""
+
+
+def test_wheel_ships_encoder_and_styles(tmp_path):
+    wheels = tmp_path / "wheels"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels), str(PROJECT)],
+        check=True,
+    )
+    wheel = next(wheels.glob("npst3_gym-*.whl"))
+    target = tmp_path / "venv"
+    venv.create(target, with_pip=False)
+    site = Path(
+        sysconfig.get_path("purelib", vars={"base": str(target), "platbase": str(target)}, scheme="venv")
+    )
+    # The fresh venv borrows this environment's dependencies (torch, numpy, ...) but not its editable npst3-gym.
+    (site / "borrowed.pth").write_text(sysconfig.get_path("purelib") + "\n")
+    python = target / "bin" / "python"
+    subprocess.run(
+        [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q", str(wheel)], check=True
+    )
+    result = subprocess.run(
+        [str(python), "-c", CHECK.format(project=PROJECT)], cwd=tmp_path, capture_output=True, text=True
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stdout.startswith("ok")
