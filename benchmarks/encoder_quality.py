@@ -150,12 +150,18 @@ def main() -> int:
         )
     line = np.load(reference / "expected" / "test_line_mm.npy")
     weights = LossWeights().as_array()
-    lines += ["", "## Reward scale: following the line", "",
-              "Episode sums of the weighted terms when the generated motion follows the original's line test "
-              "trajectory exactly (the reference episodes), with each encoder. The bundled encoder's features are "
-              "rescaled after training to the authors' feature RMS on the training windows (model card, "
-              "`feature_scale`), so that the paper's loss weights balance the terms as they did originally.", "",
-              "| style | encoder | " + " | ".join(TERMS) + " | return |", "| --- | --- |" + " ---: |" * (len(TERMS) + 1)]
+    lines += [
+        "",
+        "## Reward scale: following the line",
+        "",
+        "Episode sums of the weighted terms when the generated motion follows the original's line test "
+        "trajectory exactly (the reference episodes), with each encoder. The bundled encoder's features are "
+        "rescaled after training to the authors' feature RMS on the training windows (model card, "
+        "`feature_scale`), so that the paper's loss weights balance the terms as they did originally.",
+        "",
+        "| style | encoder | " + " | ".join(TERMS) + " | return |",
+        "| --- | --- |" + " ---: |" * (len(TERMS) + 1),
+    ]
     for name, window in styles.items():
         for label, encoder in (("bundled", ours), ("authors'", theirs)):
             weighted = episode_terms(line, line, window, encoder.features).sum(axis=0) * weights

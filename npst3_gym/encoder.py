@@ -65,6 +65,7 @@ class MotionAutoencoder(nn.Module):
         if not factor > 0:
             raise ValueError(f"factor must be > 0; got {factor}")
         self.encode_conv.weight.mul_(factor)
+        assert self.encode_conv.bias is not None  # built with a bias, like Keras' Conv1D
         self.encode_conv.bias.mul_(factor)
         self.decode_conv.weight.div_(factor)
 

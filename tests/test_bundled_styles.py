@@ -67,9 +67,10 @@ def test_styles_follow_the_published_kinematics():
     assert min(stats["angry"].speed_median, stats["happy"].speed_median) > 1.5 * max(
         stats["calm"].speed_median, stats["sad"].speed_median
     )
-    assert stats["angry"].jerk_median / stats["angry"].speed_median > stats["happy"].jerk_median / stats[
-        "happy"
-    ].speed_median
+    assert (
+        stats["angry"].jerk_median / stats["angry"].speed_median
+        > stats["happy"].jerk_median / stats["happy"].speed_median
+    )
     assert stats["sad"].extent_mm == min(s.extent_mm for s in stats.values())
 
 

@@ -19,7 +19,9 @@ def test_classifier_separates_fast_from_slow():
     rng = np.random.default_rng(0)
     t = np.arange(50) / 10
     slow = [np.stack([50 * np.sin(0.3 * t + p), 40 * np.cos(0.2 * t), 0 * t], 1) for p in rng.uniform(0, 6, 10)]
-    fast = [np.stack([80 * np.sin(3 * t + p), 60 * np.cos(2 * t), 10 * np.sin(5 * t)], 1) for p in rng.uniform(0, 6, 10)]
+    fast = [
+        np.stack([80 * np.sin(3 * t + p), 60 * np.cos(2 * t), 10 * np.sin(5 * t)], 1) for p in rng.uniform(0, 6, 10)
+    ]
     windows = np.stack(slow + fast)
     labels = np.array(["slow"] * 10 + ["fast"] * 10)
     assert window_features(windows).shape == (20, len(FEATURE_NAMES))

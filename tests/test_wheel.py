@@ -22,15 +22,24 @@ print("ok", npst3_gym.__file__)
 def test_wheel_ships_encoder_and_styles(tmp_path):
     wheels = tmp_path / "wheels"
     subprocess.run(
-        [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q", "-w", str(wheels), str(PROJECT)],
+        [
+            sys.executable,
+            "-m",
+            "pip",
+            "wheel",
+            "--no-deps",
+            "--no-build-isolation",
+            "-q",
+            "-w",
+            str(wheels),
+            str(PROJECT),
+        ],
         check=True,
     )
     wheel = next(wheels.glob("npst3_gym-*.whl"))
     target = tmp_path / "venv"
     venv.create(target, with_pip=False)
-    site = Path(
-        sysconfig.get_path("purelib", vars={"base": str(target), "platbase": str(target)}, scheme="venv")
-    )
+    site = Path(sysconfig.get_path("purelib", vars={"base": str(target), "platbase": str(target)}, scheme="venv"))
     # The fresh venv borrows this environment's dependencies (torch, numpy, ...) but not its editable npst3-gym.
     (site / "borrowed.pth").write_text(sysconfig.get_path("purelib") + "\n")
     python = target / "bin" / "python"
