@@ -4,8 +4,22 @@ Importing the package is cheap: torch, pybullet and the readers are imported onl
 modules that need them (:mod:`npst3_gym.encoder`, the environments, ...).
 """
 
+from gymnasium.envs.registration import register, registry
+
 from npst3_gym.motion import ACTION_BOUND_MM, EPISODE_STEPS, RATE_HZ, RT_MM, WINDOW_SAMPLES
 
 __version__ = "0.1.0"
 
-__all__ = ["ACTION_BOUND_MM", "EPISODE_STEPS", "RATE_HZ", "RT_MM", "WINDOW_SAMPLES", "__version__"]
+#: The registered environment ids; ``gymnasium.make`` them after ``import npst3_gym``.
+ENV_IDS: tuple[str, ...] = ("NPST3-Point-v0", "NPST3-Panda-v0", "NPST3-TEO-v0")
+
+_ENTRY_POINTS = {
+    "NPST3-Point-v0": "npst3_gym.envs.core:NPST3PointEnv",
+    "NPST3-Panda-v0": "npst3_gym.envs.core:NPST3PandaEnv",
+    "NPST3-TEO-v0": "npst3_gym.envs.core:NPST3TeoEnv",
+}
+for _env_id, _entry_point in _ENTRY_POINTS.items():
+    if _env_id not in registry:  # importing twice (e.g. by rl_zoo3's --gym-packages) must not warn
+        register(id=_env_id, entry_point=_entry_point, max_episode_steps=EPISODE_STEPS)
+
+__all__ = ["ACTION_BOUND_MM", "ENV_IDS", "EPISODE_STEPS", "RATE_HZ", "RT_MM", "WINDOW_SAMPLES", "__version__"]

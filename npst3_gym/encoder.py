@@ -87,6 +87,7 @@ class Encoder:
         self.module = module.eval()
         self.source = source
         self.has_decoder = has_decoder
+        self._numpy_cache: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
 
     def __repr__(self) -> str:
         return f"Encoder(source={self.source!r})"
@@ -113,6 +114,41 @@ class Encoder:
             out = self.module.features(batch).numpy()
         return out[0] if single else out
 
+    def numpy_features(self, motion_mm: ArrayLike) -> NDArray[np.float64]:
+        """The same features computed in float64 numpy, without a torch call (fast for one window).
+
+        The environments use it at every step: a torch call on one small window costs far more
+        in dispatch than the arithmetic. Agrees with :meth:`features` to float32 precision.
+        """
+        array = np.asarray(motion_mm, dtype=np.float64)
+        single = array.ndim == 2
+        batch = array[None] if single else array
+        if batch.ndim != 3 or batch.shape[1:] != (WINDOW_SAMPLES, 3):
+            raise ValueError(f"motion_mm must have shape (50, 3) or (B, 50, 3) in mm; got {np.shape(motion_mm)}")
+        kernel, bias = self._numpy_weights()
+        half = KERNEL_SIZE // 2
+        padded = np.zeros((batch.shape[0], WINDOW_SAMPLES + 2 * half, 3))
+        padded[:, half : half + WINDOW_SAMPLES] = batch
+        # im2col: row t holds samples t-2..t+2 ('same' padding), ordered [tap, channel] like the kernel
+        columns = np.concatenate([padded[:, k : k + WINDOW_SAMPLES] for k in range(KERNEL_SIZE)], axis=2)
+        hidden = np.maximum(columns @ kernel + bias, 0.0)
+        out = hidden.reshape(batch.shape[0], FEATURE_STEPS, 2, -1).max(axis=2)
+        return out[0] if single else out
+
+    def streaming(self) -> StreamingFeatures:
+        """A :class:`StreamingFeatures` on these weights, for motions that grow sample by sample."""
+        kernel, bias = self._numpy_weights()
+        return StreamingFeatures(kernel, bias)
+
+    def _numpy_weights(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if self._numpy_cache is None:
+            weight = self.module.encode_conv.weight.detach().cpu().double().numpy()  # (out, in, k)
+            bias = self.module.encode_conv.bias
+            assert bias is not None
+            kernel = weight.transpose(2, 1, 0).reshape(KERNEL_SIZE * weight.shape[1], weight.shape[0])
+            self._numpy_cache = (np.ascontiguousarray(kernel), bias.detach().cpu().double().numpy())
+        return self._numpy_cache
+
     def reconstruct(self, motion_mm: ArrayLike) -> NDArray[np.float32]:
         """Autoencoder reconstruction, in mm, with the input's shape (dropout off)."""
         if not self.has_decoder:
@@ -125,6 +161,64 @@ class Encoder:
     def save(self, path: PathLike, metadata: dict[str, Any] | None = None) -> Path:
         """Save the weights to ``path`` in our format (loadable without pickle), with JSON metadata."""
         return save_weights(self.module, path, metadata)
+
+
+class StreamingFeatures:
+    """Encoder features of a zero-padded 50-sample window that grows one sample at a time.
+
+    Appending sample ``i`` changes only the conv rows ``i-2..i+2`` (kernel 5), so each update
+    costs a few hundred multiply-adds per channel instead of a whole window; the result equals
+    :meth:`Encoder.numpy_features` of the zero-padded prefix (to float64 rounding). This is what
+    makes the environments' reward cheap: one small update per step.
+    """
+
+    def __init__(self, kernel: NDArray[np.float64], bias: NDArray[np.float64]) -> None:
+        channels = kernel.shape[1]
+        self._taps = kernel.reshape(KERNEL_SIZE, 3, channels)  # [tap, input channel, output channel]
+        self._bias = bias
+        self._hidden = np.empty((WINDOW_SAMPLES, channels))
+        self._features = np.empty((FEATURE_STEPS, channels))
+        self.length = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the all-zero window (no samples)."""
+        self._hidden[:] = self._bias
+        relu = np.maximum(self._bias, 0.0)
+        self._features[:] = relu
+        self.length = 0
+
+    @property
+    def features(self) -> NDArray[np.float64]:
+        """The current features (25, 256) of the padded window (a view; copy to keep)."""
+        return self._features
+
+    def append(self, point_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Add the next sample (3,) in mm; returns the features (25, 256) of the padded window (a view)."""
+        index = self.length
+        if index >= WINDOW_SAMPLES:
+            raise ValueError(f"the window already holds {WINDOW_SAMPLES} samples; call reset()")
+        half = KERNEL_SIZE // 2
+        rows = np.arange(max(0, index - half), min(WINDOW_SAMPLES, index + half + 1))
+        taps = index + half - rows  # which kernel tap sees the new sample from each row
+        self._hidden[rows] += np.asarray(point_mm, dtype=np.float64) @ self._taps[taps]  # (rows, channels)
+        first, last = rows[0] // 2, rows[-1] // 2
+        pairs = self._hidden[2 * first : 2 * last + 2].reshape(last - first + 1, 2, -1)
+        self._features[first : last + 1] = np.maximum(pairs.max(axis=1), 0.0)
+        self.length = index + 1
+        return self._features
+
+    def prefix_features(self, motion_mm: NDArray[np.float64], lengths: range) -> NDArray[np.float64]:
+        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths`` (increasing), (L, 25, 256)."""
+        self.reset()
+        wanted = set(lengths)
+        out = []
+        for index in range(max(lengths)):
+            features = self.append(motion_mm[index])
+            if index + 1 in wanted:
+                out.append(features.copy())
+        self.reset()
+        return np.stack(out)
 
 
 def save_weights(module: MotionAutoencoder, path: PathLike, metadata: dict[str, Any] | None = None) -> Path:

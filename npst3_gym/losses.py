@@ -170,6 +170,8 @@ def style_loss(
 
 def _sample(motion: NDArray[np.float64], index: NDArray[np.int64]) -> NDArray[np.float64]:
     """motion[..., index, :] with one index per leading element (broadcast)."""
+    if index.ndim == 0:  # one step of one episode: the environments' hot path
+        return motion[..., int(index), :]
     shape = np.broadcast_shapes(motion.shape[:-2], index.shape)
     motion = np.broadcast_to(motion, shape + motion.shape[-2:])
     index = np.broadcast_to(index, shape)
@@ -261,6 +263,60 @@ def step_terms(
         end_position_loss(generated_mm, content_mm, lengths, rt_mm=rt_mm),
     ]
     return np.stack(np.broadcast_arrays(*terms), axis=-1)
+
+
+class EpisodeLoss:
+    """The five terms step by step, with everything that is constant computed once.
+
+    The environments call it at every step, so it trades generality for speed: a scalar ``n``,
+    style prefix features and Grams prepared once per style, content prefix features once per
+    episode (:meth:`start`). It computes exactly what :func:`step_terms` computes (a test checks
+    every option).
+
+    Args:
+        style_features: (49, 25, 256) raw encoder features of the padded prefixes ``style[0:n]``,
+            n = 2..50.
+        style_mm: (50, 3) style window in mm.
+        options: the variants; the original code's by default.
+    """
+
+    def __init__(
+        self, style_features: ArrayLike, style_mm: ArrayLike, options: LossOptions | None = None, rt_mm: float = RT_MM
+    ) -> None:
+        self.options = options or LossOptions()
+        self.rt_mm = rt_mm
+        self._style_grams = gram_matrix(style_features, self.options.gram, rt_mm)
+        style_steps = np.diff(np.asarray(style_mm, dtype=np.float64), axis=0) / rt_mm
+        self._style_steps = np.abs(style_steps) if self.options.velocity == "absolute" else style_steps
+        self._content_features = np.zeros((WINDOW_SAMPLES - 1, 25, 256))
+        self._content_mm = np.zeros((WINDOW_SAMPLES, 3))
+
+    def start(self, content_features: ArrayLike, content_mm: ArrayLike) -> None:
+        """A new episode: (49, 25, 256) raw features of the padded prefixes ``content[0:n]`` and the content (50, 3)."""
+        self._content_features = np.asarray(content_features, dtype=np.float64)
+        self._content_mm = np.asarray(content_mm, dtype=np.float64)
+
+    def __call__(
+        self, generated_features: NDArray[np.float64], generated_mm: NDArray[np.float64], n: int
+    ) -> NDArray[np.float64]:
+        """Terms (5,) at ``n`` generated samples, from the raw features of the padded generated window."""
+        k = n - 2
+        rt = self.rt_mm
+        diff = ((generated_features - self._content_features[k]) / rt).ravel()
+        content = float(diff @ diff) / diff.size
+        g = generated_features / rt
+        gram = g @ g.T if self.options.gram == "time" else g.T @ g
+        error = (gram - self._style_grams[k]).ravel()
+        style = float(error @ error) / error.size
+        step = (generated_mm[n - 1] - generated_mm[n - 2]) / rt
+        if self.options.velocity == "absolute":
+            step = np.abs(step)
+        miss = step - self._style_steps[n - 2]
+        velocity = float(miss @ miss) / 3.0
+        offset = (generated_mm[n - 1] - self._content_mm[n - 1]) / rt
+        position = float(offset @ offset) / 3.0
+        end_position = position if n == WINDOW_SAMPLES else 0.0
+        return np.array([content, style, velocity, position, end_position])
 
 
 def reward(terms: ArrayLike, weights: LossWeights | Mapping[str, float] | None = None) -> NDArray[np.float64]:

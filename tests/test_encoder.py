@@ -139,3 +139,30 @@ def test_rescaling_features_keeps_the_reconstruction(encoder):
     np.testing.assert_allclose(encoder.reconstruct(window), before_output, rtol=1e-4, atol=1e-3)
     with pytest.raises(ValueError, match="> 0"):
         encoder.module.rescale_features(0.0)
+
+
+def test_numpy_features_agree_with_torch(encoder):
+    batch = np.random.default_rng(5).normal(size=(4, 50, 3)) * 100
+    np.testing.assert_allclose(encoder.numpy_features(batch), encoder.features(batch), rtol=1e-4, atol=1e-4)
+    np.testing.assert_allclose(encoder.numpy_features(batch[0]), encoder.features(batch[0]), rtol=1e-4, atol=1e-4)
+    with pytest.raises(ValueError, match="shape"):
+        encoder.numpy_features(np.zeros((10, 3)))
+
+
+def test_numpy_features_match_the_original_code(reference, authors_encoder, test_line):
+    np.testing.assert_allclose(
+        authors_encoder.numpy_features(test_line), np.load(reference / "expected" / "feat_line.npy"), atol=1e-4
+    )
+
+
+def test_streaming_features_equal_padded_prefix_features(encoder):
+    motion = np.random.default_rng(6).normal(size=(50, 3)) * 100
+    stream = encoder.streaming()
+    for n in range(1, 51):
+        features = stream.append(motion[n - 1])
+        np.testing.assert_allclose(features, encoder.numpy_features(pad(motion[:n])), rtol=1e-12, atol=1e-9)
+    with pytest.raises(ValueError, match="reset"):
+        stream.append(motion[0])
+    prefixes = stream.prefix_features(motion, range(2, 51))
+    expected = encoder.numpy_features(np.stack([pad(motion[:n]) for n in range(2, 51)]))
+    np.testing.assert_allclose(prefixes, expected, rtol=1e-12, atol=1e-9)

@@ -108,3 +108,40 @@ def test_terms_order_is_documented():
 def test_episode_shapes_are_checked():
     with pytest.raises(ValueError, match="generated_mm"):
         episode_terms(np.zeros((40, 3)), np.zeros((50, 3)), np.zeros((50, 3)), lambda x: np.zeros((len(x), 25, 256)))
+
+
+@pytest.mark.parametrize("padding", ["zeros", "last"])
+@pytest.mark.parametrize("gram", ["time", "channel"])
+@pytest.mark.parametrize("velocity", ["absolute", "signed"])
+def test_episode_loss_fast_path_equals_step_terms(padding, gram, velocity):
+    import torch
+
+    from npst3_gym.encoder import Encoder, MotionAutoencoder
+
+    torch.manual_seed(0)
+    encoder = Encoder(MotionAutoencoder())
+    options = LossOptions(padding=padding, gram=gram, velocity=velocity)
+    rng = np.random.default_rng(7)
+    content, style = (np.cumsum(rng.uniform(-20, 20, (50, 3)), axis=0) for _ in range(2))
+    generated = content + rng.normal(0, 10, (50, 3))
+    lengths = np.arange(2, 51)
+    features = {
+        name: encoder.numpy_features(prefix_windows(m, lengths, padding))
+        for name, m in (("content", content), ("style", style), ("generated", generated))
+    }
+    fast = losses.EpisodeLoss(features["style"], style, options)
+    fast.start(features["content"], content)
+    for n in (2, 30, 50):
+        expected = step_terms(
+            features["generated"][n - 2],
+            features["content"][n - 2],
+            features["style"][n - 2],
+            generated[:n],
+            content,
+            style,
+            n,
+            options,
+        )
+        np.testing.assert_allclose(
+            fast(features["generated"][n - 2], generated[:n], n), expected, rtol=1e-9, atol=1e-15
+        )

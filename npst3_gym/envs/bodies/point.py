@@ -1,0 +1,22 @@
+"""The robot-free body: the next generated point is the commanded one clipped to +-RT (the original's env)."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.envs.bodies.base import Body
+from npst3_gym.motion import RT_MM
+
+
+class PointBody(Body):
+    """A point that goes exactly where it is told, inside the +-RT cube."""
+
+    name = "point"
+    tracks = False
+
+    def reset(self, start_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(np.asarray(start_mm, dtype=np.float64), -RT_MM, RT_MM)
+
+    def execute(self, target_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        return np.clip(np.asarray(target_mm, dtype=np.float64), -RT_MM, RT_MM)

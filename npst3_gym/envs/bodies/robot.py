@@ -1,0 +1,313 @@
+"""A generic PyBullet arm as a body: any URDF, its end-effector link, a home pose and a workspace scale.
+
+The motion frame (mm, +-RT, x forward, y left, z up) is mapped onto the robot around the end
+effector's home position: ``p_robot_m = home_ee_m + scale * p_mm / 1000`` (robot base frame,
+metres). Each step solves position-only inverse kinematics (with the home pose as the null-space
+rest pose), commands joint position control and simulates 0.1 s, then maps the executed
+end-effector position back into the motion frame.
+
+Panda and TEO are presets (:func:`panda_body`, :func:`teo_body`); another arm is a few keyword
+arguments::
+
+    RobotBody("kuka_iiwa/model.urdf", ee_link="lbr_iiwa_link_7", home=[0, 0.5, 0, -1.2, 0, 1.0, 0], scale=0.8)
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.envs.bodies.base import Body
+from npst3_gym.motion import RATE_HZ
+
+#: PyBullet's default simulation rate (Hz); 24 substeps make one 0.1-s control step.
+SIM_HZ: float = 240.0
+#: Constraint-solver iterations per simulation step. PyBullet's default is 50; with no contacts
+#: only the joint motors use the solver, and 10 halves the step time for < 0.5 mm more lag on a
+#: 5-s line (Panda: 1.16 vs 0.79 mm mean; measured, see docs/environments.md).
+SOLVER_ITERATIONS: int = 10
+#: Control steps used to bring the arm to a start point away from home, at reset.
+SETTLE_STEPS: int = 30
+#: Panda home H_A (rad): the grasp target 0.46 m in front of the base, 0.40 m up, hand down.
+PANDA_HOME: tuple[float, ...] = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, math.pi / 4)
+#: Panda finger opening held during the episode (m, each finger).
+PANDA_FINGERS_M: float = 0.04
+
+
+class RobotBody(Body):
+    """A PyBullet arm that tracks commanded motion-frame points.
+
+    Args:
+        urdf: a URDF path, or a path inside ``pybullet_data`` (``franka_panda/panda.urdf``).
+        ee_link: the end-effector link, by name or index.
+        home: home joint angles (rad) of the arm's movable joints, in joint order (the first
+            ``len(home)`` movable joints unless ``arm_joints`` names them).
+        scale: robot mm per motion-frame mm (1.0 maps +-300 mm to +-0.30 m).
+        arm_joints: indices of the joints that ``home`` sets and IK drives.
+        held_joints: other movable joints held at fixed positions ({index: position}), e.g. fingers.
+        base_position: where the base sits in the world (m).
+        ik_iterations: iterations of PyBullet's IK per step.
+        solver_iterations: constraint-solver iterations per simulation step.
+        gui: open the PyBullet GUI (``render_mode="human"``) instead of DIRECT mode.
+        name: the body's name.
+        camera: (distance m, yaw deg, pitch deg) of the rgb_array camera around the home point.
+    """
+
+    tracks = True
+
+    def __init__(
+        self,
+        urdf: str | os.PathLike[str],
+        ee_link: str | int,
+        home: Sequence[float],
+        scale: float = 1.0,
+        *,
+        arm_joints: Sequence[int] | None = None,
+        held_joints: Mapping[int, float] | None = None,
+        base_position: Sequence[float] = (0.0, 0.0, 0.0),
+        ik_iterations: int = 20,
+        solver_iterations: int = SOLVER_ITERATIONS,
+        gui: bool = False,
+        name: str = "robot",
+        camera: tuple[float, float, float] = (1.2, 50.0, -25.0),
+    ) -> None:
+        import pybullet
+        import pybullet_data
+
+        if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
+            raise ValueError(f"scale must be a positive number (robot mm per motion mm); got {scale!r}")
+        if ik_iterations < 1:
+            raise ValueError(f"ik_iterations must be >= 1; got {ik_iterations}")
+        self.name = name
+        self.scale = float(scale)
+        self.ik_iterations = int(ik_iterations)
+        self.camera = camera
+        self._p = pybullet
+        self._client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        self._markers: list[int] = []
+        path = Path(urdf)
+        search = [path, Path(pybullet_data.getDataPath()) / path]
+        found = next((candidate for candidate in search if candidate.is_file()), None)
+        if found is None:
+            self.close()
+            raise FileNotFoundError(f"URDF not found: {urdf} (looked at {', '.join(str(s) for s in search)})")
+        p, client = self._p, self._client
+        p.setGravity(0, 0, -9.81, physicsClientId=client)
+        p.setTimeStep(1.0 / SIM_HZ, physicsClientId=client)
+        p.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations), physicsClientId=client)
+        try:
+            self._robot = p.loadURDF(
+                str(found), basePosition=list(base_position), useFixedBase=True, physicsClientId=client
+            )
+        except p.error as error:
+            self.close()
+            raise ValueError(f"PyBullet cannot load {found}: {error}") from error
+        self._substeps = round(SIM_HZ / RATE_HZ)
+
+        infos = [
+            p.getJointInfo(self._robot, j, physicsClientId=client)
+            for j in range(p.getNumJoints(self._robot, physicsClientId=client))
+        ]
+        movable = [info[0] for info in infos if info[2] != p.JOINT_FIXED]
+        self._ee = self._resolve_link(ee_link, infos)
+        joints = list(arm_joints) if arm_joints is not None else movable[: len(home)]
+        if len(joints) != len(home) or any(j not in movable for j in joints):
+            self.close()
+            raise ValueError(
+                f"home has {len(home)} angles but the arm joints are {joints}; the URDF's movable joints are {movable}"
+            )
+        self._arm = joints
+        self._home = np.asarray(home, dtype=np.float64)
+        held = dict(held_joints or {})
+        self._held = {j: float(held.get(j, 0.0)) for j in movable if j not in joints}
+        lower, upper, effort = [], [], []
+        for j in movable:
+            low, high, force = infos[j][8], infos[j][9], infos[j][10]
+            if high <= low:  # continuous joint
+                low, high = -2 * math.pi, 2 * math.pi
+            lower.append(low)
+            upper.append(high)
+            effort.append(force if force > 0 else 100.0)
+        self._movable = movable
+        self._lower, self._upper = np.array(lower), np.array(upper)
+        self._efforts = np.array(effort)
+        self._rest = [float(self._home[joints.index(j)]) if j in joints else self._held[j] for j in movable]
+        self._arm_slots = [movable.index(j) for j in joints]
+        self._set_home()
+        self.home_ee_m = self._ee_position()
+
+    @staticmethod
+    def _resolve_link(link: str | int, infos: list[Any]) -> int:
+        names = [info[12].decode() for info in infos]
+        if isinstance(link, int) and not isinstance(link, bool):
+            if not 0 <= link < len(infos):
+                raise ValueError(f"ee_link index {link} out of range 0..{len(infos) - 1}; links are {names}")
+            return link
+        if link in names:
+            return names.index(str(link))
+        raise ValueError(f"ee_link {link!r} is not a link of the URDF; links are {names}")
+
+    def _set_home(self) -> None:
+        p, client = self._p, self._client
+        for j in self._movable:
+            value = float(self._home[self._arm.index(j)]) if j in self._arm else self._held[j]
+            p.resetJointState(self._robot, j, value, 0.0, physicsClientId=client)
+        targets = [self._rest[i] for i in range(len(self._movable))]
+        p.setJointMotorControlArray(
+            self._robot,
+            self._movable,
+            p.POSITION_CONTROL,
+            targetPositions=targets,
+            forces=list(self._efforts),
+            physicsClientId=client,
+        )
+
+    def _ee_position(self) -> NDArray[np.float64]:
+        state = self._p.getLinkState(self._robot, self._ee, computeForwardKinematics=True, physicsClientId=self._client)
+        return np.asarray(state[4], dtype=np.float64)
+
+    def to_robot_m(self, point_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Motion-frame mm → robot-base metres."""
+        return self.home_ee_m + self.scale * np.asarray(point_mm, dtype=np.float64) / 1000.0
+
+    def to_motion_mm(self, point_m: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Robot-base metres → motion-frame mm."""
+        return (np.asarray(point_m, dtype=np.float64) - self.home_ee_m) * 1000.0 / self.scale
+
+    def _control_step(self, target_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        p, client = self._p, self._client
+        solution = p.calculateInverseKinematics(
+            self._robot,
+            self._ee,
+            list(self.to_robot_m(target_mm)),
+            lowerLimits=list(self._lower),
+            upperLimits=list(self._upper),
+            jointRanges=list(self._upper - self._lower),
+            restPoses=self._rest,
+            maxNumIterations=self.ik_iterations,
+            residualThreshold=1e-5,
+            physicsClientId=client,
+        )
+        q = np.asarray(solution, dtype=np.float64)
+        if q.shape == (len(self._movable),) and np.all(np.isfinite(q)):
+            q = np.clip(q, self._lower, self._upper)
+            for slot, value in self._held_slots():
+                q[slot] = value
+            p.setJointMotorControlArray(
+                self._robot,
+                self._movable,
+                p.POSITION_CONTROL,
+                targetPositions=list(q),
+                forces=list(self._efforts),
+                physicsClientId=client,
+            )
+        # else: keep the previous joint targets; an unreachable point never produces NaN.
+        for _ in range(self._substeps):
+            p.stepSimulation(physicsClientId=client)
+        return self.to_motion_mm(self._ee_position())
+
+    def _held_slots(self) -> list[tuple[int, float]]:
+        return [(self._movable.index(j), value) for j, value in self._held.items()]
+
+    def reset(self, start_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        self._set_home()
+        start = np.asarray(start_mm, dtype=np.float64)
+        if np.allclose(start, 0.0):
+            return self.to_motion_mm(self._ee_position())
+        executed = start
+        for _ in range(SETTLE_STEPS):
+            executed = self._control_step(start)
+        return executed
+
+    def execute(self, target_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        return self._control_step(np.asarray(target_mm, dtype=np.float64))
+
+    def render(
+        self, width: int, height: int, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]
+    ) -> NDArray[np.uint8]:
+        p, client = self._p, self._client
+        self._place_markers(content_mm, generated_mm)
+        distance, yaw, pitch = self.camera
+        view = p.computeViewMatrixFromYawPitchRoll(
+            list(self.home_ee_m), distance, yaw, pitch, 0.0, 2, physicsClientId=client
+        )
+        projection = p.computeProjectionMatrixFOV(60.0, width / height, 0.05, 10.0, physicsClientId=client)
+        image = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER, physicsClientId=client)[
+            2
+        ]
+        return np.asarray(image, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+
+    def _place_markers(self, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]) -> None:
+        p, client = self._p, self._client
+        count = len(content_mm)
+        if not self._markers:
+            green = p.createVisualShape(
+                p.GEOM_SPHERE, radius=0.006, rgbaColor=[0.1, 0.7, 0.2, 1], physicsClientId=client
+            )
+            red = p.createVisualShape(p.GEOM_SPHERE, radius=0.007, rgbaColor=[0.9, 0.2, 0.1, 1], physicsClientId=client)
+            for shape in [green] * count + [red] * count:
+                self._markers.append(
+                    p.createMultiBody(
+                        baseMass=0, baseVisualShapeIndex=shape, basePosition=[0, 0, -10], physicsClientId=client
+                    )
+                )
+        hidden = [0.0, 0.0, -10.0]
+        for index in range(count):
+            p.resetBasePositionAndOrientation(
+                self._markers[index], list(self.to_robot_m(content_mm[index])), [0, 0, 0, 1], physicsClientId=client
+            )
+            where = list(self.to_robot_m(generated_mm[index])) if index < len(generated_mm) else hidden
+            p.resetBasePositionAndOrientation(self._markers[count + index], where, [0, 0, 0, 1], physicsClientId=client)
+
+    def close(self) -> None:
+        if getattr(self, "_client", None) is not None:
+            try:
+                self._p.disconnect(physicsClientId=self._client)
+            except self._p.error:
+                pass
+            self._client = None
+
+
+def panda_body(**overrides: Any) -> RobotBody:
+    """The Franka Panda of ``pybullet_data``: end effector ``panda_grasptarget`` (link 11), home H_A, scale 1.0.
+
+    With scale 1.0 the +-300 mm motion frame maps 1:1 onto a +-0.30 m cube around the home
+    grasp point (0.46, 0, 0.40) m, all of which the arm reaches (robot fact sheet, section 3).
+    """
+    settings: dict[str, Any] = {
+        "urdf": "franka_panda/panda.urdf",
+        "ee_link": "panda_grasptarget",
+        "home": PANDA_HOME,
+        "scale": 1.0,
+        "held_joints": {9: PANDA_FINGERS_M, 10: PANDA_FINGERS_M},
+        "name": "panda",
+        "camera": (1.3, 50.0, -25.0),
+    }
+    settings.update(overrides)
+    return RobotBody(**settings)
+
+
+def teo_body(**overrides: Any) -> RobotBody:
+    """TEO's left arm (our URDF from public facts): end effector ``LeftHandTCP``, home H1, scale 0.5.
+
+    The +-300 mm motion frame maps onto a +-0.15 m cube around the hand's home in front of the
+    upper chest (0.41, 0.35, 0.43) m, reachable without touching the torso (fact sheet, section 8).
+    """
+    from npst3_gym.envs.bodies.teo_urdf import HOME_DEG, TCP_LINK, URDF_PATH
+
+    settings: dict[str, Any] = {
+        "urdf": URDF_PATH,
+        "ee_link": TCP_LINK,
+        "home": tuple(math.radians(value) for value in HOME_DEG),
+        "scale": 0.5,
+        "name": "teo",
+        "camera": (1.0, 60.0, -20.0),
+    }
+    settings.update(overrides)
+    return RobotBody(**settings)

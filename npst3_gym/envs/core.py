@@ -1,0 +1,335 @@
+"""The NPST3 environment: one episode = one 5-s window generated step by step under the style-transfer reward.
+
+The env owns the episode, the observation and the reward; a :class:`~npst3_gym.envs.bodies.base.Body`
+executes each commanded point and reports where the end effector went. That executed motion is
+the *generated* trajectory the loss judges, as in the paper (the robot is in the loop).
+
+Episode (49 steps). The generated motion starts at ``content[0]``. At each step the action
+``a`` in [-1, 1]^3 (clipped to the box) is scaled by AR = 30 mm to a step; the commanded point is
+the last generated point plus that step (per-axis bounded by +-AR), and the body executes it.
+
+- ``action_mode="absolute"`` (default, the paper): the step is ``a * AR``.
+- ``action_mode="residual"``: the step is ``clip(content[n] - generated[n-1] + a * AR, +-AR)``, so a
+  zero action follows the content and the policy learns only the style (residual policy learning).
+
+Observation (float32, in units of RT, zero-padded beyond what is known): ``content`` (50, 3), known
+one sample ahead of the generated motion (as in the original training loop), and ``generated``
+(50, 3); with ``time_feature=True`` also ``step`` (1,) = steps taken / 49.
+
+Reward: the faithful NPST3 reward of :mod:`npst3_gym.losses` for the step; ``info["loss_terms"]``
+holds the five unweighted terms, ``info["generated_mm"]`` the motion so far and, for robots,
+``info["tracking_error_mm"]`` the distance between the commanded and the executed point.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle
+from numpy.typing import NDArray
+
+from npst3_gym.content import linear_content, smooth_content
+from npst3_gym.envs.bodies.base import Body
+from npst3_gym.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, prefix_windows
+from npst3_gym.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES, pad, validate_motion
+
+ACTION_MODES: tuple[str, ...] = ("absolute", "residual")
+CONTENT_GENERATORS: tuple[str, ...] = ("linear", "smooth")
+BODIES: tuple[str, ...] = ("point", "panda", "teo")
+#: A window coordinate may exceed RT by this much (mm) before it is rejected (rounding in files).
+_RT_TOLERANCE_MM = 1e-6
+
+
+def _check_window(array: Any, name: str) -> NDArray[np.float64]:
+    window = validate_motion(array, name=name, length=WINDOW_SAMPLES, check_units=False)
+    largest = float(np.max(np.abs(window)))
+    if largest > RT_MM + _RT_TOLERANCE_MM:
+        raise ValueError(
+            f"{name} leaves the +-{RT_MM:g} mm motion frame (largest |value| {largest:.1f} mm); "
+            "scale it down (npst3_gym.motion.fit_in_threshold) or move it to start nearer the origin"
+        )
+    return window
+
+
+def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **body_kwargs: Any) -> Body:
+    """A body from a name (``point``, ``panda``, ``teo``), a Body, or RobotBody keyword arguments."""
+    gui = render_mode == "human"
+    if isinstance(body, Body):
+        return body
+    if isinstance(body, Mapping):
+        from npst3_gym.envs.bodies.robot import RobotBody
+
+        return RobotBody(**{**dict(body), **body_kwargs, "gui": gui})
+    if body == "point":
+        if body_kwargs:
+            raise ValueError(f"the point body takes no options; got {sorted(body_kwargs)}")
+        from npst3_gym.envs.bodies.point import PointBody
+
+        return PointBody()
+    if body == "panda":
+        from npst3_gym.envs.bodies.robot import panda_body
+
+        return panda_body(gui=gui, **body_kwargs)
+    if body == "teo":
+        from npst3_gym.envs.bodies.robot import teo_body
+
+        return teo_body(gui=gui, **body_kwargs)
+    raise ValueError(f"unknown body {body!r}; choose one of {list(BODIES)}, a dict of RobotBody arguments, or a Body")
+
+
+class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzPickle):
+    """Neural Policy Style Transfer: follow a content motion in the style of a demonstration.
+
+    Args:
+        style: a bundled style name (``npst3_gym.styles.list_styles()``), a path to a demo file, or
+            a (50, 3) array in mm used as given.
+        encoder: None (bundled), a weight-file path, or an :class:`npst3_gym.encoder.Encoder`.
+        content: ``"linear"`` (the original's random piecewise-constant velocity), ``"smooth"``
+            (a random spline), a fixed (50, 3) array in mm, or a sequence of such arrays cycled
+            per episode. ``reset(options={"content": array})`` overrides it for one episode.
+        weights: loss weights (a dict of term names, or :class:`~npst3_gym.losses.LossWeights`).
+        loss_options: :class:`~npst3_gym.losses.LossOptions` or a dict (the paper-text variants).
+        body: ``"point"``, ``"panda"``, ``"teo"``, a dict of RobotBody arguments, or a Body;
+            default: the class's ``default_body``.
+        body_kwargs: options of the robot body (``scale``, ``home``, ``ik_iterations``, ...).
+        action_mode: ``"absolute"`` (default, the paper) or ``"residual"``.
+        time_feature: add the ``step`` key (steps taken / 49) to the observation.
+        render_mode: ``"rgb_array"``, ``"human"`` (robots: the PyBullet GUI) or None.
+        render_width, render_height: size of rgb_array frames (px).
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}  # noqa: RUF012 - Gymnasium convention
+    #: The body used when ``body`` is not given.
+    default_body: str = "point"
+    #: Whether ``body`` may name a robot (the robot-free env says no).
+    allows_robots: bool = True
+
+    def __init__(
+        self,
+        style: Any = "happy",
+        encoder: Any = None,
+        content: Any = "linear",
+        weights: LossWeights | Mapping[str, float] | None = None,
+        loss_options: LossOptions | Mapping[str, str] | None = None,
+        body: str | Body | Mapping[str, Any] | None = None,
+        body_kwargs: Mapping[str, Any] | None = None,
+        action_mode: str = "absolute",
+        time_feature: bool = False,
+        render_mode: str | None = None,
+        render_width: int = 320,
+        render_height: int = 240,
+    ) -> None:
+        EzPickle.__init__(
+            self,
+            style,
+            encoder,
+            content,
+            weights,
+            loss_options,
+            body,
+            body_kwargs,
+            action_mode,
+            time_feature,
+            render_mode,
+            render_width,
+            render_height,
+        )
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.styles import load_style
+
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None; got {render_mode!r}")
+        if action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
+        self.render_mode = render_mode
+        self.action_mode = action_mode
+        self.time_feature = bool(time_feature)
+        self.render_size = (int(render_width), int(render_height))
+        self.weights = LossWeights.from_any(weights)
+        self.loss_options = (
+            loss_options if isinstance(loss_options, LossOptions) else LossOptions(**dict(loss_options or {}))  # type: ignore[arg-type]
+        )
+        self._weights = self.weights.as_array()
+
+        self.style_mm = _check_window(load_style(style), "style")
+        self.encoder = load_encoder(encoder)
+        self._content_source = self._parse_content(content)
+        self._episode_count = 0
+
+        # The generated window grows by one sample a step: its features are updated, not recomputed.
+        self._stream = self.encoder.streaming()
+        self._prefixer = self.encoder.streaming()
+        # Style prefix features and Grams do not change: prepared once, for n = 2..50.
+        self._loss = EpisodeLoss(self._prefix_features(self.style_mm), self.style_mm, self.loss_options)
+
+        box = spaces.Box(-1.0, 1.0, (WINDOW_SAMPLES, 3), np.float32)
+        keys: dict[str, spaces.Space[Any]] = {"content": box, "generated": box}
+        if self.time_feature:
+            keys["step"] = spaces.Box(0.0, 1.0, (1,), np.float32)
+        self.observation_space = spaces.Dict(keys)  # type: ignore[assignment]
+        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+
+        if not self.allows_robots and body not in (None, "point"):
+            raise ValueError("NPST3-Point-v0 has no robot; use NPST3-Panda-v0, NPST3-TEO-v0 or NPST3Env(body=...)")
+        self.body = make_body(self.default_body if body is None else body, render_mode, **dict(body_kwargs or {}))
+        self.content_mm = np.zeros((WINDOW_SAMPLES, 3))
+        self._generated = np.zeros((WINDOW_SAMPLES, 3))
+        self._n = 0
+        self._closed = False
+
+    # ----------------------------------------------------------------------------- content
+    def _parse_content(self, content: Any) -> str | list[NDArray[np.float64]]:
+        if isinstance(content, str):
+            if content not in CONTENT_GENERATORS:
+                raise ValueError(
+                    f"content must be one of {list(CONTENT_GENERATORS)}, a (50, 3) array in mm or a sequence of them; "
+                    f"got {content!r}"
+                )
+            return content
+        array = np.asarray(content, dtype=object if isinstance(content, (list, tuple)) else None)
+        if array.dtype != object and array.ndim == 2:
+            return [_check_window(content, "content")]
+        if isinstance(content, Sequence) or (array.dtype != object and array.ndim == 3):
+            windows = [_check_window(item, f"content[{i}]") for i, item in enumerate(content)]
+            if not windows:
+                raise ValueError("content is an empty sequence; give at least one (50, 3) window")
+            return windows
+        raise ValueError(f"content must be 'linear', 'smooth', a (50, 3) array or a sequence of them; got {content!r}")
+
+    def _next_content(self, options: Mapping[str, Any] | None) -> NDArray[np.float64]:
+        if options and "content" in options:
+            return _check_window(options["content"], 'options["content"]')
+        source = self._content_source
+        if source == "linear":
+            return linear_content(self.np_random)
+        if source == "smooth":
+            return smooth_content(self.np_random)
+        assert isinstance(source, list)
+        return source[self._episode_count % len(source)]
+
+    # ----------------------------------------------------------------------------- gym API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, NDArray[np.float32]], dict[str, Any]]:
+        super().reset(seed=seed)
+        unknown = sorted(set(options or {}) - {"content"})
+        if unknown:
+            raise ValueError(f"unknown reset option(s) {unknown}; the only option is 'content'")
+        self.content_mm = self._next_content(options)
+        self._episode_count += 1
+        self._loss.start(self._prefix_features(self.content_mm), self.content_mm)
+        self._generated = np.zeros((WINDOW_SAMPLES, 3))
+        self._generated[0] = self.body.reset(self.content_mm[0])
+        self._stream.reset()
+        self._stream.append(self._generated[0])
+        self._n = 1
+        info: dict[str, Any] = {"generated_mm": self._generated[:1].copy()}
+        if self.body.tracks:
+            info["tracking_error_mm"] = float(np.linalg.norm(self._generated[0] - self.content_mm[0]))
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), info
+
+    def step(self, action: Any) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
+        if self._n == 0:
+            raise RuntimeError("call reset() before step()")
+        if self._n >= WINDOW_SAMPLES:
+            raise RuntimeError("the episode is over (49 steps); call reset()")
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != (3,):
+            raise ValueError(f"action must have shape (3,); got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action contains NaN or infinite values: {a}")
+        a = np.clip(a, -1.0, 1.0)  # actions outside the box are clipped to it
+        n = self._n
+        previous = self._generated[n - 1]
+        step_mm = a * ACTION_BOUND_MM
+        if self.action_mode == "residual":
+            step_mm = np.clip(self.content_mm[n] - previous + step_mm, -ACTION_BOUND_MM, ACTION_BOUND_MM)
+        commanded = np.clip(previous + step_mm, -RT_MM, RT_MM)
+        executed = self.body.execute(commanded)
+        self._generated[n] = executed
+        self._stream.append(executed)
+        self._n = n + 1
+
+        terms = self._terms(self._n)
+        reward = -float(terms @ self._weights)
+        terminated = self._n == WINDOW_SAMPLES
+        info: dict[str, Any] = {
+            "loss_terms": dict(zip(TERMS, (float(t) for t in terms), strict=True)),
+            "generated_mm": self._generated[: self._n].copy(),
+        }
+        if self.body.tracks:
+            info["tracking_error_mm"] = float(np.linalg.norm(executed - commanded))
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), reward, terminated, False, info
+
+    def _terms(self, n: int) -> NDArray[np.float64]:
+        generated = self._generated[:n]
+        if self.loss_options.padding == "zeros":
+            features = self._stream.features  # updated in step()
+        else:  # last-value padding changes every padded sample each step: recompute
+            features = self.encoder.numpy_features(pad(generated, WINDOW_SAMPLES, "last"))
+        return self._loss(features, generated, n)
+
+    def _prefix_features(self, motion_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Features of the padded prefixes motion[0:n], n = 2..50, (49, 25, 256)."""
+        if self.loss_options.padding == "zeros":
+            return self._prefixer.prefix_features(motion_mm, range(2, WINDOW_SAMPLES + 1))
+        lengths = np.arange(2, WINDOW_SAMPLES + 1)
+        return self.encoder.numpy_features(prefix_windows(motion_mm, lengths, "last"))
+
+    def _observation(self) -> dict[str, NDArray[np.float32]]:
+        n = self._n
+        known = min(n + 1, WINDOW_SAMPLES)
+        content = np.zeros((WINDOW_SAMPLES, 3), dtype=np.float32)
+        content[:known] = self.content_mm[:known] / RT_MM
+        generated = np.zeros((WINDOW_SAMPLES, 3), dtype=np.float32)
+        generated[:n] = np.clip(self._generated[:n] / RT_MM, -1.0, 1.0)
+        obs = {"content": content, "generated": generated}
+        if self.time_feature:
+            obs["step"] = np.array([(n - 1) / EPISODE_STEPS], dtype=np.float32)
+        return obs
+
+    @property
+    def generated_mm(self) -> NDArray[np.float64]:
+        """The generated motion so far, (n, 3) in mm."""
+        return self._generated[: self._n].copy()
+
+    def render(self) -> NDArray[np.uint8] | None:
+        if self.render_mode is None:
+            gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gymnasium.make")
+            return None
+        width, height = self.render_size
+        frame = self.body.render(width, height, self.content_mm, self._generated[: max(self._n, 1)])
+        return frame if self.render_mode == "rgb_array" else None
+
+    def close(self) -> None:
+        if not self._closed and hasattr(self, "body"):
+            self.body.close()
+        self._closed = True
+
+
+class NPST3PointEnv(NPST3Env):
+    """``NPST3-Point-v0``: no robot; the generated point is ``clip(previous + step, +-RT)`` (the original's env)."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 - Gymnasium convention
+    default_body = "point"
+    allows_robots = False
+
+
+class NPST3PandaEnv(NPST3Env):
+    """``NPST3-Panda-v0``: the Franka Panda of pybullet_data in the loop (scale 1.0 around home H_A)."""
+
+    default_body = "panda"
+
+
+class NPST3TeoEnv(NPST3Env):
+    """``NPST3-TEO-v0``: the left arm of the TEO humanoid in the loop (scale 0.5 around home H1)."""
+
+    default_body = "teo"
