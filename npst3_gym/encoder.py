@@ -174,7 +174,8 @@ class StreamingFeatures:
 
     def __init__(self, kernel: NDArray[np.float64], bias: NDArray[np.float64]) -> None:
         channels = kernel.shape[1]
-        self._taps = kernel.reshape(KERNEL_SIZE, 3, channels)  # [tap, input channel, output channel]
+        taps = kernel.reshape(KERNEL_SIZE, 3, channels)  # [tap, input channel, output channel]
+        self._reversed_taps = np.ascontiguousarray(taps[::-1])
         self._bias = bias
         self._hidden = np.empty((WINDOW_SAMPLES, channels))
         self._features = np.empty((FEATURE_STEPS, channels))
@@ -199,10 +200,11 @@ class StreamingFeatures:
         if index >= WINDOW_SAMPLES:
             raise ValueError(f"the window already holds {WINDOW_SAMPLES} samples; call reset()")
         half = KERNEL_SIZE // 2
-        rows = np.arange(max(0, index - half), min(WINDOW_SAMPLES, index + half + 1))
-        taps = index + half - rows  # which kernel tap sees the new sample from each row
-        self._hidden[rows] += np.asarray(point_mm, dtype=np.float64) @ self._taps[taps]  # (rows, channels)
-        first, last = rows[0] // 2, rows[-1] // 2
+        first_row, last_row = max(0, index - half), min(WINDOW_SAMPLES - 1, index + half)
+        # conv row t sees the new sample through tap index + half - t: a reversed, contiguous run of taps
+        taps = self._reversed_taps[first_row - index + half : last_row - index + half + 1]
+        self._hidden[first_row : last_row + 1] += np.asarray(point_mm, dtype=np.float64) @ taps
+        first, last = first_row // 2, last_row // 2
         pairs = self._hidden[2 * first : 2 * last + 2].reshape(last - first + 1, 2, -1)
         self._features[first : last + 1] = np.maximum(pairs.max(axis=1), 0.0)
         self.length = index + 1
