@@ -8,10 +8,10 @@ optional ``step`` time feature) and passed through one fully connected layer.
 (``policy_kwargs={"preset": ...}``; every other policy keyword still overrides):
 
 - ``"paper"``: the paper's execution network. Per branch Conv1d 256, 128, 128 (kernel 5, 'same',
-  ReLU, BatchNorm); FC 512; actor head 400-300 with tanh (after the FC 512: 512-400-300); critic
-  with the action joined after the FC 512 and an extra 512 layer before 400 (512-512-400-300);
-  last layers initialised uniform in +-3e-3; the actor's learning rate 0.1 x the critic's
-  (1e-6 and 1e-5 with ``learning_rate=1e-5``).
+  ReLU, BatchNorm with Keras' defaults); FC 512; actor head 512-400-300 with tanh; critic with the
+  action joined after the FC 512, then 512-512-400-300; last layers initialised uniform in
+  +-3e-3; the actor's learning rate 0.1 x the critic's (1e-6 and 1e-5 with
+  ``learning_rate=1e-5``). What SB3's stock critic cannot match is listed in docs/training.md.
 - ``"cpu"`` (default): a network chosen for a 2-core CPU. Per branch Conv1d(3→32, k5, stride 5)
   and Conv1d(32→32, k3); FC 256; heads [256, 256]; no normalisation. A stride-1 first conv is what
   makes small networks slow on a CPU; this one runs over 10x more TD3 updates/s than ``paper``
@@ -48,7 +48,7 @@ PRESETS: dict[str, dict[str, Any]] = {
             "features_dim": 512,
             "normalization": "batch",
         },
-        "net_arch": {"pi": [400, 300], "qf": [512, 400, 300]},
+        "net_arch": {"pi": [512, 400, 300], "qf": [512, 512, 400, 300]},
         "final_layer_init": 3e-3,
         "actor_lr_scale": 0.1,
     },
@@ -69,7 +69,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 def _norm(kind: str, channels: int) -> nn.Module:
     if kind == "batch":
-        return nn.BatchNorm1d(channels)
+        return nn.BatchNorm1d(channels, eps=1e-3, momentum=0.01)  # Keras' defaults (momentum 0.99 there)
     if kind == "layer":
         return nn.GroupNorm(1, channels)  # normalises each sample over channels and time
     if kind == "none":

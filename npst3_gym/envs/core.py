@@ -17,8 +17,11 @@ one sample ahead of the generated motion (as in the original training loop), and
 (50, 3); with ``time_feature=True`` also ``step`` (1,) = steps taken / 49.
 
 Reward: the faithful NPST3 reward of :mod:`npst3_gym.losses` for the step; ``info["loss_terms"]``
-holds the five unweighted terms, ``info["generated_mm"]`` the motion so far and, for robots,
-``info["tracking_error_mm"]`` the distance between the commanded and the executed point.
+holds the five unweighted terms, ``info["generated_mm"]`` the motion so far,
+``info["position_error_mm"]`` / ``info["mean_position_error_mm"]`` the distance of the newest /
+of every generated sample from the content's, ``info["end_error_mm"]`` (last step only) the
+end-point error, and, for robots, ``info["tracking_error_mm"]`` the distance between the
+commanded and the executed point.
 """
 
 from __future__ import annotations
@@ -259,10 +262,15 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         terms = self._terms(self._n)
         reward = -float(terms @ self._weights)
         terminated = self._n == WINDOW_SAMPLES
+        errors = np.linalg.norm(self._generated[: self._n] - self.content_mm[: self._n], axis=1)
         info: dict[str, Any] = {
             "loss_terms": dict(zip(TERMS, (float(t) for t in terms), strict=True)),
             "generated_mm": self._generated[: self._n].copy(),
+            "position_error_mm": float(errors[-1]),
+            "mean_position_error_mm": float(errors.mean()),
         }
+        if terminated:
+            info["end_error_mm"] = float(errors[-1])
         if self.body.tracks:
             info["tracking_error_mm"] = float(np.linalg.norm(executed - commanded))
         if self.render_mode == "human":
@@ -295,6 +303,16 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         if self.time_feature:
             obs["step"] = np.array([(n - 1) / EPISODE_STEPS], dtype=np.float32)
         return obs
+
+    def follow_action(self) -> NDArray[np.float32]:
+        """The action that moves the generated motion to the content's next point (zero in residual mode).
+
+        Following the content exactly is the baseline every style policy is measured against.
+        """
+        if self.action_mode == "residual" or self._n in (0, WINDOW_SAMPLES):
+            return np.zeros(3, dtype=np.float32)
+        step = self.content_mm[self._n] - self._generated[self._n - 1]
+        return np.clip(step / ACTION_BOUND_MM, -1.0, 1.0).astype(np.float32)
 
     @property
     def generated_mm(self) -> NDArray[np.float64]:

@@ -1,0 +1,88 @@
+"""Evaluate trained style policies headless against follow-the-content, on fixed seeded contents.
+
+    .venv/bin/python zoo_scripts/evaluate_styles.py --robot point --episodes 20 --out results/eval.csv
+
+For each style it loads the newest model under ``<log-folder>/<style>``, builds the env it was
+trained on (its saved env_kwargs), and runs ``--episodes`` episodes with the policy and with the
+follow-the-content action on the same contents (seeds 10_000 + k). It prints and writes a CSV:
+mean return, the weighted loss terms, end-point and mean position error (mm).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+ENVS = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
+STYLES = ("angry", "happy", "calm", "sad")
+
+
+def run_episodes(env, act, episodes: int) -> dict[str, float]:
+    from npst3_gym.losses import TERMS
+
+    weights = env.unwrapped.weights.as_array()
+    returns, weighted, end_errors, mean_errors = [], [], [], []
+    for k in range(episodes):
+        obs, _ = env.reset(seed=10_000 + k)
+        total, terms, done = 0.0, np.zeros(len(TERMS)), False
+        while not done:
+            obs, reward, terminated, truncated, info = env.step(act(obs))
+            total += reward
+            terms += np.array([info["loss_terms"][t] for t in TERMS])
+            done = terminated or truncated
+        returns.append(total)
+        weighted.append(terms * weights)
+        end_errors.append(info["end_error_mm"])
+        mean_errors.append(info["mean_position_error_mm"])
+    row = {"return": float(np.mean(returns)), "return_std": float(np.std(returns))}
+    row.update({f"weighted_{t}": float(v) for t, v in zip(TERMS, np.mean(weighted, axis=0), strict=True)})
+    row.update(end_error_mm=float(np.mean(end_errors)), mean_position_error_mm=float(np.mean(mean_errors)))
+    return row
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robot", choices=sorted(ENVS), default="point")
+    parser.add_argument("--styles", nargs="+", choices=STYLES, default=list(STYLES))
+    parser.add_argument("--log-folder", default="logs")
+    parser.add_argument("--episodes", type=int, default=20)
+    parser.add_argument("--out", default=None, help="CSV to write")
+    args = parser.parse_args()
+
+    import gymnasium as gym
+    import pandas as pd
+    from stable_baselines3 import TD3
+
+    from npst3_gym.zoo import find_model, saved_env_kwargs
+
+    env_id = ENVS[args.robot]
+    rows = []
+    for style in args.styles:
+        try:
+            model_path = find_model(Path(args.log_folder) / style, env_id)
+        except FileNotFoundError as error:
+            print(f"error: {error}", file=sys.stderr)
+            return 2
+        kwargs = saved_env_kwargs(model_path)
+        kwargs["style"] = style
+        env = gym.make(env_id, **kwargs)
+        model = TD3.load(model_path, device="cpu")
+        policy = run_episodes(env, lambda obs: model.predict(obs, deterministic=True)[0], args.episodes)
+        follow = run_episodes(env, lambda obs: env.unwrapped.follow_action(), args.episodes)
+        env.close()
+        for method, row in (("policy", policy), ("follow", follow)):
+            rows.append({"style": style, "method": method, "model": str(model_path), **row})
+    table = pd.DataFrame(rows)
+    print(table.drop(columns=["model"]).to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        table.to_csv(args.out, index=False)
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
