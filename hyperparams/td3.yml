@@ -19,7 +19,8 @@ NPST3-Point-v0: &cpu
   noise_std: 0.1
   target_policy_noise: 0.2
   target_noise_clip: 0.5
-  env_kwargs: {action_mode: residual, time_feature: true}
+  env_wrapper:  # env options through a wrapper, not env_kwargs: see npst3_gym/wrappers.py
+  - npst3_gym.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
   callback: npst3_gym.callbacks.LossTermsCallback
   monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
 NPST3-Panda-v0: *cpu

@@ -109,21 +109,26 @@ class TwinConvExtractor(BaseFeaturesExtractor):
             raise ValueError(f"normalization must be one of {list(NORMALIZATIONS)}; got {normalization!r}")
         samples, axes = observation_space.spaces["content"].shape  # type: ignore[misc]
         self.has_step = "step" in observation_space.spaces
-        self.branches = nn.ModuleDict({key: self._branch(axes, channels, kernel_sizes, strides, normalization)
-                                       for key in MOTION_KEYS})
+        self.branches = nn.ModuleDict(
+            {key: self._branch(axes, channels, kernel_sizes, strides, normalization) for key in MOTION_KEYS}
+        )
         with torch.no_grad():
             flat = self.branches["content"](torch.zeros(1, axes, samples)).shape[1]
         self.linear = nn.Sequential(nn.Linear(2 * flat + int(self.has_step), features_dim), nn.ReLU())
 
     @staticmethod
-    def _branch(axes: int, channels: Sequence[int], kernel_sizes: Sequence[int], strides: Sequence[int],
-                normalization: str) -> nn.Sequential:
+    def _branch(
+        axes: int, channels: Sequence[int], kernel_sizes: Sequence[int], strides: Sequence[int], normalization: str
+    ) -> nn.Sequential:
         layers: list[nn.Module] = []
         previous = axes
         for width, kernel, stride in zip(channels, kernel_sizes, strides, strict=True):
             padding = kernel // 2 if stride == 1 else 0
-            layers += [nn.Conv1d(previous, width, kernel, stride=stride, padding=padding), nn.ReLU(),
-                       _norm(normalization, width)]
+            layers += [
+                nn.Conv1d(previous, width, kernel, stride=stride, padding=padding),
+                nn.ReLU(),
+                _norm(normalization, width),
+            ]
             previous = width
         layers.append(nn.Flatten())
         return nn.Sequential(*layers)
@@ -148,7 +153,7 @@ class ScaledAdam(torch.optim.Adam):
         super().__init__(params, **kwargs)
         self.lr_scale = float(lr_scale)
 
-    def step(self, closure: Any = None) -> Any:  # type: ignore[override]
+    def step(self, closure: Any = None) -> Any:
         for group in self.param_groups:
             group["lr"] *= self.lr_scale
         try:
@@ -169,12 +174,12 @@ class NPST3Policy(MultiInputPolicy):
 
     def __init__(
         self,
-        observation_space: spaces.Space[Any],
+        observation_space: spaces.Dict,
         action_space: spaces.Box,
         lr_schedule: Any,
         preset: str = "cpu",
         normalization: str | None = None,
-        final_layer_init: float | None | str = "preset",
+        final_layer_init: float | str | None = "preset",
         actor_lr_scale: float | None = None,
         **kwargs: Any,
     ) -> None:
@@ -190,8 +195,9 @@ class NPST3Policy(MultiInputPolicy):
         self.preset = preset
         self.final_layer_init = settings["final_layer_init"] if final_layer_init == "preset" else final_layer_init
         self.actor_lr_scale = float(settings["actor_lr_scale"] if actor_lr_scale is None else actor_lr_scale)
-        super().__init__(observation_space, action_space, lr_schedule, features_extractor_kwargs=extractor_kwargs,
-                         **kwargs)
+        super().__init__(
+            observation_space, action_space, lr_schedule, features_extractor_kwargs=extractor_kwargs, **kwargs
+        )
 
     def _build(self, lr_schedule: Any) -> None:
         super()._build(lr_schedule)
@@ -204,8 +210,9 @@ class NPST3Policy(MultiInputPolicy):
             self.actor_target.load_state_dict(self.actor.state_dict())
             self.critic_target.load_state_dict(self.critic.state_dict())
         if self.actor_lr_scale != 1.0:
-            self.actor.optimizer = ScaledAdam(self.actor.parameters(), lr_scale=self.actor_lr_scale,
-                                              lr=lr_schedule(1), **self.optimizer_kwargs)
+            self.actor.optimizer = ScaledAdam(
+                self.actor.parameters(), lr_scale=self.actor_lr_scale, lr=lr_schedule(1), **self.optimizer_kwargs
+            )
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()

@@ -92,16 +92,21 @@ def find_model(log_folder: str | Path, env_id: str, algo: str = "td3") -> Path:
 
 
 def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
-    """The env keyword arguments a zoo run was trained with (its args.yml, else its config.yml)."""
+    """The env keyword arguments a zoo run was trained with: its config's env_kwargs and EnvOptions
+    wrapper, then its command line's env_kwargs (args.yml)."""
     import yaml
 
     run = Path(model_path).parent
     env_id = Path(model_path).stem
     kwargs: dict[str, Any] = {}
+    entries: dict[str, Any] = {}
     config = run / env_id / "config.yml"
     if config.is_file():
         entries = dict(yaml.load(config.read_text(), Loader=yaml.UnsafeLoader))  # written by rl_zoo3 itself
         kwargs.update(entries.get("env_kwargs") or {})
+    for wrapper in entries.get("env_wrapper") or [] if config.is_file() else []:
+        if isinstance(wrapper, dict) and "npst3_gym.wrappers.EnvOptions" in wrapper:
+            kwargs.update({k: v for k, v in (wrapper["npst3_gym.wrappers.EnvOptions"] or {}).items() if v is not None})
     args = run / env_id / "args.yml"
     if args.is_file():
         kwargs.update(dict(yaml.load(args.read_text(), Loader=yaml.UnsafeLoader)).get("env_kwargs") or {})

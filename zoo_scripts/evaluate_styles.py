@@ -70,8 +70,8 @@ def main() -> int:
         kwargs["style"] = style
         env = gym.make(env_id, **kwargs)
         model = TD3.load(model_path, device="cpu")
-        policy = run_episodes(env, lambda obs: model.predict(obs, deterministic=True)[0], args.episodes)
-        follow = run_episodes(env, lambda obs: env.unwrapped.follow_action(), args.episodes)
+        policy = run_episodes(env, lambda obs, m=model: m.predict(obs, deterministic=True)[0], args.episodes)
+        follow = run_episodes(env, lambda obs, e=env: e.unwrapped.follow_action(), args.episodes)
         env.close()
         for method, row in (("policy", policy), ("follow", follow)):
             rows.append({"style": style, "method": method, "model": str(model_path), **row})

@@ -40,8 +40,9 @@ def main() -> int:
     fig, ax = plt.subplots(figsize=(7, 4))
     plotted = 0
     for index, style in enumerate(args.styles):
-        runs = sorted(Path(args.log_folder, style, "td3").glob(f"{env_id}_*"),
-                      key=lambda p: int(p.name.rsplit("_", 1)[1]))
+        runs = sorted(
+            Path(args.log_folder, style, "td3").glob(f"{env_id}_*"), key=lambda p: int(p.name.rsplit("_", 1)[1])
+        )
         monitors = list(runs[-1].glob("*.monitor.csv")) if runs else []
         if not monitors:
             print(f"no monitor log for {style} under {args.log_folder}/{style}")

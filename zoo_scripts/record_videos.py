@@ -27,9 +27,24 @@ def main() -> int:
     args = parser.parse_args()
     failed = []
     for style in args.styles:
-        cmd = [sys.executable, "-m", "npst3_gym.zoo", "record_video", "--algo", "td3", "--env", ENVS[args.robot],
-               "-f", str(Path(args.log_folder) / style), "-n", str(args.steps), "-o", str(Path(args.out) / style),
-               "--env-kwargs", f"style:{style!r}"]
+        cmd = [
+            sys.executable,
+            "-m",
+            "npst3_gym.zoo",
+            "record_video",
+            "--algo",
+            "td3",
+            "--env",
+            ENVS[args.robot],
+            "-f",
+            str(Path(args.log_folder) / style),
+            "-n",
+            str(args.steps),
+            "-o",
+            str(Path(args.out) / style),
+            "--env-kwargs",
+            f"style:{style!r}",
+        ]
         print("+", " ".join(cmd), flush=True)
         if subprocess.run(cmd, check=False).returncode:
             failed.append(style)

@@ -22,16 +22,37 @@ STYLES = ("angry", "happy", "calm", "sad")
 
 def newest_checkpoint(folder: Path, env_id: str) -> Path | None:
     """The newest rl_zoo3 checkpoint (rl_model_<steps>_steps.zip) or final model of env_id under folder."""
-    candidates = list(folder.glob(f"td3/{env_id}_*/rl_model_*_steps.zip")) + list(folder.glob(f"td3/{env_id}_*/{env_id}.zip"))
+    candidates = list(folder.glob(f"td3/{env_id}_*/rl_model_*_steps.zip")) + list(
+        folder.glob(f"td3/{env_id}_*/{env_id}.zip")
+    )
     return max(candidates, key=lambda p: p.stat().st_mtime) if candidates else None
 
 
 def command(style: str, args: argparse.Namespace, extra: list[str]) -> list[str]:
     env_id = ENVS[args.robot]
     log = Path(args.log_folder) / style
-    cmd = [sys.executable, "-m", "npst3_gym.zoo", "train", "--algo", "td3", "--env", env_id,
-           "--env-kwargs", f"style:{style!r}", "-n", str(args.steps), "--seed", str(args.seed),
-           "-f", str(log), "-tb", str(Path(args.tb) / style), "--log-interval", "10"]
+    cmd = [
+        sys.executable,
+        "-m",
+        "npst3_gym.zoo",
+        "train",
+        "--algo",
+        "td3",
+        "--env",
+        env_id,
+        "--env-kwargs",
+        f"style:{style!r}",
+        "-n",
+        str(args.steps),
+        "--seed",
+        str(args.seed),
+        "-f",
+        str(log),
+        "-tb",
+        str(Path(args.tb) / style),
+        "--log-interval",
+        "10",
+    ]
     if args.conf_file:
         cmd += ["--conf-file", args.conf_file]
     if args.save_freq:

@@ -169,11 +169,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         # Style prefix features and Grams do not change: prepared once, for n = 2..50.
         self._loss = EpisodeLoss(self._prefix_features(self.style_mm), self.style_mm, self.loss_options)
 
-        box = spaces.Box(-1.0, 1.0, (WINDOW_SAMPLES, 3), np.float32)
-        keys: dict[str, spaces.Space[Any]] = {"content": box, "generated": box}
-        if self.time_feature:
-            keys["step"] = spaces.Box(0.0, 1.0, (1,), np.float32)
-        self.observation_space = spaces.Dict(keys)  # type: ignore[assignment]
+        self.observation_space = self._observation_space()  # type: ignore[assignment]
         self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
 
         if not self.allows_robots and body not in (None, "point"):
@@ -183,6 +179,24 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self._generated = np.zeros((WINDOW_SAMPLES, 3))
         self._n = 0
         self._closed = False
+
+    def _observation_space(self) -> spaces.Dict:
+        box = spaces.Box(-1.0, 1.0, (WINDOW_SAMPLES, 3), np.float32)
+        keys: dict[str, spaces.Space[Any]] = {"content": box, "generated": box}
+        if self.time_feature:
+            keys["step"] = spaces.Box(0.0, 1.0, (1,), np.float32)
+        return spaces.Dict(keys)
+
+    def set_options(self, action_mode: str | None = None, time_feature: bool | None = None) -> None:
+        """Change ``action_mode`` and/or ``time_feature`` (None keeps the current one); call reset() next."""
+        if action_mode is not None:
+            if action_mode not in ACTION_MODES:
+                raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
+            self.action_mode = action_mode
+        if time_feature is not None:
+            self.time_feature = bool(time_feature)
+            self.observation_space = self._observation_space()  # type: ignore[assignment]
+        self._n = 0  # the running episode's observations no longer fit: a reset is needed
 
     # ----------------------------------------------------------------------------- content
     def _parse_content(self, content: Any) -> str | list[NDArray[np.float64]]:

@@ -62,7 +62,8 @@ CPU: dict[str, Any] = {
     "noise_std": 0.1,
     "target_policy_noise": 0.2,
     "target_noise_clip": 0.5,
-    "env_kwargs": {"action_mode": "residual", "time_feature": True},
+    # env options through a wrapper, not env_kwargs: see npst3_gym.wrappers
+    "env_wrapper": [{"npst3_gym.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}],
     **_LOGGING,
 }
 

@@ -1,0 +1,116 @@
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+import yaml
+from stable_baselines3 import TD3
+
+import npst3_gym
+from conftest import PROJECT
+from npst3_gym.hyperparams import td3, td3_paper
+from npst3_gym.policies import NPST3Policy, ScaledAdam, TwinConvExtractor
+
+
+def _model(preset, learning_rate, **env_kwargs):
+    env = gym.make("NPST3-Point-v0", **env_kwargs)
+    return TD3(
+        NPST3Policy,
+        env,
+        learning_rate=learning_rate,
+        policy_kwargs={"preset": preset},
+        buffer_size=100,
+        learning_starts=0,
+        batch_size=4,
+        seed=0,
+        device="cpu",
+    )
+
+
+def _convs(module):
+    return [m for m in module.modules() if isinstance(m, torch.nn.Conv1d)]
+
+
+def _linears(module):
+    return [m for m in module.modules() if isinstance(m, torch.nn.Linear)]
+
+
+def test_paper_preset_is_the_papers_network():
+    policy = _model("paper", 1e-5).policy
+    for extractor in (policy.actor.features_extractor, policy.critic.features_extractor):
+        for key in ("content", "generated"):
+            convs = _convs(extractor.branches[key])
+            assert [c.out_channels for c in convs] == [256, 128, 128]
+            assert [c.kernel_size for c in convs] == [(5,), (5,), (5,)]
+            assert [c.padding for c in convs] == [(2,), (2,), (2,)]  # 'same'
+            assert sum(isinstance(m, torch.nn.BatchNorm1d) for m in extractor.branches[key].modules()) == 3
+        assert extractor.linear[0].out_features == 512
+    assert [m.out_features for m in _linears(policy.actor.mu)] == [512, 400, 300, 3]
+    assert isinstance(list(policy.actor.mu.modules())[-1], torch.nn.Tanh)
+    for q in policy.critic.q_networks:
+        layers = _linears(q)
+        assert layers[0].in_features == 512 + 3  # the action joins after the FC 512
+        assert [m.out_features for m in layers] == [512, 512, 400, 300, 1]
+        assert layers[-1].weight.abs().max() <= 3e-3
+    assert _linears(policy.actor.mu)[-1].weight.abs().max() <= 3e-3
+    # the two learning rates: critic 1e-5, actor 1e-6
+    assert policy.critic.optimizer.param_groups[0]["lr"] == pytest.approx(1e-5)
+    assert isinstance(policy.actor.optimizer, ScaledAdam) and policy.actor.optimizer.lr_scale == pytest.approx(0.1)
+
+
+def test_actor_step_uses_its_own_learning_rate():
+    parameter = torch.nn.Parameter(torch.ones(1))
+    optimizer = ScaledAdam([parameter], lr_scale=0.1, lr=1e-2)
+    parameter.grad = torch.ones(1)
+    optimizer.step()
+    assert float(parameter.detach()) == pytest.approx(1 - 1e-3, rel=1e-4)  # Adam's first step moves by lr
+    assert optimizer.param_groups[0]["lr"] == pytest.approx(1e-2)  # what SB3 sets is left as it was
+
+
+def test_cpu_preset_is_small_and_reads_the_time_feature():
+    model = _model("cpu", 1e-3, time_feature=True, action_mode="residual")
+    policy = model.policy
+    extractor = policy.actor.features_extractor
+    convs = _convs(extractor.branches["content"])
+    assert [(c.out_channels, c.kernel_size, c.stride) for c in convs] == [(32, (5,), (5,)), (32, (3,), (1,))]
+    assert extractor.has_step and extractor.linear[0].in_features == 2 * 32 * 10 + 1
+    trainable = sum(p.numel() for m in (policy.actor, policy.critic) for p in m.parameters())
+    assert 0.6e6 < trainable < 0.9e6
+    model.learn(60)
+    action, _ = model.predict(model.env.reset(), deterministic=True)
+    assert action.shape == (1, 3) and np.all(np.abs(action) <= 1)
+
+
+def test_extractor_options_are_checked():
+    space = gym.make("NPST3-Point-v0").observation_space
+    assert TwinConvExtractor(space, normalization="layer").features_dim == 256
+    with pytest.raises(ValueError, match="normalization"):
+        TwinConvExtractor(space, normalization="group")
+    with pytest.raises(ValueError, match="preset"):
+        _model("gpu", 1e-3)
+
+
+def test_saved_policy_reloads_with_its_preset(tmp_path):
+    model = _model("cpu", 1e-3)
+    model.save(tmp_path / "model.zip")
+    loaded = TD3.load(tmp_path / "model.zip", device="cpu")
+    assert loaded.policy.preset == "cpu"
+    obs, _ = gym.make("NPST3-Point-v0").reset(seed=0)
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
+
+
+@pytest.mark.parametrize(("path", "module"), [("hyperparams/td3.yml", td3), ("hyperparams/td3_paper.yml", td3_paper)])
+def test_yaml_and_module_configs_agree(path, module):
+    assert yaml.safe_load((PROJECT / path).read_text()) == module.hyperparams
+    assert set(module.hyperparams) == set(npst3_gym.ENV_IDS)
+
+
+def test_paper_profile_is_table_1_in_sb3_terms():
+    paper = td3.PAPER
+    assert (paper["batch_size"], paper["gamma"], paper["tau"], paper["policy_delay"]) == (64, 0.99, 0.001, 2)
+    assert paper["n_timesteps"] == 2500 * 49 and paper["learning_starts"] == 50 * 49
+    assert paper["noise_std"] == pytest.approx(0.02 * 300 / 30) and paper["target_policy_noise"] == pytest.approx(
+        0.002 * 300 / 30
+    )
+    assert td3.CPU["env_wrapper"] == [
+        {"npst3_gym.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}
+    ]

@@ -1,0 +1,243 @@
+"""The zoo commands, run for real in subprocesses at a tiny step count."""
+
+import subprocess
+import sys
+
+import numpy as np
+from stable_baselines3 import TD3
+
+from conftest import PROJECT
+
+SCALARS = {
+    "npst3/content",
+    "npst3/style",
+    "npst3/velocity",
+    "npst3/position",
+    "npst3/end_position",
+    "npst3/episode_return",
+    "npst3/end_error_mm",
+}
+
+
+def _scalars(tb_folder):
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    tags = set()
+    for events in tb_folder.rglob("events.out.tfevents.*"):
+        accumulator = EventAccumulator(str(events))
+        accumulator.Reload()
+        tags |= set(accumulator.Tags()["scalars"])
+    return tags
+
+
+def _run(args, cwd):
+    result = subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result
+
+
+def _check_run(folder, env_id, robot=False):
+    import gymnasium as gym
+
+    from npst3_gym.zoo import find_model, saved_env_kwargs
+
+    model_path = find_model(folder / "logs", env_id)
+    model = TD3.load(model_path, device="cpu")
+    env = gym.make(env_id, **saved_env_kwargs(model_path))
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert env.action_space.contains(action)
+    env.close()
+    expected = SCALARS | ({"npst3/tracking_error_mm"} if robot else set())
+    assert expected <= _scalars(folder / "tb")
+
+
+def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path):
+    _run(
+        [
+            "-m",
+            "rl_zoo3.train",
+            "--algo",
+            "td3",
+            "--env",
+            "NPST3-Point-v0",
+            "--gym-packages",
+            "npst3_gym",
+            "--conf-file",
+            str(PROJECT / "hyperparams" / "td3.yml"),
+            "-n",
+            "300",
+            "-tb",
+            "tb",
+            "-f",
+            "logs",
+        ],
+        tmp_path,
+    )
+    _check_run(tmp_path, "NPST3-Point-v0")
+
+
+def test_rl_zoo3_train_teo_with_the_module_config(tmp_path):
+    _run(
+        [
+            "-m",
+            "rl_zoo3.train",
+            "--algo",
+            "td3",
+            "--env",
+            "NPST3-TEO-v0",
+            "--gym-packages",
+            "npst3_gym",
+            "--conf-file",
+            "npst3_gym.hyperparams.td3",
+            "-n",
+            "300",
+            "-tb",
+            "tb",
+            "-f",
+            "logs",
+        ],
+        tmp_path,
+    )
+    _check_run(tmp_path, "NPST3-TEO-v0", robot=True)
+
+
+def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
+    _run(
+        [
+            "-m",
+            "npst3_gym.zoo",
+            "train",
+            "--algo",
+            "td3",
+            "--env",
+            "NPST3-Panda-v0",
+            "-n",
+            "300",
+            "-tb",
+            "tb",
+            "-f",
+            "logs",
+            "--eval-freq",
+            "200",
+            "--eval-episodes",
+            "1",
+        ],
+        tmp_path,
+    )
+    _check_run(tmp_path, "NPST3-Panda-v0", robot=True)
+    enjoy = _run(
+        [
+            "-m",
+            "npst3_gym.zoo",
+            "enjoy",
+            "--algo",
+            "td3",
+            "--env",
+            "NPST3-Panda-v0",
+            "-f",
+            "logs",
+            "--no-render",
+            "-n",
+            "60",
+        ],
+        tmp_path,
+    )
+    assert "Mean reward" in enjoy.stdout
+    _run(
+        [
+            "-m",
+            "npst3_gym.zoo",
+            "record_video",
+            "--algo",
+            "td3",
+            "--env",
+            "NPST3-Panda-v0",
+            "-f",
+            "logs",
+            "-n",
+            "20",
+            "-o",
+            "videos",
+        ],
+        tmp_path,
+    )
+    assert list((tmp_path / "videos").glob("*.mp4"))
+
+
+def test_wrapper_rejects_unknown_commands():
+    result = subprocess.run([sys.executable, "-m", "npst3_gym.zoo", "fly"], capture_output=True, text=True)
+    assert result.returncode == 2 and "train" in result.stderr
+
+
+def test_zoo_scripts_end_to_end(tmp_path):
+    scripts = PROJECT / "zoo_scripts"
+    for script in ("train_styles.py", "evaluate_styles.py", "record_videos.py", "plot_training.py"):
+        assert "usage" in _run([str(scripts / script), "--help"], tmp_path).stdout
+    _run(
+        [
+            str(scripts / "train_styles.py"),
+            "--robot",
+            "point",
+            "--styles",
+            "calm",
+            "sad",
+            "--steps",
+            "150",
+            "--workers",
+            "2",
+            "--save-freq",
+            "100",
+        ],
+        tmp_path,
+    )
+    assert list((tmp_path / "logs" / "calm").rglob("rl_model_100_steps.zip"))
+    _run(
+        [str(scripts / "train_styles.py"), "--robot", "point", "--styles", "calm", "--steps", "60", "--resume"],
+        tmp_path,
+    )
+    _run(
+        [
+            str(scripts / "evaluate_styles.py"),
+            "--robot",
+            "point",
+            "--styles",
+            "calm",
+            "sad",
+            "--episodes",
+            "1",
+            "--out",
+            "eval.csv",
+        ],
+        tmp_path,
+    )
+    import pandas as pd
+
+    table = pd.read_csv(tmp_path / "eval.csv")
+    assert set(table["method"]) == {"policy", "follow"} and np.isfinite(table["return"]).all()
+    _run(
+        [
+            str(scripts / "plot_training.py"),
+            "--robot",
+            "point",
+            "--styles",
+            "calm",
+            "sad",
+            "--eval-csv",
+            "eval.csv",
+            "--out",
+            "curves.png",
+        ],
+        tmp_path,
+    )
+    assert (tmp_path / "curves.png").stat().st_size > 1000
+    _run(
+        [str(scripts / "record_videos.py"), "--robot", "point", "--styles", "sad", "--steps", "20", "--out", "v"],
+        tmp_path,
+    )
+    assert list((tmp_path / "v" / "sad").glob("*.mp4"))
+
+
+def test_wrapper_help_lists_the_commands():
+    result = subprocess.run([sys.executable, "-m", "npst3_gym.zoo", "--help"], capture_output=True, text=True)
+    assert all(command in result.stdout for command in ("train", "enjoy", "record_video", "plot_train"))
