@@ -1,0 +1,200 @@
+"""Direct optimisation of a window's 49 steps under the NPST3 loss (no training needed).
+
+As Gatys et al. optimise an image, this optimises the motion: the 49 step actions, bounded by
++-AR through tanh, are adjusted by Adam to minimise the same episode loss that the environments'
+reward sums (``-return``), through the differentiable encoder. It is the offline best the reward
+allows, and the yardstick for TD3 policies (their *gain* is measured against it).
+
+The generated motion is built like the point env builds it: ``g[0] = content[0]`` and
+``g[k] = clip(g[k-1] + AR tanh(u_k), +-RT)``. The loss is computed for all 49 prefixes at once;
+with zero padding (the default) the encoder's conv rows of every prefix come from five per-tap
+contributions of the whole motion and a fixed mask, instead of 49 separate convolutions.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import ArrayLike, NDArray
+
+from npst3_gym.encoder import KERNEL_SIZE, Encoder, load_encoder
+from npst3_gym.losses import LossOptions, LossWeights
+from npst3_gym.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+
+STEPS = WINDOW_SAMPLES - 1
+
+
+@dataclass
+class OptimizeResult:
+    """What :func:`optimize_windows` found, for B windows.
+
+    Attributes:
+        generated_mm: (B, 50, 3) the optimised motions.
+        actions: (B, 49, 3) their actions in [-1, 1] (absolute mode: step / AR).
+        episode_loss: (B,) the episode loss (-return) of the optimised motions.
+        follow_loss: (B,) the episode loss of following the content exactly.
+        history: (iterations + 1, B) the loss during the optimisation.
+    """
+
+    generated_mm: NDArray[np.float64]
+    actions: NDArray[np.float64]
+    episode_loss: NDArray[np.float64]
+    follow_loss: NDArray[np.float64]
+    history: NDArray[np.float64]
+
+
+class EpisodeLossTorch(torch.nn.Module):
+    """The NPST3 episode loss (sum of the weighted terms of the 49 steps) of motions (B, 50, 3), in torch."""
+
+    def __init__(
+        self,
+        encoder: Encoder,
+        content_mm: torch.Tensor,
+        style_mm: torch.Tensor,
+        weights: LossWeights,
+        options: LossOptions,
+    ) -> None:
+        super().__init__()
+        conv = encoder.module.encode_conv
+        self.weight = conv.weight.detach().double()  # (channels, 3, k)
+        assert conv.bias is not None
+        self.bias = conv.bias.detach().double()
+        self.options = options
+        self.w = torch.tensor(LossWeights.as_array(weights), dtype=torch.float64)
+        time = torch.arange(WINDOW_SAMPLES)
+        lengths = torch.arange(2, WINDOW_SAMPLES + 1)
+        taps = torch.arange(KERNEL_SIZE)
+        # mask[n, k, t]: conv row t of prefix n sees sample t + k - 2 through tap k, if that sample exists
+        source = time[None, None, :] + taps[None, :, None] - KERNEL_SIZE // 2
+        self.register_buffer("mask", ((source >= 0) & (source < lengths[:, None, None])).double())
+        self.content = content_mm.double()
+        self.style = style_mm.double()
+        with torch.no_grad():
+            self.content_features = self.prefix_features(self.content) / RT_MM
+            style_features = self.prefix_features(self.style) / RT_MM
+            self.style_gram = self._gram(style_features)
+        style_steps = torch.diff(self.style, dim=-2) / RT_MM
+        self.style_steps = style_steps.abs() if options.velocity == "absolute" else style_steps
+
+    def prefix_features(self, motion: torch.Tensor) -> torch.Tensor:
+        """Features (B, 49, 25, C) of the padded prefixes motion[0:n], n = 2..50."""
+        if self.options.padding == "last":
+            lengths = torch.arange(2, WINDOW_SAMPLES + 1)
+            index = torch.minimum(torch.arange(WINDOW_SAMPLES)[None, :], lengths[:, None] - 1)  # (49, 50)
+            windows = motion[..., index, :]  # (B, 49, 50, 3)
+            flat = windows.reshape(-1, WINDOW_SAMPLES, 3).transpose(1, 2)
+            hidden = torch.nn.functional.conv1d(flat, self.weight, self.bias, padding=KERNEL_SIZE // 2)
+            pooled = torch.nn.functional.max_pool1d(torch.relu(hidden), 2).transpose(1, 2)
+            return pooled.reshape(*windows.shape[:2], WINDOW_SAMPLES // 2, -1)
+        half = KERNEL_SIZE // 2
+        padded = torch.nn.functional.pad(motion, (0, 0, half, half))  # (B, 54, 3)
+        # contributions[b, k, t, c] = W[:, :, k] . x[t + k - 2]
+        contributions = torch.stack(
+            [padded[:, k : k + WINDOW_SAMPLES] @ self.weight[:, :, k].T for k in range(KERNEL_SIZE)], dim=1
+        )
+        hidden = torch.einsum("bktc,nkt->bntc", contributions, self.mask) + self.bias
+        return torch.relu(hidden).reshape(*hidden.shape[:2], WINDOW_SAMPLES // 2, 2, -1).amax(dim=3)
+
+    def _gram(self, features: torch.Tensor) -> torch.Tensor:
+        if self.options.gram == "time":
+            return features @ features.transpose(-1, -2)
+        return features.transpose(-1, -2) @ features
+
+    def terms(self, generated: torch.Tensor) -> torch.Tensor:
+        """Unweighted terms (B, 49, 5) of motions (B, 50, 3)."""
+        features = self.prefix_features(generated) / RT_MM
+        content = ((features - self.content_features) ** 2).mean(dim=(-2, -1))
+        style = ((self._gram(features) - self.style_gram) ** 2).mean(dim=(-2, -1))
+        steps = torch.diff(generated, dim=-2) / RT_MM
+        if self.options.velocity == "absolute":
+            steps = steps.abs()
+        velocity = ((steps - self.style_steps) ** 2).mean(dim=-1)
+        position = (((generated[:, 1:] - self.content[..., 1:, :]) / RT_MM) ** 2).mean(dim=-1)
+        end = torch.zeros_like(position)
+        end[:, -1] = position[:, -1]
+        return torch.stack([content, style, velocity, position, end], dim=-1)
+
+    def forward(self, generated: torch.Tensor) -> torch.Tensor:
+        """Episode loss (B,): the sum over steps of the weighted terms (= -return)."""
+        return (self.terms(generated) @ self.w).sum(dim=-1)
+
+
+def rollout(content: torch.Tensor, steps_mm: torch.Tensor) -> torch.Tensor:
+    """The point env's motion: g[0] = content[0], g[k] = clip(g[k-1] + step_k, +-RT); (B, 50, 3)."""
+    points = [content[:, 0]]
+    for k in range(STEPS):
+        points.append(torch.clamp(points[-1] + steps_mm[:, k], -RT_MM, RT_MM))
+    return torch.stack(points, dim=1)
+
+
+def optimize_windows(
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    *,
+    encoder: Any = None,
+    weights: LossWeights | dict[str, float] | None = None,
+    options: LossOptions | None = None,
+    iterations: int = 150,
+    learning_rate: float = 0.05,
+) -> OptimizeResult:
+    """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
+
+    Args:
+        content_mm: (50, 3) or (B, 50, 3) content windows in mm.
+        style_mm: (50, 3) (shared) or (B, 50, 3) style windows in mm.
+        encoder: None (bundled), a path, or an Encoder.
+        weights, options: the loss's weights and variants (the paper's and the code's by default).
+        iterations: Adam steps.
+        learning_rate: Adam's step size on the pre-tanh actions.
+
+    Returns:
+        An :class:`OptimizeResult`; the optimisation starts from following the content, so the
+        result is never worse than follow (the best iterate is kept).
+    """
+    if iterations < 0:
+        raise ValueError(f"iterations must be >= 0; got {iterations}")
+    content = torch.as_tensor(np.asarray(content_mm, dtype=np.float64))
+    style = torch.as_tensor(np.asarray(style_mm, dtype=np.float64))
+    if content.ndim == 2:
+        content = content[None]
+    if style.ndim == 2:
+        style = style[None]
+    for name, array in (("content_mm", content), ("style_mm", style)):
+        if array.shape[-2:] != (WINDOW_SAMPLES, 3) or not torch.isfinite(array).all():
+            raise ValueError(f"{name} must be finite windows of shape (50, 3) or (B, 50, 3); got {tuple(array.shape)}")
+    loss_fn = EpisodeLossTorch(
+        load_encoder(encoder), content, style, LossWeights.from_any(weights), options or LossOptions()
+    )
+    follow_steps = torch.clamp(torch.diff(content, dim=1) / ACTION_BOUND_MM, -0.999, 0.999)
+    raw = torch.atanh(follow_steps).clone().requires_grad_(True)
+    optimizer = torch.optim.Adam([raw], lr=learning_rate)
+    best_loss = torch.full((content.shape[0],), torch.inf, dtype=torch.float64)
+    best_raw = raw.detach().clone()
+    history = []
+    for iteration in range(iterations + 1):
+        generated = rollout(content, ACTION_BOUND_MM * torch.tanh(raw))
+        loss = loss_fn(generated)
+        with torch.no_grad():
+            history.append(loss.numpy().copy())
+            better = loss < best_loss
+            best_loss = torch.where(better, loss, best_loss)
+            best_raw[better] = raw[better]
+        if iteration == iterations:
+            break
+        optimizer.zero_grad()
+        loss.sum().backward()
+        optimizer.step()
+    with torch.no_grad():
+        actions = torch.tanh(best_raw)
+        generated = rollout(content, ACTION_BOUND_MM * actions)
+        follow = loss_fn(rollout(content, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM)))
+    return OptimizeResult(
+        generated_mm=generated.numpy(),
+        actions=actions.numpy(),
+        episode_loss=best_loss.numpy(),
+        follow_loss=follow.numpy(),
+        history=np.stack(history),
+    )

@@ -1,0 +1,54 @@
+import numpy as np
+import pytest
+import torch
+
+from npst3_gym.content import linear_content
+from npst3_gym.encoder import load_encoder
+from npst3_gym.losses import LossOptions, LossWeights, episode_terms, reward
+from npst3_gym.optimize import EpisodeLossTorch, optimize_windows, rollout
+from npst3_gym.styles import list_styles, load_style
+
+
+@pytest.mark.parametrize(
+    "options",
+    [LossOptions(), LossOptions(padding="last"), LossOptions(gram="channel", velocity="signed")],
+)
+def test_torch_episode_loss_equals_the_numpy_reward(options):
+    encoder = load_encoder()
+    rng = np.random.default_rng(0)
+    content = linear_content(rng)
+    style = load_style("happy")
+    generated = content + rng.normal(0, 8, (50, 3))
+    generated[0] = content[0]
+    loss = EpisodeLossTorch(encoder, torch.tensor(content)[None], torch.tensor(style)[None], LossWeights(), options)
+    expected = -reward(episode_terms(generated, content, style, encoder.numpy_features, options)).sum()
+    assert float(loss(torch.tensor(generated)[None])[0]) == pytest.approx(expected, rel=1e-9)
+
+
+def test_rollout_is_the_point_env():
+    content = torch.zeros(1, 50, 3)
+    steps = torch.full((1, 49, 3), 30.0)
+    motion = rollout(content, steps)
+    assert motion[0, -1, 0] == 300.0 and motion[0, 10, 0] == 300.0  # clipped to +RT
+
+
+@pytest.mark.parametrize("style", list_styles())
+def test_optimize_beats_following_the_content(style):
+    content = linear_content(np.random.default_rng(1))
+    result = optimize_windows(content, load_style(style), iterations=25)
+    assert result.episode_loss[0] < result.follow_loss[0]
+    assert np.abs(result.actions).max() <= 1.0
+    steps = np.abs(np.diff(result.generated_mm[0], axis=0))
+    assert steps.max() <= 30.0 + 1e-9
+    recomputed = -reward(
+        episode_terms(result.generated_mm[0], content, load_style(style), load_encoder().numpy_features)
+    ).sum()
+    assert recomputed == pytest.approx(result.episode_loss[0], rel=1e-6)
+
+
+def test_optimize_is_batched_and_checks_its_input():
+    contents = np.stack([linear_content(np.random.default_rng(k)) for k in range(3)])
+    result = optimize_windows(contents, load_style("calm"), iterations=3)
+    assert result.generated_mm.shape == (3, 50, 3) and result.history.shape == (4, 3)
+    with pytest.raises(ValueError, match="content_mm"):
+        optimize_windows(np.zeros((40, 3)), load_style("calm"))
