@@ -45,9 +45,11 @@ def main() -> int:
     r_opt = -float(result.episode_loss.mean())
     r_follow_opt = -float(result.follow_loss.mean())
     gain = (row["policy"] - row["follow"]) / (r_opt - row["follow"])
-    print(f"style {args.style}: R_follow {row['follow']:.4f} (optimiser's own follow {r_follow_opt:.4f}), "
-          f"R_policy {row['policy']:.4f}, R_optimize {r_opt:.4f} ({args.iterations} iterations, "
-          f"{args.episodes} windows in {seconds:.0f} s); gain {gain:.2f}")
+    print(
+        f"style {args.style}: R_follow {row['follow']:.4f} (optimiser's own follow {r_follow_opt:.4f}), "
+        f"R_policy {row['policy']:.4f}, R_optimize {r_opt:.4f} ({args.iterations} iterations, "
+        f"{args.episodes} windows in {seconds:.0f} s); gain {gain:.2f}"
+    )
     return 0
 
 

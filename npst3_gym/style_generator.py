@@ -88,6 +88,30 @@ def _sinusoids(
     return out
 
 
+def _through_targets(
+    rng: np.random.Generator,
+    t: NDArray[np.float64],
+    next_target: Callable[[], NDArray[np.float64]],
+    stroke_s: tuple[float, float],
+    hold_s: tuple[float, float],
+) -> NDArray[np.float64]:
+    """Minimum-jerk strokes from the origin through successive targets, each followed by a hold."""
+    out = np.zeros((t.size, 3))
+    position, time = np.zeros(3), 0.0
+    while time < t[-1]:
+        target = next_target()
+        duration = rng.uniform(*stroke_s)
+        inside = (t >= time) & (t < time + duration)
+        s = (t[inside] - time) / duration
+        out[inside] = position + (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None] * (target - position)
+        position, time = target, time + duration
+        hold = rng.uniform(*hold_s)
+        out[(t >= time) & (t < time + hold)] = position
+        time += hold
+    out[t >= time] = position
+    return out
+
+
 def _strokes(
     rng: np.random.Generator,
     t: NDArray[np.float64],
@@ -97,23 +121,11 @@ def _strokes(
     bias_mm: Sequence[float],
 ) -> NDArray[np.float64]:
     """Point-to-point minimum-jerk strokes to random targets, separated by holds."""
-    out = np.zeros((t.size, 3))
-    position = np.zeros(3)
-    time = 0.0
-    while time < t[-1]:
-        target = np.asarray(bias_mm) + rng.uniform(-1, 1, 3) * np.asarray(reach_mm)
-        duration = rng.uniform(*stroke_s)
-        inside = (t >= time) & (t < time + duration)
-        s = (t[inside] - time) / duration
-        blend = 10 * s**3 - 15 * s**4 + 6 * s**5
-        out[inside] = position + blend[:, None] * (target - position)
-        position = target
-        time += duration
-        hold = rng.uniform(*hold_s)
-        out[(t >= time) & (t < time + hold)] = position
-        time += hold
-    out[t >= time] = position
-    return out
+
+    def target() -> NDArray[np.float64]:
+        return np.asarray(bias_mm) + rng.uniform(-1, 1, 3) * np.asarray(reach_mm)
+
+    return _through_targets(rng, t, target, stroke_s, hold_s)
 
 
 def _punches(
@@ -125,27 +137,13 @@ def _punches(
 ) -> NDArray[np.float64]:
     """Strikes out from a guard position and back, mostly forward (+x): minimum-jerk strokes."""
     targets = []
-    for index in range(int(t[-1] / stroke_s[0]) + 2):
+    for index in range(int(t[-1] / stroke_s[0]) + 2):  # enough for the shortest strokes
         if index % 2:
             targets.append(rng.normal(0, 0.15, 3) * length_mm[0])  # back to the guard
         else:
             direction = rng.normal(0, 1, 3) + np.array([1.2, 0, 0])
             targets.append(direction / np.linalg.norm(direction) * rng.uniform(*length_mm))
-    out = np.zeros((t.size, 3))
-    position, time = np.zeros(3), 0.0
-    for target in targets:
-        if time >= t[-1]:
-            break
-        duration = rng.uniform(*stroke_s)
-        inside = (t >= time) & (t < time + duration)
-        s = (t[inside] - time) / duration
-        out[inside] = position + (10 * s**3 - 15 * s**4 + 6 * s**5)[:, None] * (target - position)
-        position, time = target, time + duration
-        hold = rng.uniform(*hold_s)
-        out[(t >= time) & (t < time + hold)] = position
-        time += hold
-    out[t >= time] = position
-    return out
+    return _through_targets(rng, t, iter(targets).__next__, stroke_s, hold_s)
 
 
 def _angry(rng: np.random.Generator, t: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -26,6 +26,10 @@ from typing import Any
 
 DEFAULT_CONFIG = "npst3_gym.hyperparams.td3"
 COMMANDS = ("train", "enjoy", "record_video", "plot_train")
+#: Env id of each body, for the zoo_scripts' ``--robot``.
+ENV_BY_ROBOT = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
+#: The bundled styles, in the zoo_scripts' order.
+STYLES = ("angry", "happy", "calm", "sad")
 
 
 def _option(args: list[str], *names: str) -> str | None:

@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-ENVS = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
-STYLES = ("angry", "happy", "calm", "sad")
+from npst3_gym.zoo import ENV_BY_ROBOT as ENVS
+from npst3_gym.zoo import STYLES
 
 
 def main() -> int:
