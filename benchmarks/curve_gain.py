@@ -20,9 +20,9 @@ import pandas as pd
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-import npst3_gym  # noqa: E402,F401
-from npst3_gym.optimize import optimize_windows  # noqa: E402
-from npst3_gym.styles import load_style  # noqa: E402
+import npst3_gym  # noqa: F401
+from npst3_gym.optimize import optimize_windows
+from npst3_gym.styles import load_style
 
 
 def main() -> int:
