@@ -30,7 +30,7 @@ def main() -> int:
     parser.add_argument("--eval-csv", required=True)
     parser.add_argument("--style", default="happy")
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--iterations", type=int, default=150)
+    parser.add_argument("--iterations", type=int, default=60)
     args = parser.parse_args()
     env = gym.make("NPST3-Point-v0", style=args.style)
     contents = []

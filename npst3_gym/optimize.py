@@ -7,8 +7,9 @@ allows, and the yardstick for TD3 policies (their *gain* is measured against it)
 
 The generated motion is built like the point env builds it: ``g[0] = content[0]`` and
 ``g[k] = clip(g[k-1] + AR tanh(u_k), +-RT)``. The loss is computed for all 49 prefixes at once;
-with zero padding (the default) the encoder's conv rows of every prefix come from five per-tap
-contributions of the whole motion and a fixed mask, instead of 49 separate convolutions.
+with zero padding (the default) every prefix's features are the whole motion's except for three
+pooled rows around its end (computed from four masked conv rows) and the bias beyond, instead of
+49 separate convolutions.
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ import torch
 from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.encoder import KERNEL_SIZE, Encoder, load_encoder
-from npst3_gym.losses import LossOptions, LossWeights
+from npst3_gym.losses import LossOptions, LossWeights, episode_terms, reward
 from npst3_gym.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
 
 STEPS = WINDOW_SAMPLES - 1
@@ -47,7 +48,10 @@ class OptimizeResult:
 
 
 class EpisodeLossTorch(torch.nn.Module):
-    """The NPST3 episode loss (sum of the weighted terms of the 49 steps) of motions (B, 50, 3), in torch."""
+    """The NPST3 episode loss (sum of the weighted terms of the 49 steps) of motions (B, 50, 3), in torch.
+
+    float32 by default (twice as fast as float64); the optimiser reports exact float64 losses.
+    """
 
     def __init__(
         self,
@@ -56,28 +60,77 @@ class EpisodeLossTorch(torch.nn.Module):
         style_mm: torch.Tensor,
         weights: LossWeights,
         options: LossOptions,
+        dtype: torch.dtype = torch.float32,
     ) -> None:
         super().__init__()
         conv = encoder.module.encode_conv
-        self.weight = conv.weight.detach().double()  # (channels, 3, k)
+        self.weight = conv.weight.detach().to(dtype)  # (channels, 3, k)
         assert conv.bias is not None
-        self.bias = conv.bias.detach().double()
+        self.bias = conv.bias.detach().to(dtype)
         self.options = options
-        self.w = torch.tensor(LossWeights.as_array(weights), dtype=torch.float64)
-        time = torch.arange(WINDOW_SAMPLES)
-        lengths = torch.arange(2, WINDOW_SAMPLES + 1)
-        taps = torch.arange(KERNEL_SIZE)
-        # mask[n, k, t]: conv row t of prefix n sees sample t + k - 2 through tap k, if that sample exists
-        source = time[None, None, :] + taps[None, :, None] - KERNEL_SIZE // 2
-        self.register_buffer("mask", ((source >= 0) & (source < lengths[:, None, None])).double())
-        self.content = content_mm.double()
-        self.style = style_mm.double()
+        self.w = torch.tensor(LossWeights.as_array(weights), dtype=dtype)
+        self._index_prefix_structure(dtype)
+        self.content = content_mm.to(dtype)
+        self.style = style_mm.to(dtype)
         with torch.no_grad():
             self.content_features = self.prefix_features(self.content) / RT_MM
             style_features = self.prefix_features(self.style) / RT_MM
             self.style_gram = self._gram(style_features)
         style_steps = torch.diff(self.style, dim=-2) / RT_MM
         self.style_steps = style_steps.abs() if options.velocity == "absolute" else style_steps
+
+    def _index_prefix_structure(self, dtype: torch.dtype) -> None:
+        """Index tensors for the zero-padded prefixes' structure.
+
+        For prefix n (samples 0..n-1), conv row t equals the whole motion's row if t <= n-3, the
+        bias alone if t >= n+2, and needs the masked taps only for the 4 rows n-2..n+1. Pooled
+        row j is then the whole motion's if j < j_lo(n) = (n-2)//2, relu(bias) if j > j_lo + 2,
+        and one of 3 "slots" computed from those rows otherwise.
+        """
+        n = torch.arange(2, WINDOW_SAMPLES + 1)
+        half = KERNEL_SIZE // 2
+        boundary = n[:, None] - 2 + torch.arange(4)[None, :]  # (49, 4) rows n-2..n+1
+        taps = torch.arange(KERNEL_SIZE)
+        sample = boundary[:, :, None] + taps[None, None, :] - half
+        self.boundary_mask = (sample < n[:, None, None]).to(dtype)  # (49, 4, k); samples < 0 are zero already
+        self.boundary_rows = boundary.clamp(max=WINDOW_SAMPLES - 1)
+        j_lo = (n - 2) // 2
+        slot_rows = 2 * (j_lo[:, None, None] + torch.arange(3)[None, :, None]) + torch.arange(2)[None, None, :]
+        self.slot_kind = torch.where(
+            slot_rows <= n[:, None, None] - 3, 0, torch.where(slot_rows >= n[:, None, None] + 2, 2, 1)
+        )  # (49, 3, 2)
+        self.slot_rows = slot_rows.clamp(max=WINDOW_SAMPLES - 1)
+        self.slot_boundary = (slot_rows - (n[:, None, None] - 2)).clamp(0, 3)
+        j = torch.arange(WINDOW_SAMPLES // 2)[None, :]
+        self.row_kind = torch.where(j < j_lo[:, None], 0, torch.where(j <= j_lo[:, None] + 2, 1, 2))  # (49, 25)
+        self.row_slot = (j - j_lo[:, None]).clamp(0, 2)
+
+    def _zero_padded_prefix_features(self, motion: torch.Tensor) -> torch.Tensor:
+        batch, half = motion.shape[0], KERNEL_SIZE // 2
+        padded = torch.nn.functional.pad(motion, (0, 0, half, half))
+        contributions = torch.stack(
+            [padded[:, k : k + WINDOW_SAMPLES] @ self.weight[:, :, k].T for k in range(KERNEL_SIZE)], dim=1
+        )  # (B, k, 50, C): tap k's share of every conv row
+        hidden = contributions.sum(dim=1) + self.bias  # the whole motion's conv rows
+        channels = hidden.shape[-1]
+        whole = torch.relu(hidden).reshape(batch, WINDOW_SAMPLES // 2, 2, channels).amax(dim=2)
+        gathered = contributions[:, :, self.boundary_rows]  # (B, k, 49, 4, C)
+        boundary = torch.einsum("bkniC,nik->bniC", gathered, self.boundary_mask) + self.bias  # (B, 49, 4, C)
+        steps = torch.arange(WINDOW_SAMPLES - 1)[:, None, None]
+        rows = torch.where(
+            (self.slot_kind == 0)[..., None],
+            hidden[:, self.slot_rows],
+            torch.where((self.slot_kind == 1)[..., None], boundary[:, steps, self.slot_boundary], self.bias),
+        )  # (B, 49, 3, 2, C)
+        slots = torch.relu(rows).amax(dim=3)  # (B, 49, 3, C)
+        kind = self.row_kind[..., None]
+        return torch.where(
+            kind == 0,
+            whole[:, None],
+            torch.where(
+                kind == 1, slots[:, torch.arange(WINDOW_SAMPLES - 1)[:, None], self.row_slot], torch.relu(self.bias)
+            ),
+        )
 
     def prefix_features(self, motion: torch.Tensor) -> torch.Tensor:
         """Features (B, 49, 25, C) of the padded prefixes motion[0:n], n = 2..50."""
@@ -89,14 +142,7 @@ class EpisodeLossTorch(torch.nn.Module):
             hidden = torch.nn.functional.conv1d(flat, self.weight, self.bias, padding=KERNEL_SIZE // 2)
             pooled = torch.nn.functional.max_pool1d(torch.relu(hidden), 2).transpose(1, 2)
             return pooled.reshape(*windows.shape[:2], WINDOW_SAMPLES // 2, -1)
-        half = KERNEL_SIZE // 2
-        padded = torch.nn.functional.pad(motion, (0, 0, half, half))  # (B, 54, 3)
-        # contributions[b, k, t, c] = W[:, :, k] . x[t + k - 2]
-        contributions = torch.stack(
-            [padded[:, k : k + WINDOW_SAMPLES] @ self.weight[:, :, k].T for k in range(KERNEL_SIZE)], dim=1
-        )
-        hidden = torch.einsum("bktc,nkt->bntc", contributions, self.mask) + self.bias
-        return torch.relu(hidden).reshape(*hidden.shape[:2], WINDOW_SAMPLES // 2, 2, -1).amax(dim=3)
+        return self._zero_padded_prefix_features(motion)
 
     def _gram(self, features: torch.Tensor) -> torch.Tensor:
         if self.options.gram == "time":
@@ -137,8 +183,8 @@ def optimize_windows(
     encoder: Any = None,
     weights: LossWeights | dict[str, float] | None = None,
     options: LossOptions | None = None,
-    iterations: int = 150,
-    learning_rate: float = 0.05,
+    iterations: int = 60,
+    learning_rate: float = 0.2,
 ) -> OptimizeResult:
     """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
 
@@ -147,8 +193,9 @@ def optimize_windows(
         style_mm: (50, 3) (shared) or (B, 50, 3) style windows in mm.
         encoder: None (bundled), a path, or an Encoder.
         weights, options: the loss's weights and variants (the paper's and the code's by default).
-        iterations: Adam steps.
-        learning_rate: Adam's step size on the pre-tanh actions.
+        iterations: Adam steps (60 with the default step size reach within 1 % of 150 steps' loss).
+        learning_rate: Adam's step size on the pre-tanh actions (0.2 found lowest of 0.05-0.5 on
+            linear contents; 0.5 diverges on calm).
 
     Returns:
         An :class:`OptimizeResult`; the optimisation starts from following the content, so the
@@ -165,17 +212,18 @@ def optimize_windows(
     for name, array in (("content_mm", content), ("style_mm", style)):
         if array.shape[-2:] != (WINDOW_SAMPLES, 3) or not torch.isfinite(array).all():
             raise ValueError(f"{name} must be finite windows of shape (50, 3) or (B, 50, 3); got {tuple(array.shape)}")
-    loss_fn = EpisodeLossTorch(
-        load_encoder(encoder), content, style, LossWeights.from_any(weights), options or LossOptions()
-    )
-    follow_steps = torch.clamp(torch.diff(content, dim=1) / ACTION_BOUND_MM, -0.999, 0.999)
+    model = load_encoder(encoder)
+    loss_weights, loss_options = LossWeights.from_any(weights), options or LossOptions()
+    loss_fn = EpisodeLossTorch(model, content, style, loss_weights, loss_options)  # float32: twice as fast
+    content32 = content.float()
+    follow_steps = torch.clamp(torch.diff(content32, dim=1) / ACTION_BOUND_MM, -0.999, 0.999)
     raw = torch.atanh(follow_steps).clone().requires_grad_(True)
     optimizer = torch.optim.Adam([raw], lr=learning_rate)
-    best_loss = torch.full((content.shape[0],), torch.inf, dtype=torch.float64)
+    best_loss = torch.full((content.shape[0],), torch.inf)
     best_raw = raw.detach().clone()
     history = []
     for iteration in range(iterations + 1):
-        generated = rollout(content, ACTION_BOUND_MM * torch.tanh(raw))
+        generated = rollout(content32, ACTION_BOUND_MM * torch.tanh(raw))
         loss = loss_fn(generated)
         with torch.no_grad():
             history.append(loss.numpy().copy())
@@ -188,13 +236,19 @@ def optimize_windows(
         loss.sum().backward()
         optimizer.step()
     with torch.no_grad():
-        actions = torch.tanh(best_raw)
+        actions = torch.tanh(best_raw.double())
         generated = rollout(content, ACTION_BOUND_MM * actions)
-        follow = loss_fn(rollout(content, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM)))
+        follow = rollout(content, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM))
+
+    def exact_loss(motions: torch.Tensor) -> NDArray[np.float64]:
+        """The episode loss in float64, from the numpy reward."""
+        terms = episode_terms(motions.numpy(), content.numpy(), style.numpy(), model.numpy_features, loss_options)
+        return np.asarray(-reward(terms, loss_weights).sum(axis=-1))
+
     return OptimizeResult(
         generated_mm=generated.numpy(),
         actions=actions.numpy(),
-        episode_loss=best_loss.numpy(),
-        follow_loss=follow.numpy(),
-        history=np.stack(history),
+        episode_loss=exact_loss(generated),
+        follow_loss=exact_loss(follow),
+        history=np.stack(history).astype(np.float64),
     )

@@ -20,7 +20,9 @@ def test_torch_episode_loss_equals_the_numpy_reward(options):
     style = load_style("happy")
     generated = content + rng.normal(0, 8, (50, 3))
     generated[0] = content[0]
-    loss = EpisodeLossTorch(encoder, torch.tensor(content)[None], torch.tensor(style)[None], LossWeights(), options)
+    loss = EpisodeLossTorch(
+        encoder, torch.tensor(content)[None], torch.tensor(style)[None], LossWeights(), options, dtype=torch.float64
+    )
     expected = -reward(episode_terms(generated, content, style, encoder.numpy_features, options)).sum()
     assert float(loss(torch.tensor(generated)[None])[0]) == pytest.approx(expected, rel=1e-9)
 
