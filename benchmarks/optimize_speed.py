@@ -55,8 +55,9 @@ def main() -> int:
         lines.append(f"| {size} | {seconds:.2f} | {seconds / size:.2f} | {size / seconds:.2f} | {ratio:.2f} |")
     lines += [
         "",
-        "Targets: ≤ 1 s for one window; ≥ 20 windows/s batched (not met yet: the Gram and",
-        "content terms of all 49 prefixes still cost 25 × 256 per prefix).",
+        "Targets: ≤ 1 s for one window; ≥ 20 windows/s batched (the second not met yet: a profile of a batch",
+        "of 20 puts the time in batched matrix products, the backward of the fancy indexing that builds each",
+        "prefix's boundary rows, and the `where` assembly of the Grams).",
         "",
     ]
     section = "\n".join(lines)

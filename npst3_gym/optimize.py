@@ -70,10 +70,16 @@ class EpisodeLossTorch(torch.nn.Module):
         self.options = options
         self.w = torch.tensor(LossWeights.as_array(weights), dtype=dtype)
         self._index_prefix_structure(dtype)
+        # With zero padding and the time Gram, the loss uses the prefixes' block structure directly.
+        self._structured = options.padding == "zeros" and options.gram == "time"
         self.content = content_mm.to(dtype)
         self.style = style_mm.to(dtype)
         with torch.no_grad():
-            self.content_features = self.prefix_features(self.content) / RT_MM
+            if self._structured:
+                whole, slots = self._structure(self.content)
+                self.content_whole, self.content_slots = whole / RT_MM, slots / RT_MM
+            else:
+                self.content_features = self.prefix_features(self.content) / RT_MM
             style_features = self.prefix_features(self.style) / RT_MM
             self.style_gram = self._gram(style_features)
         style_steps = torch.diff(self.style, dim=-2) / RT_MM
@@ -102,10 +108,13 @@ class EpisodeLossTorch(torch.nn.Module):
         self.slot_rows = slot_rows.clamp(max=WINDOW_SAMPLES - 1)
         self.slot_boundary = (slot_rows - (n[:, None, None] - 2)).clamp(0, 3)
         j = torch.arange(WINDOW_SAMPLES // 2)[None, :]
+        self.j_lo = j_lo
+        self.slot_valid = ((j_lo[:, None] + torch.arange(3)[None, :]) < WINDOW_SAMPLES // 2).to(dtype)  # (49, 3)
         self.row_kind = torch.where(j < j_lo[:, None], 0, torch.where(j <= j_lo[:, None] + 2, 1, 2))  # (49, 25)
         self.row_slot = (j - j_lo[:, None]).clamp(0, 2)
 
-    def _zero_padded_prefix_features(self, motion: torch.Tensor) -> torch.Tensor:
+    def _structure(self, motion: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """The whole motion's features (B, 25, C) and each prefix's 3 slot rows (B, 49, 3, C)."""
         batch, half = motion.shape[0], KERNEL_SIZE // 2
         padded = torch.nn.functional.pad(motion, (0, 0, half, half))
         contributions = torch.stack(
@@ -122,7 +131,10 @@ class EpisodeLossTorch(torch.nn.Module):
             hidden[:, self.slot_rows],
             torch.where((self.slot_kind == 1)[..., None], boundary[:, steps, self.slot_boundary], self.bias),
         )  # (B, 49, 3, 2, C)
-        slots = torch.relu(rows).amax(dim=3)  # (B, 49, 3, C)
+        return whole, torch.relu(rows).amax(dim=3)
+
+    def _zero_padded_prefix_features(self, motion: torch.Tensor) -> torch.Tensor:
+        whole, slots = self._structure(motion)
         kind = self.row_kind[..., None]
         return torch.where(
             kind == 0,
@@ -149,11 +161,56 @@ class EpisodeLossTorch(torch.nn.Module):
             return features @ features.transpose(-1, -2)
         return features.transpose(-1, -2) @ features
 
+    def _structured_content_style(self, generated: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Content and style terms (B, 49) from the block structure of the prefixes' features.
+
+        Pooled row j of prefix n is the whole motion's row (j < j_lo), one of 3 slots, or relu(bias):
+        the content term sums whole-row differences cumulatively plus the slots' (bias rows cancel),
+        and each Gram is assembled from the products of those three kinds of rows.
+        """
+        whole, slots = self._structure(generated)
+        whole, slots = whole / RT_MM, slots / RT_MM
+        bias = torch.relu(self.bias) / RT_MM
+        rows, channels = whole.shape[1], whole.shape[2]
+        batch, steps = generated.shape[0], WINDOW_SAMPLES - 1
+        row_differences = ((whole - self.content_whole) ** 2).sum(dim=-1)  # (B, 25)
+        cumulative = torch.nn.functional.pad(torch.cumsum(row_differences, dim=1), (1, 0))  # (B, 26)
+        slot_differences = (((slots - self.content_slots) ** 2).sum(dim=-1) * self.slot_valid).sum(dim=-1)
+        content = (cumulative[:, self.j_lo] + slot_differences) / (rows * channels)
+        # Gram entries by the kinds of the two rows: whole (0), slot (1), bias (2)
+        ww = (whole @ whole.transpose(1, 2))[:, None]  # (B, 1, 25, 25)
+        ws = torch.einsum("bic,bnsc->bnis", whole, slots)  # (B, 49, 25, 3)
+        ss = slots @ slots.transpose(-1, -2)  # (B, 49, 3, 3)
+        wb = (whole @ bias)[:, None, :]  # (B, 1, 25)
+        sb = slots @ bias  # (B, 49, 3)
+        bb = bias @ bias
+        slot_of = self.row_slot.expand(batch, steps, rows)  # (B, 49, 25)
+        ws_j = torch.gather(ws, 3, slot_of[:, :, None, :].expand(batch, steps, rows, rows))  # W_i . S_slot(j)
+        ss_i = torch.gather(ss, 2, slot_of[..., None].expand(batch, steps, rows, 3))  # S_slot(i) . S_s
+        ss_ij = torch.gather(ss_i, 3, slot_of[:, :, None, :].expand(batch, steps, rows, rows))
+        sb_i = torch.gather(sb, 2, slot_of)  # (B, 49, 25)
+        kind_i = self.row_kind[None, :, :, None]
+        kind_j = self.row_kind[None, :, None, :]
+        gram = torch.where(
+            kind_i == 0,
+            torch.where(kind_j == 0, ww, torch.where(kind_j == 1, ws_j, wb[..., None])),
+            torch.where(
+                kind_i == 1,
+                torch.where(kind_j == 0, ws_j.transpose(-1, -2), torch.where(kind_j == 1, ss_ij, sb_i[..., None])),
+                torch.where(kind_j == 0, wb[:, :, None, :], torch.where(kind_j == 1, sb_i[:, :, None, :], bb)),
+            ),
+        )
+        style = ((gram - self.style_gram) ** 2).mean(dim=(-2, -1))
+        return content, style
+
     def terms(self, generated: torch.Tensor) -> torch.Tensor:
         """Unweighted terms (B, 49, 5) of motions (B, 50, 3)."""
-        features = self.prefix_features(generated) / RT_MM
-        content = ((features - self.content_features) ** 2).mean(dim=(-2, -1))
-        style = ((self._gram(features) - self.style_gram) ** 2).mean(dim=(-2, -1))
+        if self._structured:
+            content, style = self._structured_content_style(generated)
+        else:
+            features = self.prefix_features(generated) / RT_MM
+            content = ((features - self.content_features) ** 2).mean(dim=(-2, -1))
+            style = ((self._gram(features) - self.style_gram) ** 2).mean(dim=(-2, -1))
         steps = torch.diff(generated, dim=-2) / RT_MM
         if self.options.velocity == "absolute":
             steps = steps.abs()
