@@ -225,9 +225,9 @@ class EpisodeLossTorch(torch.nn.Module):
         return (self.terms(generated) @ self.w).sum(dim=-1)
 
 
-def rollout(content: torch.Tensor, steps_mm: torch.Tensor) -> torch.Tensor:
-    """The point env's motion: g[0] = content[0], g[k] = clip(g[k-1] + step_k, +-RT); (B, 50, 3)."""
-    points = [content[:, 0]]
+def rollout(start_mm: torch.Tensor, steps_mm: torch.Tensor) -> torch.Tensor:
+    """The point env's motion from start points (B, 3): g[0] = start, g[k] = clip(g[k-1] + step_k, +-RT); (B, 50, 3)."""
+    points = [start_mm]
     for k in range(STEPS):
         points.append(torch.clamp(points[-1] + steps_mm[:, k], -RT_MM, RT_MM))
     return torch.stack(points, dim=1)
@@ -242,6 +242,7 @@ def optimize_windows(
     options: LossOptions | None = None,
     iterations: int = 60,
     learning_rate: float = 0.2,
+    start_mm: ArrayLike | None = None,
 ) -> OptimizeResult:
     """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
 
@@ -250,6 +251,8 @@ def optimize_windows(
         style_mm: (50, 3) (shared) or (B, 50, 3) style windows in mm.
         encoder: None (bundled), a path, or an Encoder.
         weights, options: the loss's weights and variants (the paper's and the code's by default).
+        start_mm: (3,) or (B, 3) where each generated motion starts (mm); default the content's
+            first point (as the envs). A later window of a long motion starts where the previous ended.
         iterations: Adam steps (60 with the default step size reach within 1 % of 150 steps' loss).
         learning_rate: Adam's step size on the pre-tanh actions (0.2 found lowest of 0.05-0.5 on
             linear contents; 0.5 diverges on calm).
@@ -269,6 +272,10 @@ def optimize_windows(
     for name, array in (("content_mm", content), ("style_mm", style)):
         if array.shape[-2:] != (WINDOW_SAMPLES, 3) or not torch.isfinite(array).all():
             raise ValueError(f"{name} must be finite windows of shape (50, 3) or (B, 50, 3); got {tuple(array.shape)}")
+    start = content[:, 0] if start_mm is None else torch.as_tensor(np.asarray(start_mm, dtype=np.float64))
+    start = start.expand(content.shape[0], 3) if start.ndim == 1 else start
+    if start.shape != (content.shape[0], 3) or not torch.isfinite(start).all():
+        raise ValueError(f"start_mm must be finite, shape (3,) or ({content.shape[0]}, 3); got {tuple(start.shape)}")
     model = load_encoder(encoder)
     loss_weights, loss_options = LossWeights.from_any(weights), options or LossOptions()
     loss_fn = EpisodeLossTorch(model, content, style, loss_weights, loss_options)  # float32: twice as fast
@@ -280,7 +287,7 @@ def optimize_windows(
     best_raw = raw.detach().clone()
     history = []
     for iteration in range(iterations + 1):
-        generated = rollout(content32, ACTION_BOUND_MM * torch.tanh(raw))
+        generated = rollout(start.float(), ACTION_BOUND_MM * torch.tanh(raw))
         loss = loss_fn(generated)
         with torch.no_grad():
             history.append(loss.numpy().copy())
@@ -294,8 +301,8 @@ def optimize_windows(
         optimizer.step()
     with torch.no_grad():
         actions = torch.tanh(best_raw.double())
-        generated = rollout(content, ACTION_BOUND_MM * actions)
-        follow = rollout(content, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM))
+        generated = rollout(start, ACTION_BOUND_MM * actions)
+        follow = rollout(start, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM))
 
     def exact_loss(motions: torch.Tensor) -> NDArray[np.float64]:
         """The episode loss in float64, from the numpy reward."""

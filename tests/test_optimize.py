@@ -28,9 +28,8 @@ def test_torch_episode_loss_equals_the_numpy_reward(options):
 
 
 def test_rollout_is_the_point_env():
-    content = torch.zeros(1, 50, 3)
     steps = torch.full((1, 49, 3), 30.0)
-    motion = rollout(content, steps)
+    motion = rollout(torch.zeros(1, 3), steps)
     assert motion[0, -1, 0] == 300.0 and motion[0, 10, 0] == 300.0  # clipped to +RT
 
 
