@@ -8,7 +8,8 @@ Each preset gets a stock SB3 TD3 on NPST3-Point-v0 (residual actions, time featu
 buffer filled with 2 random episodes' worth of steps, then timed ``train()`` calls (policy delay 2,
 so every other update also trains the actor), alternating presets so that machine noise hits
 both alike. A paper-length run is 2500 episodes x 49 steps = 122,500 env steps with one update per
-step; its wall-clock is updates / (updates per second), plus the env steps (docs/performance.md).
+step; its wall-clock is updates / (updates per second) plus env steps / (env steps per second, measured
+in the same run).
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 import npst3_gym  # noqa: E402,F401
-from benchmarks.env_speed import _write_section  # noqa: E402
+from benchmarks.env_speed import _write_section, steps_per_second  # noqa: E402
 from npst3_gym.policies import NPST3Policy  # noqa: E402
 
 PAPER_STEPS = 2500 * 49
@@ -72,7 +73,7 @@ def main() -> int:
         for key, updates in plan.items():
             rates[key].append(updates_per_second(models[key], updates))
     medians = {key: statistics.median(values) for key, values in rates.items()}
-    env_rate = 6000.0  # NPST3-Point-v0 steps/s (docs/performance.md); env time is small beside the updates
+    env_rate, _ = steps_per_second("NPST3-Point-v0", 980)  # measured here, not typed in
     lines = [
         "## TD3 gradient updates per second",
         "",

@@ -108,7 +108,7 @@ def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     if config.is_file():
         entries = dict(yaml.load(config.read_text(), Loader=yaml.UnsafeLoader))  # written by rl_zoo3 itself
         kwargs.update(entries.get("env_kwargs") or {})
-    for wrapper in entries.get("env_wrapper") or [] if config.is_file() else []:
+    for wrapper in entries.get("env_wrapper") or []:
         if isinstance(wrapper, dict) and "npst3_gym.wrappers.EnvOptions" in wrapper:
             kwargs.update({k: v for k, v in (wrapper["npst3_gym.wrappers.EnvOptions"] or {}).items() if v is not None})
     args = run / env_id / "args.yml"
