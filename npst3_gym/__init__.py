@@ -22,4 +22,25 @@ for _env_id, _entry_point in _ENTRY_POINTS.items():
     if _env_id not in registry:  # importing twice (e.g. by rl_zoo3's --gym-packages) must not warn
         register(id=_env_id, entry_point=_entry_point, max_episode_steps=EPISODE_STEPS)
 
-__all__ = ["ACTION_BOUND_MM", "ENV_IDS", "EPISODE_STEPS", "RATE_HZ", "RT_MM", "WINDOW_SAMPLES", "__version__"]
+
+
+def load_policy(source: object, robot: str = "point", **kwargs: object) -> object:
+    """A style policy by bundled style name or file; see :func:`npst3_gym.style_policy.load_policy`.
+
+    Returns a :class:`~npst3_gym.style_policy.StylePolicy` (``predict(obs, deterministic=True)``).
+    """
+    from npst3_gym.style_policy import load_policy as _load_policy
+
+    return _load_policy(source, robot, **kwargs)  # type: ignore[arg-type]
+
+
+__all__ = [
+    "ACTION_BOUND_MM",
+    "ENV_IDS",
+    "EPISODE_STEPS",
+    "RATE_HZ",
+    "RT_MM",
+    "WINDOW_SAMPLES",
+    "__version__",
+    "load_policy",
+]

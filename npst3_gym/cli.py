@@ -25,6 +25,75 @@ def _train_encoder(args: argparse.Namespace) -> int:
     return train_main(args.rest)
 
 
+def _style_names(requested: Sequence[str]) -> list[str]:
+    from npst3_gym.styles import list_styles
+
+    return list_styles() if list(requested) == ["all"] else list(requested)
+
+
+def _stylize(args: argparse.Namespace) -> int:
+    from npst3_gym.stylize_job import run_stylize
+
+    run_stylize(
+        args.content,
+        _style_names(args.style),
+        out=Path(args.out),
+        method=args.method,
+        policy=args.policy,
+        robot=args.robot,
+        strength=args.strength,
+        iterations=args.iterations,
+        video=not args.no_video,
+        rate_hz=args.rate_hz,
+        encoder=args.encoder,
+    )
+    return 0
+
+
+def _online(args: argparse.Namespace) -> int:
+    import torch
+
+    from npst3_gym.online import OnlineStylizer, filter_stream
+
+    torch.set_num_threads(1)  # one sample per tick: extra threads only add latency (npst3_gym.online)
+    stylizer = OnlineStylizer(args.policy or args.style, strength=args.strength, robot=args.robot)
+    print(
+        f"npst3-gym online: {args.style if args.policy is None else args.policy}, reading x,y,z lines", file=sys.stderr
+    )
+
+    def write(line: str) -> None:
+        sys.stdout.write(line)
+        sys.stdout.flush()
+
+    try:
+        filter_stream(stylizer, sys.stdin, write)
+    except BrokenPipeError:  # the reader went away: stop quietly, as Unix filters do
+        sys.stderr.close()
+    return 0
+
+
+def _styles(args: argparse.Namespace) -> int:
+    from npst3_gym.style_policy import list_policies
+    from npst3_gym.styles import bundled_demo, list_styles
+
+    policies = list_policies()
+    for name in list_styles():
+        motion, metadata = bundled_demo(name)
+        robots = [p.split("_", 1)[1] for p in policies if p.startswith(name + "_")]
+        print(
+            f"{name:6s} {len(motion) / 10:.0f} s demo, default window {metadata.get('default_window', 0)}; "
+            f"policies: {', '.join(robots) or 'none'}"
+        )
+    return 0
+
+
+def _positive_fraction(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1]; got {text}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools."
@@ -42,6 +111,44 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--encoder", default=None, help="encoder weights (.pt of ours or Keras .h5); default: bundled")
     demo.add_argument("--seed", type=int, default=0, help="seed of the generated content motion")
     demo.set_defaults(handler=_demo)
+
+    stylize = commands.add_parser(
+        "stylize",
+        help="stylize a content motion (example or file) in one or more styles; write CSV, PNG and videos",
+        description="Stylize a content motion with direct optimisation or a trained policy, on the kinematic "
+        "point or a simulated robot, and write stylized.csv, summary.csv, stylized.png and (robots) videos.",
+    )
+    stylize.add_argument(
+        "--content", default="line", help="example (line, sine, circle) or motion file (default: line)"
+    )
+    stylize.add_argument(
+        "--style", nargs="+", default=["happy"], help="style names or files, or 'all' (default: happy)"
+    )
+    stylize.add_argument("--method", choices=("optimize", "policy"), default="optimize")
+    stylize.add_argument("--policy", default=None, help="policy file (.pt actor or SB3 .zip); default: bundled")
+    stylize.add_argument("--robot", choices=("point", "panda", "teo"), default="point")
+    stylize.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
+    stylize.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
+    stylize.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
+    stylize.add_argument("--rate-hz", type=float, default=None, help="a CSV content's rate when it has no t column")
+    stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
+    stylize.set_defaults(handler=_stylize)
+
+    online = commands.add_parser(
+        "online",
+        help="stdin/stdout filter: x,y,z content lines at 10 Hz in, stylized x,y,z lines out",
+        description="Read content points (mm) as CSV lines on stdin, one per 10-Hz tick, and write the stylized "
+        "point for each on stdout as it comes (flushed), for a pipe between a teleoperation device and a robot.",
+    )
+    online.add_argument("--style", default="happy", help="bundled style whose policy to use (default: happy)")
+    online.add_argument("--policy", default=None, help="policy file (.pt actor or SB3 .zip) instead of the bundled one")
+    online.add_argument("--robot", choices=("point", "panda", "teo"), default="point", help="which bundled policy")
+    online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
+    online.set_defaults(handler=_online)
+
+    styles = commands.add_parser("styles", help="list the bundled styles and policies")
+    styles.set_defaults(handler=_styles)
 
     train = commands.add_parser("train-encoder", help="train the motion autoencoder (see --help of it)", add_help=False)
     train.add_argument("rest", nargs=argparse.REMAINDER)

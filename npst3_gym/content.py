@@ -59,3 +59,50 @@ def smooth_content(
     if largest_step > ACTION_BOUND_MM:
         points *= ACTION_BOUND_MM / largest_step
     return np.clip(points, -RT_MM, RT_MM)
+
+
+#: Names of the bundled example contents (:func:`example_content`).
+EXAMPLES: tuple[str, ...] = ("line", "sine", "circle")
+
+
+def example_content(name: str, *, samples: int = WINDOW_SAMPLES) -> NDArray[np.float64]:
+    """A bundled example content (samples, 3) in mm at 10 Hz, starting at the origin (5 s by default).
+
+    ``line``: a straight line to (150, 150, 100) mm; ``sine``: 200 mm along x with a 60-mm
+    one-period sine in z; ``circle``: one turn of radius 100 mm in the x-y plane.
+    """
+    if name not in EXAMPLES:
+        raise ValueError(f"unknown example content {name!r}; choose one of {list(EXAMPLES)}")
+    if samples < 2:
+        raise ValueError(f"samples must be >= 2; got {samples}")
+    u = np.linspace(0.0, 1.0, samples)[:, None]
+    if name == "line":
+        return u * np.array([150.0, 150.0, 100.0])
+    if name == "sine":
+        return np.hstack([200.0 * u, np.zeros_like(u), 60.0 * np.sin(2 * np.pi * u)])
+    angle = 2 * np.pi * u[:, 0]
+    return np.stack([100.0 * (np.cos(angle) - 1.0), 100.0 * np.sin(angle), np.zeros(samples)], axis=1)
+
+
+def load_content(
+    source: str, *, rate_hz: float | None = None, marker: str = "RFIN", joint: str = "Hand_R"
+) -> NDArray[np.float64]:
+    """A content motion (N, 3) in mm at 10 Hz starting at the origin, from an example name or a file.
+
+    Args:
+        source: a bundled example (:data:`EXAMPLES`) or a motion file (CSV with x, y, z columns in mm
+            and a time column ``t`` in s, Vicon ``.log``, ``.c3d``, ``.bvh``).
+        rate_hz: a CSV's sampling rate (Hz) when it has no time column.
+        marker: the C3D marker; joint: the BVH joint.
+    """
+    from pathlib import Path
+
+    from npst3_gym.readers import read_motion
+
+    if source in EXAMPLES:
+        return example_content(source)
+    if not Path(source).is_file():
+        raise FileNotFoundError(f"content {source!r} is neither a bundled example {list(EXAMPLES)} nor a file")
+    recording = read_motion(source, marker=marker, joint=joint, rate_hz=rate_hz)
+    motion = recording.resampled(10.0)
+    return motion - motion[0]

@@ -47,3 +47,34 @@ def test_line(reference: Path) -> np.ndarray:
 
 def reference_style(reference: Path, name: str) -> np.ndarray:
     return np.load(reference / "expected" / f"style_{STYLE_FILES[name]}_mm.npy")
+
+
+@pytest.fixture(scope="session")
+def untrained_policy(tmp_path_factory) -> Path:
+    """An untrained CPU-preset TD3 actor (residual + time feature), saved as an actor file.
+
+    Its actions are arbitrary but deterministic: enough to test that every path runs the same policy.
+    """
+    import gymnasium as gym
+    from stable_baselines3 import TD3
+
+    from npst3_gym.policies import NPST3Policy
+    from npst3_gym.style_policy import save_policy
+
+    env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
+    model = TD3(NPST3Policy, env, seed=0, device="cpu", learning_starts=0)
+    path = save_policy(model, tmp_path_factory.mktemp("policy") / "happy_point", action_mode="residual", style="happy")
+    env.close()
+    return path
+
+
+@pytest.fixture
+def one_torch_thread():
+    """Single-sample policy inference with one torch thread, as the online command runs it: with more
+    threads than free cores (a busy machine) each tiny forward pass can take 100x longer."""
+    import torch
+
+    before = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(before)

@@ -33,3 +33,53 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
     assert main(["demo", "--encoder", str(tmp_path / "missing.pt"), "--out", str(tmp_path)]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not found" in err[0]
+
+
+def test_stylize_on_panda_writes_csv_png_and_video(tmp_path):
+    out = tmp_path / "out"
+    command = [sys.executable, "-m", "npst3_gym", "stylize", "--content", "line", "--style", "happy"]
+    command += ["--method", "optimize", "--robot", "panda", "--iterations", "3", "--out", str(out)]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    motions = pd.read_csv(out / "stylized.csv")
+    assert len(motions) == 50 and {"content_x_mm", "happy_z_mm"} <= set(motions.columns)
+    summary = pd.read_csv(out / "summary.csv")
+    assert summary.loc[0, "episode_loss"] < summary.loc[0, "follow_loss"]
+    assert (out / "stylized.png").stat().st_size > 10_000
+    video = out / summary.loc[0, "video"]
+    assert video.suffix in (".mp4", ".gif") and video.stat().st_size > 1000
+    assert len(pd.read_csv(out / "happy_panda_playback.csv")) == 500
+
+
+def test_stylize_several_styles_with_strength(tmp_path):
+    assert main(["stylize", "--style", "calm", "sad", "--strength", "0", "--iterations", "1", "--out", str(tmp_path)]) == 0
+    motions = pd.read_csv(tmp_path / "stylized.csv")
+    for axis in "xyz":
+        assert (motions[f"calm_{axis}_mm"] - motions[f"content_{axis}_mm"]).abs().max() < 1e-9
+
+
+def test_styles_lists_the_bundled_styles(capsys):
+    assert main(["styles"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in ("angry", "happy", "calm", "sad"))
+
+
+def _csv(path, text):
+    path.write_text(text)
+    return str(path)
+
+
+def test_stylize_bad_input_exits_2(tmp_path, capsys):
+    cases = {
+        _csv(tmp_path / "empty.csv", "t,x,y,z\n"): "0 samples",
+        _csv(tmp_path / "one.csv", "t,x,y,z\n0,1,2,3\n"): "1 samples",
+        _csv(tmp_path / "nan.csv", "t,x,y,z\n0,1,2,3\n0.1,nan,2,3\n0.2,1,2,3\n"): "NaN",
+        _csv(tmp_path / "cols.csv", "t,a,b,c\n0,1,2,3\n0.1,1,2,3\n"): "expected columns named x, y, z",
+        "nowhere.csv": "neither a bundled example",
+    }
+    for content, message in cases.items():
+        assert main(["stylize", "--content", content, "--out", str(tmp_path / "o")]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and message in err[0], (content, err)
+    assert main(["stylize", "--style", "happy", "joyful", "--out", str(tmp_path / "o")]) == 2
+    assert "unknown style 'joyful'" in capsys.readouterr().err

@@ -11,7 +11,7 @@ def _line(samples, step=(4.0, -3.0, 2.0)):
 
 def test_a_12_s_content_becomes_a_continuous_12_s_motion():
     content = _line(120) + 500.0  # far from the origin: windows are moved to the motion frame and back
-    out = stylize(content, "happy", iterations=15)
+    out = stylize(content, "happy", iterations=6)
     assert out.shape == (120, 3)
     np.testing.assert_allclose(out[0], content[0])
     assert np.abs(np.diff(out, axis=0)).max() <= ACTION_BOUND_MM + 1e-9  # no jump at the joins (49, 98)
@@ -25,9 +25,9 @@ def test_short_content_is_padded_and_trimmed_back():
 
 def test_strength_blends_between_content_and_style():
     content = _line(50)
-    full = stylize(content, "angry", iterations=10)
-    np.testing.assert_allclose(stylize(content, "angry", strength=0.0, iterations=10), content)
-    np.testing.assert_allclose(stylize(content, "angry", strength=0.5, iterations=10), (content + full) / 2)
+    full = stylize(content, "angry", iterations=3)
+    np.testing.assert_allclose(stylize(content, "angry", strength=0.0, iterations=3), content)
+    np.testing.assert_allclose(stylize(content, "angry", strength=0.5, iterations=3), (content + full) / 2)
 
 
 def test_rate_is_resampled_to_10_hz():
@@ -41,10 +41,53 @@ def test_rate_is_resampled_to_10_hz():
         (np.zeros((1, 3)), {}, "at least 2"),
         (np.array([[0, 0, 0], [np.nan, 0, 0]]), {}, "NaN"),
         (np.zeros((10, 3)), {"style": "joyful"}, "bundled style"),
-        (np.zeros((10, 3)), {"method": "policy"}, "optimize"),
+        (np.zeros((10, 3)), {"method": "paint"}, "optimize"),
+        (np.zeros((10, 3)), {"robot": "r2d2"}, "robot"),
         (np.zeros((10, 3)), {"strength": 1.5}, "strength"),
     ],
 )
 def test_bad_input(content, kwargs, message):
     with pytest.raises(ValueError, match=message):
         stylize(content, **{"style": "happy", **kwargs})
+
+
+@pytest.mark.usefixtures("one_torch_thread")
+def test_policy_method_runs_the_policy_in_closed_loop_continuously(untrained_policy):
+    content = _line(120)
+    out = stylize(content, "happy", method="policy", policy=untrained_policy)
+    assert out.shape == (120, 3)
+    np.testing.assert_allclose(out[0], content[0])
+    assert np.abs(np.diff(out, axis=0)).max() <= ACTION_BOUND_MM + 1e-9
+    assert np.abs(out - content).max() > 0.1  # an untrained actor's small actions still move it
+
+
+@pytest.mark.usefixtures("one_torch_thread")
+def test_policy_method_on_a_robot_returns_the_executed_path(untrained_policy):
+    content = _line(50)
+    point = stylize(content, "happy", method="policy", policy=untrained_policy)
+    panda = stylize(content, "happy", method="policy", policy=untrained_policy, robot="panda")
+    assert panda.shape == (50, 3)
+    assert 0.0 < np.abs(panda - point).max() < 60.0  # the arm lags a little behind the kinematic point
+
+
+def test_policy_method_without_bundled_policy_says_what_to_do(monkeypatch):
+    from npst3_gym import style_policy
+
+    monkeypatch.setattr(style_policy, "bundled_policy_path", lambda style, robot="point": None)
+    with pytest.raises(FileNotFoundError, match="no bundled policy"):
+        stylize(_line(10), "happy", method="policy")
+
+
+def test_score_compares_with_following_the_content():
+    from npst3_gym.stylize import score
+
+    content = _line(50)
+    stylized = stylize(content, "happy", iterations=8)
+    numbers = score(stylized, content, "happy")
+    assert numbers["episode_loss"] < numbers["follow_loss"]
+    assert score(content, content, "happy")["end_error_mm"] == 0.0
+
+
+def test_content_that_leaves_the_motion_frame_within_a_window_is_refused():
+    with pytest.raises(ValueError, match="more than RT"):
+        stylize(_line(50, step=(10.0, 0.0, 0.0)) * 1.0, "happy", iterations=1)  # 490 mm in 5 s

@@ -4,7 +4,8 @@ The env owns the episode, the observation and the reward; a :class:`~npst3_gym.e
 executes each commanded point and reports where the end effector went. That executed motion is
 the *generated* trajectory the loss judges, as in the paper (the robot is in the loop).
 
-Episode (49 steps). The generated motion starts at ``content[0]``. At each step the action
+Episode (49 steps). The generated motion starts at ``content[0]`` (or at ``reset(options={"start": point_mm})``,
+which continues a previous window's motion). At each step the action
 ``a`` in [-1, 1]^3 (clipped to the box) is scaled by AR = 30 mm to a step; the commanded point is
 the last generated point plus that step (per-axis bounded by +-AR), and the body executes it.
 
@@ -38,9 +39,9 @@ from numpy.typing import NDArray
 from npst3_gym.content import linear_content, smooth_content
 from npst3_gym.envs.bodies.base import Body
 from npst3_gym.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, prefix_windows
-from npst3_gym.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES, pad, validate_motion
+from npst3_gym.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES, pad, validate_motion
+from npst3_gym.stepping import ACTION_MODES, commanded_point, observation
 
-ACTION_MODES: tuple[str, ...] = ("absolute", "residual")
 CONTENT_GENERATORS: tuple[str, ...] = ("linear", "smooth")
 BODIES: tuple[str, ...] = ("point", "panda", "teo")
 #: A window coordinate may exceed RT by this much (mm) before it is rejected (rounding in files).
@@ -56,6 +57,13 @@ def _check_window(array: Any, name: str) -> NDArray[np.float64]:
             "scale it down (npst3_gym.motion.fit_in_threshold) or move it to start nearer the origin"
         )
     return window
+
+
+def _check_start(array: Any) -> NDArray[np.float64]:
+    start = np.asarray(array, dtype=np.float64) if not isinstance(array, str) else np.array([np.nan])
+    if start.shape != (3,) or not np.all(np.isfinite(start)) or float(np.max(np.abs(start))) > RT_MM:
+        raise ValueError(f'options["start"] must be a finite (3,) point in mm inside +-{RT_MM:g}; got {array!r}')
+    return start
 
 
 def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **body_kwargs: Any) -> Body:
@@ -233,14 +241,17 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, NDArray[np.float32]], dict[str, Any]]:
         super().reset(seed=seed)
-        unknown = sorted(set(options or {}) - {"content"})
+        unknown = sorted(set(options or {}) - {"content", "start"})
         if unknown:
-            raise ValueError(f"unknown reset option(s) {unknown}; the only option is 'content'")
+            raise ValueError(f"unknown reset option(s) {unknown}; the options are 'content' and 'start'")
         self.content_mm = self._next_content(options)
+        start = self.content_mm[0]
+        if options and options.get("start") is not None:
+            start = _check_start(options["start"])
         self._episode_count += 1
         self._loss.start(self._prefix_features(self.content_mm), self.content_mm)
         self._generated = np.zeros((WINDOW_SAMPLES, 3))
-        self._generated[0] = self.body.reset(self.content_mm[0])
+        self._generated[0] = self.body.reset(start)
         self._stream.reset()
         self._stream.append(self._generated[0])
         self._n = 1
@@ -261,13 +272,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             raise ValueError(f"action must have shape (3,); got {a.shape}")
         if not np.all(np.isfinite(a)):
             raise ValueError(f"action contains NaN or infinite values: {a}")
-        a = np.clip(a, -1.0, 1.0)  # actions outside the box are clipped to it
         n = self._n
-        previous = self._generated[n - 1]
-        step_mm = a * ACTION_BOUND_MM
-        if self.action_mode == "residual":
-            step_mm = np.clip(self.content_mm[n] - previous + step_mm, -ACTION_BOUND_MM, ACTION_BOUND_MM)
-        commanded = np.clip(previous + step_mm, -RT_MM, RT_MM)
+        commanded = commanded_point(a, self._generated[n - 1], self.content_mm[n], self.action_mode)  # clips a
         executed = self.body.execute(commanded)
         self._generated[n] = executed
         self._stream.append(executed)
@@ -307,16 +313,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         return self.encoder.numpy_features(prefix_windows(motion_mm, lengths, "last"))
 
     def _observation(self) -> dict[str, NDArray[np.float32]]:
-        n = self._n
-        known = min(n + 1, WINDOW_SAMPLES)
-        content = np.zeros((WINDOW_SAMPLES, 3), dtype=np.float32)
-        content[:known] = self.content_mm[:known] / RT_MM
-        generated = np.zeros((WINDOW_SAMPLES, 3), dtype=np.float32)
-        generated[:n] = np.clip(self._generated[:n] / RT_MM, -1.0, 1.0)
-        obs = {"content": content, "generated": generated}
-        if self.time_feature:
-            obs["step"] = np.array([(n - 1) / EPISODE_STEPS], dtype=np.float32)
-        return obs
+        return observation(self.content_mm, self._generated, self._n, self.time_feature)
 
     def follow_action(self) -> NDArray[np.float32]:
         """The action that moves the generated motion to the content's next point (zero in residual mode).

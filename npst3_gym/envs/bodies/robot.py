@@ -212,6 +212,19 @@ class RobotBody(Body):
             p.stepSimulation(physicsClientId=client)
         return self.to_motion_mm(self._ee_position())
 
+    def set_control_period(self, period_s: float) -> float:
+        """Make :meth:`execute` move for ``period_s`` seconds (default 0.1 s, the 10-Hz episode step).
+
+        The simulation step is shortened to divide the period into whole steps of at most
+        1/240 s (20 ms → 5 steps of 4 ms). Returns the simulation step (s).
+        """
+        if not (isinstance(period_s, (int, float)) and math.isfinite(period_s) and 0 < period_s <= 1.0):
+            raise ValueError(f"period_s must be a number of seconds in (0, 1]; got {period_s!r}")
+        self._substeps = max(1, math.ceil(period_s * SIM_HZ - 1e-9))
+        time_step = period_s / self._substeps
+        self._p.setTimeStep(time_step, physicsClientId=self._client)
+        return time_step
+
     def _held_slots(self) -> list[tuple[int, float]]:
         return [(self._movable.index(j), value) for j, value in self._held.items()]
 
