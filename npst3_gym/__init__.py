@@ -23,7 +23,6 @@ for _env_id, _entry_point in _ENTRY_POINTS.items():
         register(id=_env_id, entry_point=_entry_point, max_episode_steps=EPISODE_STEPS)
 
 
-
 def load_policy(source: object, robot: str = "point", **kwargs: object) -> object:
     """A style policy by bundled style name or file; see :func:`npst3_gym.style_policy.load_policy`.
 

@@ -52,7 +52,9 @@ def test_stylize_on_panda_writes_csv_png_and_video(tmp_path):
 
 
 def test_stylize_several_styles_with_strength(tmp_path):
-    assert main(["stylize", "--style", "calm", "sad", "--strength", "0", "--iterations", "1", "--out", str(tmp_path)]) == 0
+    assert (
+        main(["stylize", "--style", "calm", "sad", "--strength", "0", "--iterations", "1", "--out", str(tmp_path)]) == 0
+    )
     motions = pd.read_csv(tmp_path / "stylized.csv")
     for axis in "xyz":
         assert (motions[f"calm_{axis}_mm"] - motions[f"content_{axis}_mm"]).abs().max() < 1e-9
