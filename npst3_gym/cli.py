@@ -87,6 +87,32 @@ def _styles(args: argparse.Namespace) -> int:
     return 0
 
 
+def _evaluate(args: argparse.Namespace) -> int:
+    import torch
+
+    from npst3_gym.evaluation import held_out_contents, run_evaluation, write_evaluation
+
+    torch.set_num_threads(1)
+    styles = _style_names(args.style)
+    if args.policy_dir is None:
+        policies: dict[str, str | None] = {s: (None if args.no_policy else s) for s in styles}
+    else:
+        folder = Path(args.policy_dir)
+        policies = {s: str(folder / f"{s}_point.pt") for s in styles}
+        missing = [p for p in policies.values() if p is not None and not Path(p).is_file()]
+        if missing:
+            raise FileNotFoundError(f"no policy file {missing[0]} (the folder must hold <style>_point.pt actor files)")
+    contents = held_out_contents(random=args.random)
+    result = run_evaluation(policies, robots=args.robots, contents=contents, iterations=args.iterations)
+    write_evaluation(result, Path(args.out))
+    print(result.gains.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    recognition = result.diagonals().pivot_table(index=["robot", "style"], columns="method", values="recognised")
+    print(f"style recognition (classifier cross-validated accuracy on the demos {result.classifier_accuracy:.1%}):")
+    print(recognition.to_string(float_format=lambda v: f"{v:.0%}"))
+    print(f"wrote {args.out}")
+    return 0
+
+
 def _positive_fraction(text: str) -> float:
     value = float(text)
     if not 0.0 <= value <= 1.0:
@@ -146,6 +172,21 @@ def build_parser() -> argparse.ArgumentParser:
     online.add_argument("--robot", choices=("point", "panda", "teo"), default="point", help="which bundled policy")
     online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
     online.set_defaults(handler=_online)
+
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="evaluate style policies against follow-the-content and direct optimisation on held-out contents",
+        description="Returns, loss terms, gain, content fidelity and kinematic style recognition (confusion matrices) "
+        "of follow, policy and optimize on the seeded held-out contents (line, sine, circle, random linear, smooth).",
+    )
+    evaluate.add_argument("--style", nargs="+", default=["all"], help="style names or 'all' (default: all)")
+    evaluate.add_argument("--policy-dir", default=None, help="folder of <style>_point.pt actor files; default: bundled")
+    evaluate.add_argument("--no-policy", action="store_true", help="only follow and optimize (no trained policy)")
+    evaluate.add_argument("--robots", nargs="+", choices=("point", "panda", "teo"), default=["point"])
+    evaluate.add_argument("--random", type=int, default=20, help="random linear and smooth contents each (default 20)")
+    evaluate.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    evaluate.add_argument("--out", default="npst3_out/evaluation", help="output folder")
+    evaluate.set_defaults(handler=_evaluate)
 
     styles = commands.add_parser("styles", help="list the bundled styles and policies")
     styles.set_defaults(handler=_styles)

@@ -243,6 +243,8 @@ def optimize_windows(
     iterations: int = 60,
     learning_rate: float = 0.2,
     start_mm: ArrayLike | None = None,
+    prefix_mm: ArrayLike | None = None,
+    prefix_samples: ArrayLike | None = None,
 ) -> OptimizeResult:
     """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
 
@@ -253,6 +255,10 @@ def optimize_windows(
         weights, options: the loss's weights and variants (the paper's and the code's by default).
         start_mm: (3,) or (B, 3) where each generated motion starts (mm); default the content's
             first point (as the envs). A later window of a long motion starts where the previous ended.
+        prefix_mm, prefix_samples: (B, 50, 3) motions and (B,) counts k >= 1: the first k samples of
+            each generated motion are fixed to ``prefix_mm[:, :k]`` and only the later steps are
+            optimised (the best continuation from a state a policy visited; DAgger-style labels).
+            The start is then ``prefix_mm[:, 0]``.
         iterations: Adam steps (60 with the default step size reach within 1 % of 150 steps' loss).
         learning_rate: Adam's step size on the pre-tanh actions (0.2 found lowest of 0.05-0.5 on
             linear contents; 0.5 diverges on calm).
@@ -276,6 +282,21 @@ def optimize_windows(
     start = start.expand(content.shape[0], 3) if start.ndim == 1 else start
     if start.shape != (content.shape[0], 3) or not torch.isfinite(start).all():
         raise ValueError(f"start_mm must be finite, shape (3,) or ({content.shape[0]}, 3); got {tuple(start.shape)}")
+    fixed_steps, free = None, None
+    if prefix_mm is not None or prefix_samples is not None:
+        if prefix_mm is None or prefix_samples is None:
+            raise ValueError("give prefix_mm and prefix_samples together")
+        prefix = torch.as_tensor(np.asarray(prefix_mm, dtype=np.float64))
+        counts = torch.as_tensor(np.asarray(prefix_samples, dtype=np.int64)).reshape(-1)
+        if prefix.shape != content.shape or counts.shape != (content.shape[0],):
+            raise ValueError(
+                f"prefix_mm must have shape {tuple(content.shape)} and prefix_samples ({content.shape[0]},)"
+            )
+        if bool((counts < 1).any()) or bool((counts > WINDOW_SAMPLES).any()):
+            raise ValueError("prefix_samples must be in 1..50")
+        start = prefix[:, 0]
+        fixed_steps = torch.diff(prefix, dim=1).float()
+        free = (torch.arange(STEPS)[None, :] >= (counts[:, None] - 1))[..., None]  # (B, 49, 1)
     model = load_encoder(encoder)
     loss_weights, loss_options = LossWeights.from_any(weights), options or LossOptions()
     loss_fn = EpisodeLossTorch(model, content, style, loss_weights, loss_options)  # float32: twice as fast
@@ -286,8 +307,15 @@ def optimize_windows(
     best_loss = torch.full((content.shape[0],), torch.inf)
     best_raw = raw.detach().clone()
     history = []
+
+    def steps_of(raw_actions: torch.Tensor) -> torch.Tensor:
+        steps = ACTION_BOUND_MM * torch.tanh(raw_actions)
+        if free is None or fixed_steps is None:
+            return steps
+        return torch.where(free, steps, fixed_steps.to(steps.dtype))
+
     for iteration in range(iterations + 1):
-        generated = rollout(start.float(), ACTION_BOUND_MM * torch.tanh(raw))
+        generated = rollout(start.float(), steps_of(raw))
         loss = loss_fn(generated)
         with torch.no_grad():
             history.append(loss.numpy().copy())
@@ -300,8 +328,9 @@ def optimize_windows(
         loss.sum().backward()
         optimizer.step()
     with torch.no_grad():
-        actions = torch.tanh(best_raw.double())
-        generated = rollout(start, ACTION_BOUND_MM * actions)
+        steps_mm = steps_of(best_raw.double())
+        actions = steps_mm / ACTION_BOUND_MM
+        generated = rollout(start, steps_mm)
         follow = rollout(start, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM))
 
     def exact_loss(motions: torch.Tensor) -> NDArray[np.float64]:

@@ -53,3 +53,17 @@ def test_optimize_is_batched_and_checks_its_input():
     assert result.generated_mm.shape == (3, 50, 3) and result.history.shape == (4, 3)
     with pytest.raises(ValueError, match="content_mm"):
         optimize_windows(np.zeros((40, 3)), load_style("calm"))
+
+
+def test_a_fixed_prefix_is_kept_and_only_the_rest_optimised():
+    from npst3_gym.content import linear_content
+    from npst3_gym.styles import load_style
+
+    contents = np.stack([linear_content(np.random.default_rng(k)) for k in range(2)])
+    prefix = contents + np.linspace(0, 20, 50)[None, :, None]
+    prefix[:, 0] = contents[:, 0]
+    result = optimize_windows(contents, load_style("happy"), iterations=5, prefix_mm=prefix, prefix_samples=[1, 20])
+    np.testing.assert_allclose(result.generated_mm[1, :20], prefix[1, :20], atol=1e-4)
+    assert np.abs(result.generated_mm[1, 20:] - prefix[1, 20:]).max() > 1.0
+    with pytest.raises(ValueError, match="together"):
+        optimize_windows(contents, load_style("happy"), iterations=1, prefix_mm=prefix)

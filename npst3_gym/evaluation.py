@@ -1,0 +1,295 @@
+"""Objective evaluation of style policies against following the content and direct optimisation.
+
+For a fixed, seeded set of held-out contents (:func:`held_out_contents`) and each style, three
+methods generate a 5-s motion through the environment (the robot in the loop on Panda/TEO):
+
+- ``follow``: the content itself (every step commands the content's next point);
+- ``policy``: a trained style policy in closed loop;
+- ``optimize``: the direct optimiser's motion (planned on the kinematic body; on a robot each
+  step commands the planned point, so the executed path is what is scored).
+
+Per episode: the return, each weighted loss term (episode sums), the end-point and mean position
+errors (mm) and, on robots, the mean tracking error (mm). Per style: **gain** =
+(R_policy - R_follow) / (R_optimize - R_follow) on the mean returns. **Style recognition**: a
+kinematic classifier (:class:`npst3_gym.kinematics.StyleClassifier`) that never sees the encoder
+or the loss, trained on windows of the four bundled demonstrations, labels every motion; features
+are computed on the motion's *deviation* from its content (for a demo window: from its straight
+start-to-end line), because a stylized motion still carries its content's own speed and extent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.content import example_content, linear_content, smooth_content
+from npst3_gym.losses import TERMS, LossWeights
+from npst3_gym.motion import ACTION_BOUND_MM, WINDOW_SAMPLES
+
+#: Seed of the held-out contents (the training envs draw theirs from seeds 0, 1, ... per run).
+HELD_OUT_SEED = 20_261_213
+METHODS: tuple[str, ...] = ("follow", "policy", "optimize")
+ENV_IDS: dict[str, str] = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
+
+
+def held_out_contents(random: int = 20, seed: int = HELD_OUT_SEED) -> dict[str, NDArray[np.float64]]:
+    """The evaluation contents, (50, 3) mm each: line, sine, circle, ``random`` random linear and
+    ``random`` smooth random motions from ``seed``."""
+    rng = np.random.default_rng(seed)
+    contents = {name: example_content(name) for name in ("line", "sine", "circle")}
+    contents.update({f"linear_{k:02d}": linear_content(rng) for k in range(random)})
+    contents.update({f"smooth_{k:02d}": smooth_content(rng) for k in range(random)})
+    return contents
+
+
+def deviation(motion_mm: NDArray[np.float64], content_mm: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """The motion's deviation from its content, or (no content) from its straight start-to-end line (mm)."""
+    if content_mm is None:
+        ramp = np.linspace(0.0, 1.0, motion_mm.shape[-2])[:, None]
+        start, end = motion_mm[..., :1, :], motion_mm[..., -1:, :]
+        content_mm = start + ramp * (end - start)
+    return motion_mm - content_mm
+
+
+def demo_classifier(stride: int = 10) -> tuple[Any, float]:
+    """The style classifier on deviations of the bundled demos' 5-s windows (every ``stride`` samples),
+    and its 5-fold cross-validated accuracy on them."""
+    from npst3_gym.kinematics import StyleClassifier, cross_validated_accuracy
+    from npst3_gym.styles import bundled_demo, list_styles
+
+    windows, labels = [], []
+    for style in list_styles():
+        motion, _ = bundled_demo(style)
+        for start in range(0, len(motion) - WINDOW_SAMPLES + 1, stride):
+            windows.append(motion[start : start + WINDOW_SAMPLES])
+            labels.append(style)
+    deviations = deviation(np.stack(windows))
+    accuracy = cross_validated_accuracy(deviations, labels, folds=5)
+    return StyleClassifier().fit(deviations, labels), accuracy
+
+
+@dataclass
+class Episode:
+    """One evaluated motion."""
+
+    style: str
+    method: str
+    content: str
+    robot: str
+    content_mm: NDArray[np.float64]
+    generated_mm: NDArray[np.float64]
+    weighted_terms: NDArray[np.float64]
+    episode_return: float
+    end_error_mm: float
+    mean_position_error_mm: float
+    tracking_error_mm: float
+
+    def row(self) -> dict[str, Any]:
+        """A flat table row (no motion)."""
+        row: dict[str, Any] = {
+            "style": self.style,
+            "method": self.method,
+            "content": self.content,
+            "robot": self.robot,
+            "return": self.episode_return,
+        }
+        row.update({f"weighted_{t}": float(v) for t, v in zip(TERMS, self.weighted_terms, strict=True)})
+        row.update(
+            end_error_mm=self.end_error_mm,
+            mean_position_error_mm=self.mean_position_error_mm,
+            tracking_error_mm=self.tracking_error_mm,
+        )
+        return row
+
+
+def _run(env: Any, content: NDArray[np.float64], choose: Any) -> tuple[NDArray[np.float64], float, NDArray, list]:
+    obs, _ = env.reset(options={"content": content})
+    weights = LossWeights().as_array()
+    total, terms, tracking = 0.0, np.zeros(len(TERMS)), []
+    info: dict[str, Any] = {}
+    terminated = False
+    while not terminated:
+        obs, reward, terminated, _, info = env.step(choose(obs, info.get("generated_mm", content[:1])))
+        total += reward
+        terms += weights * np.array([info["loss_terms"][t] for t in TERMS])
+        if "tracking_error_mm" in info:
+            tracking.append(info["tracking_error_mm"])
+    return info["generated_mm"], total, terms, tracking
+
+
+def _policy_chooser(policy: Any) -> Any:
+    def choose(obs: Any, generated: NDArray[np.float64]) -> Any:
+        return policy.act(obs)
+
+    return choose
+
+
+def _tracking_chooser(target: NDArray[np.float64]) -> Any:
+    """Absolute actions that command the planned point from wherever the body is."""
+
+    def choose(obs: Any, generated: NDArray[np.float64]) -> Any:
+        step = target[len(generated)] - generated[-1]
+        return np.clip(step / ACTION_BOUND_MM, -1.0, 1.0)
+
+    return choose
+
+
+def evaluate_style(
+    style: str,
+    policy: Any,
+    contents: Mapping[str, NDArray[np.float64]],
+    *,
+    robots: Sequence[str] = ("point",),
+    iterations: int = 60,
+    planned: NDArray[np.float64] | None = None,
+    encoder: Any = None,
+) -> list[Episode]:
+    """Evaluate follow, policy (skipped when None) and optimize for one style on each robot.
+
+    ``planned``: optimiser motions (C, 50, 3) for ``contents`` if already computed.
+    """
+    import gymnasium as gym
+
+    import npst3_gym  # noqa: F401 - registers the env ids
+    from npst3_gym.optimize import optimize_windows
+    from npst3_gym.style_policy import load_policy
+    from npst3_gym.styles import load_style
+
+    names = list(contents)
+    stacked = np.stack([contents[n] for n in names])
+    if planned is None:
+        planned = optimize_windows(stacked, load_style(style), encoder=encoder, iterations=iterations).generated_mm
+    episodes: list[Episode] = []
+    for robot in robots:
+        tracker = gym.make(ENV_IDS[robot], style=style, encoder=encoder)  # absolute actions: command a point
+        runs: list[tuple[str, Any, Any]] = [("follow", tracker, None), ("optimize", tracker, planned)]
+        loaded = None
+        if policy is not None:
+            loaded = load_policy(policy, robot)
+            runs.insert(
+                1, ("policy", gym.make(ENV_IDS[robot], style=style, encoder=encoder, **loaded.env_options), None)
+            )
+        for method, env, plans in runs:
+            for index, name in enumerate(names):
+                content = contents[name]
+                target = content if plans is None else plans[index]
+                choose = _policy_chooser(loaded) if method == "policy" else _tracking_chooser(target)
+                generated, total, terms, tracking = _run(env, content, choose)
+                errors = np.linalg.norm(generated - content, axis=1)
+                episodes.append(
+                    Episode(
+                        style,
+                        method,
+                        name,
+                        robot,
+                        content,
+                        generated,
+                        terms,
+                        float(total),
+                        float(errors[-1]),
+                        float(errors.mean()),
+                        float(np.mean(tracking)) if tracking else 0.0,
+                    )
+                )
+        for _, env, _ in runs:
+            env.close()
+    return episodes
+
+
+def gain_table(table: Any) -> Any:
+    """Per style and robot: mean returns of the three methods and the policy's gain (pandas)."""
+    means = table.pivot_table(index=["robot", "style"], columns="method", values="return", aggfunc="mean")
+    if "policy" in means:
+        means["gain"] = (means["policy"] - means["follow"]) / (means["optimize"] - means["follow"])
+    return means.reset_index()
+
+
+def confusion(episodes: Sequence[Episode], classifier: Any, method: str, robot: str = "point") -> Any:
+    """The 4x4 confusion matrix (rows: intended style, columns: recognised, fractions) of one method (pandas)."""
+    import pandas as pd
+
+    chosen = [e for e in episodes if e.method == method and e.robot == robot]
+    contents = np.stack([e.content_mm for e in chosen])
+    motions = np.stack([e.generated_mm for e in chosen])
+    predicted = classifier.predict(deviation(motions, contents))
+    labels = list(classifier.labels)
+    matrix = pd.crosstab(
+        pd.Categorical([e.style for e in chosen], categories=labels),
+        pd.Categorical(predicted, categories=labels),
+        normalize="index",
+        dropna=False,
+    )
+    matrix = matrix.loc[[label for label in labels if label in {e.style for e in chosen}]]
+    matrix.index.name, matrix.columns.name = "intended", "recognised"
+    return matrix
+
+
+@dataclass
+class EvaluationResult:
+    """Everything :func:`run_evaluation` measured (pandas tables)."""
+
+    table: Any
+    gains: Any
+    confusions: dict[tuple[str, str], Any]
+    classifier_accuracy: float
+    episodes: list[Episode]
+
+    def diagonals(self) -> Any:
+        """Per method and robot, the fraction of each style's motions recognised as that style (pandas)."""
+        import pandas as pd
+
+        rows = []
+        for (method, robot), matrix in self.confusions.items():
+            for style in matrix.index:
+                rows.append(
+                    {"method": method, "robot": robot, "style": style, "recognised": float(matrix.loc[style, style])}
+                )
+        return pd.DataFrame(rows)
+
+
+def run_evaluation(
+    policies: Mapping[str, Any],
+    *,
+    robots: Sequence[str] = ("point",),
+    contents: Mapping[str, NDArray[np.float64]] | None = None,
+    iterations: int = 60,
+    encoder: Any = None,
+    progress: bool = True,
+) -> EvaluationResult:
+    """Evaluate each style's policy (style -> anything load_policy takes, or None) on ``robots``."""
+    import pandas as pd
+    from tqdm.auto import tqdm
+
+    chosen = dict(contents) if contents is not None else held_out_contents()
+    classifier, accuracy = demo_classifier()
+    episodes: list[Episode] = []
+    for style, policy in tqdm(policies.items(), desc="evaluating styles", unit="style", disable=not progress):
+        episodes += evaluate_style(style, policy, chosen, robots=robots, iterations=iterations, encoder=encoder)
+    table = pd.DataFrame([e.row() for e in episodes])
+    methods = [m for m in METHODS if m in set(table["method"])]
+    confusions = {(m, r): confusion(episodes, classifier, m, r) for m in methods for r in robots}
+    return EvaluationResult(table, gain_table(table), confusions, accuracy, episodes)
+
+
+def write_evaluation(result: EvaluationResult, out: Any) -> list[Any]:
+    """Write episodes.csv, summary.csv (means per style, method, robot), gains.csv, confusion_<method>_<robot>.csv
+    and recognition.csv to the folder ``out``; returns the paths."""
+    from pathlib import Path
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = [folder / "episodes.csv", folder / "summary.csv", folder / "gains.csv", folder / "recognition.csv"]
+    result.table.to_csv(written[0], index=False)
+    numeric = [c for c in result.table.columns if c not in ("style", "method", "content", "robot")]
+    result.table.groupby(["robot", "style", "method"])[numeric].mean().reset_index().to_csv(written[1], index=False)
+    result.gains.to_csv(written[2], index=False)
+    result.diagonals().to_csv(written[3], index=False)
+    for (method, robot), matrix in result.confusions.items():
+        path = folder / f"confusion_{method}_{robot}.csv"
+        matrix.to_csv(path)
+        written.append(path)
+    return written

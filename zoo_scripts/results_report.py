@@ -1,0 +1,310 @@
+"""Regenerate docs/results.md: the bundled style policies evaluated against follow and direct optimisation.
+
+    .venv/bin/python zoo_scripts/results_report.py                  # bundled policies, point + Panda + TEO
+
+Evaluation: npst3_gym.evaluation on the seeded held-out contents (line, sine, circle, 20 random
+linear, 20 smooth), for each style and method (follow, policy, optimize), on the kinematic body and
+both robots. Writes docs/results.md, its tables as CSV in docs/results_data/, figures in
+docs/figures/ (trajectories, confusion matrices, training curves) and one video per style per
+robot in docs/videos/.
+
+Training curves come from the training logs under ``--runs`` (rl_zoo3 monitor files of TD3 runs,
+progress.json of cloning runs); they are summarised into docs/results_data/curves.csv, which is
+reused when the logs are absent (a fresh clone).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+import torch
+
+from npst3_gym.evaluation import EvaluationResult, held_out_contents, run_evaluation, write_evaluation
+from npst3_gym.plots import plot_stylized, save
+from npst3_gym.style_policy import bundled_policy_path, list_policies
+from npst3_gym.styles import list_styles
+
+ROOT = Path(__file__).resolve().parents[1]
+DOCS = ROOT / "docs"
+#: Training runs summarised as curves: (recipe label, glob under --runs for TD3 monitor files or progress.json).
+RUN_GLOBS: tuple[tuple[str, str], ...] = (
+    ("TD3 from scratch, residual + time feature", "scratch/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
+    ("TD3 from scratch, residual + time feature", "curve/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
+    ("TD3 from scratch, absolute actions", "absolute/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
+    ("cloned from the optimiser (BC + DAgger)", "clone/{style}/progress.json"),
+)
+
+
+def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
+    """Return-vs-steps/wall-clock points of every training run found under ``runs``."""
+    rows: list[dict[str, Any]] = []
+    for style in list_styles():
+        for recipe, pattern in RUN_GLOBS:
+            for path in sorted(runs.glob(pattern.format(style=style))):
+                if path.name == "progress.json":
+                    progress = json.loads(path.read_text())
+                    for entry in progress.get("rounds", []):
+                        rows.append(
+                            {
+                                "style": style,
+                                "recipe": recipe,
+                                "steps": (entry["round"] + 1),
+                                "wall_clock_s": entry["wall_clock_s"],
+                                "return": entry["return"],
+                                "x_unit": "DAgger round",
+                                "follow": progress["validation"]["follow"],
+                                "optimize": progress["validation"]["optimize"],
+                            }
+                        )
+                    continue
+                monitor = pd.read_csv(path, skiprows=1)
+                smooth = monitor["r"].rolling(window, min_periods=1).mean()
+                steps = monitor["l"].cumsum()
+                for index in range(window - 1, len(monitor), max(1, len(monitor) // 60)):
+                    rows.append(
+                        {
+                            "style": style,
+                            "recipe": recipe,
+                            "steps": int(steps.iloc[index]),
+                            "wall_clock_s": float(monitor["t"].iloc[index]),
+                            "return": float(smooth.iloc[index]),
+                            "x_unit": "env steps",
+                            "follow": np.nan,
+                            "optimize": np.nan,
+                        }
+                    )
+    return pd.DataFrame(rows)
+
+
+def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    styles = list_styles()
+    figure, axes = plt.subplots(2, len(styles), figsize=(4 * len(styles), 6.5), layout="constrained", squeeze=False)
+    for column, style in enumerate(styles):
+        ref = reference[reference["style"] == style]
+        for row, x in enumerate(("steps", "wall_clock_s")):
+            ax = axes[row][column]
+            for recipe, part in curves[curves["style"] == style].groupby("recipe"):
+                if part["x_unit"].iloc[0] == "DAgger round" and x == "steps":
+                    continue
+                ax.plot(part[x], part["return"], "o-" if len(part) < 8 else "-", ms=3, label=recipe)
+            if not ref.empty:
+                ax.axhline(float(ref["follow"].iloc[0]), color="0.4", ls="--", lw=1, label="follow (held-out)")
+                ax.axhline(float(ref["optimize"].iloc[0]), color="black", ls=":", lw=1, label="optimize (held-out)")
+            ax.set_title(style)
+            ax.set_xlabel("env steps" if x == "steps" else "wall-clock (s)")
+            ax.set_ylabel("episode return")
+    axes[0][0].legend(fontsize=7)
+    axes[1][0].legend(fontsize=7)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _confusion_figure(result: EvaluationResult, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    methods = [m for m in ("follow", "policy", "optimize") if (m, "point") in result.confusions]
+    figure, axes = plt.subplots(1, len(methods), figsize=(3.6 * len(methods), 3.4), layout="constrained", squeeze=False)
+    for ax, method in zip(axes[0], methods, strict=True):
+        matrix = result.confusions[(method, "point")]
+        ax.imshow(matrix.to_numpy(), vmin=0, vmax=1, cmap="Blues")
+        ax.set_xticks(range(matrix.shape[1]), matrix.columns, rotation=45)
+        ax.set_yticks(range(matrix.shape[0]), matrix.index)
+        for i in range(matrix.shape[0]):
+            for j in range(matrix.shape[1]):
+                value = matrix.iloc[i, j]
+                ax.text(j, i, f"{value:.0%}", ha="center", va="center", color="white" if value > 0.5 else "black")
+        ax.set_title(method)
+        ax.set_xlabel("recognised")
+        ax.set_ylabel("intended")
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def _markdown(frame: pd.DataFrame, formats: dict[str, str] | None = None) -> str:
+    formats = formats or {}
+    header = "| " + " | ".join(str(c) for c in frame.columns) + " |"
+    rule = "| " + " | ".join("---" if frame[c].dtype == object else "---:" for c in frame.columns) + " |"
+    lines = [header, rule]
+    for _, row in frame.iterrows():
+        cells = []
+        for column in frame.columns:
+            value = row[column]
+            if isinstance(value, (float, np.floating)):
+                cells.append(format(value, formats.get(column, ".3f")) if np.isfinite(value) else "")
+            else:
+                cells.append(str(value))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _videos(result: EvaluationResult, robots: list[str], folder: Path) -> list[Path]:
+    from npst3_gym.playback import playback
+
+    written = []
+    for episode in result.episodes:
+        if episode.method == "policy" and episode.content == "line" and episode.robot in robots:
+            target = folder / f"{episode.style}_{episode.robot}.mp4"
+            video = playback(episode.generated_mm, episode.robot, video=target, fps=10, width=320, height=240).video
+            if video is not None:
+                written.append(video)
+    return written
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--robots", nargs="+", default=["point", "panda", "teo"])
+    parser.add_argument("--random", type=int, default=20)
+    parser.add_argument("--runs", default=str(ROOT / "runs"), help="training logs (for the curves)")
+    parser.add_argument("--iterations", type=int, default=60)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    data_dir, figures, videos = DOCS / "results_data", DOCS / "figures", DOCS / "videos"
+    policies = {style: (style if bundled_policy_path(style) is not None else None) for style in list_styles()}
+    contents = held_out_contents(random=args.random)
+    result = run_evaluation(policies, robots=args.robots, contents=contents, iterations=args.iterations)
+    write_evaluation(result, data_dir)
+
+    curves_file = data_dir / "curves.csv"
+    curves = collect_curves(Path(args.runs))
+    if curves.empty and curves_file.is_file():
+        curves = pd.read_csv(curves_file)
+    elif not curves.empty:
+        curves.to_csv(curves_file, index=False)
+    reference = result.gains[result.gains["robot"] == "point"][["style", "follow", "optimize"]]
+    _curve_figure(curves, reference, figures / "results_curves.png")
+    _confusion_figure(result, figures / "results_confusion.png")
+    episodes = [e for e in result.episodes if e.robot == "point" and e.content == "line"]
+    for method in ("policy", "optimize"):
+        chosen = {e.style: e.generated_mm for e in episodes if e.method == method}
+        if chosen:
+            content = next(e.content_mm for e in episodes)
+            save(plot_stylized(content, chosen, f"line, {method}"), figures / f"results_line_{method}.png")
+    movie_files = _videos(result, [r for r in args.robots if r != "point"], videos)
+
+    cards = {}
+    for name in list_policies():
+        card_path = Path(str(bundled_policy_path(name.split("_")[0]))).with_suffix(".json")
+        cards[name] = json.loads(card_path.read_text())
+    text = _report(result, cards, curves, movie_files, args)
+    (DOCS / "results.md").write_text(text)
+    print(text)
+    return 0
+
+
+def _report(
+    result: EvaluationResult, cards: dict[str, Any], curves: pd.DataFrame, movies: list[Path], args: argparse.Namespace
+) -> str:
+    gains = result.gains.copy()
+    recognition = result.diagonals().pivot_table(index=["robot", "style"], columns="method", values="recognised")
+    recognition = recognition.reset_index()
+    summary = (
+        result.table.groupby(["robot", "style", "method"])[
+            ["return", "end_error_mm", "mean_position_error_mm", "tracking_error_mm"]
+        ]
+        .mean()
+        .reset_index()
+    )
+    terms = (
+        result.table[result.table["robot"] == "point"]
+        .groupby(["style", "method"])[[c for c in result.table.columns if c.startswith("weighted_")]]
+        .mean()
+        .reset_index()
+    )
+    lines = [
+        "# Results: bundled style policies, measured",
+        "",
+        "Generated by `.venv/bin/python zoo_scripts/results_report.py` (no number here is typed by hand; the tables",
+        "are also in `docs/results_data/`). Held-out contents: line, sine, circle, "
+        f"{args.random} random linear and {args.random} smooth random motions (seed "
+        "`npst3_gym.evaluation.HELD_OUT_SEED`, never used in training); bundled encoder; the faithful reward.",
+        "",
+        "Methods: **follow** (the content itself), **policy** (the bundled policy in closed loop),",
+        f"**optimize** (direct optimisation, {args.iterations} iterations; robots track its planned points).",
+        "**gain** = (R_policy − R_follow) / (R_optimize − R_follow) on mean returns (acceptance ≥ 0.5, target 0.8).",
+        "",
+        "## How each bundled policy was trained",
+        "",
+    ]
+    if not cards:
+        lines.append("No policy is bundled yet: the tables show follow and optimize only.")
+    for name, card in sorted(cards.items()):
+        facts = ", ".join(
+            f"{key} {card[key]}"
+            for key in ("trained_on", "seed", "episodes", "dagger_rounds", "dagger_episodes", "samples", "wall_clock_s")
+            if key in card
+        )
+        lines.append(f"- `{name}`: {card.get('recipe', 'unknown recipe')}; {facts}; sha256 `{card['sha256'][:16]}…`.")
+    lines += ["", "## Gain (kinematic body and robots)", "", _markdown(gains), ""]
+    point = gains[gains["robot"] == "point"]
+    if "gain" in point:
+        missed = point[point["gain"] < 0.5]["style"].tolist()
+        lines.append(
+            "All bundled policies reach the acceptance gain of 0.5 on the kinematic body."
+            if not missed
+            else f"**Missed**: the gain is below 0.5 for {', '.join(missed)} (see the curves below)."
+        )
+        lines.append("")
+    lines += [
+        "## Style recognition",
+        "",
+        "A nearest-centroid classifier on kinematic features (`npst3_gym.kinematics`: speed, acceleration, jerk,",
+        "curvature, extent, vertical share) of the motion's **deviation from its content** (for the demos: from their",
+        "straight start-to-end line), trained only on 5-s windows of the four bundled demonstrations; its 5-fold",
+        f"cross-validated accuracy on those windows is {result.classifier_accuracy:.1%}. Each cell: the fraction of a",
+        "style's motions recognised as that style (the diagonal of the confusion matrix; chance is 25 %). Follow has",
+        "no deviation at all, so the classifier gives every follow motion the same label: its column is the",
+        "chance baseline, not a measurement of style. Acceptance: policy ≥ 60 % (target 75 %).",
+        "",
+        _markdown(recognition, {c: ".0%" for c in recognition.columns}),
+        "",
+        "![confusion matrices](figures/results_confusion.png)",
+        "",
+        "## Content fidelity and tracking (means over the held-out contents)",
+        "",
+        _markdown(summary),
+        "",
+        "## Weighted loss terms (kinematic body, episode sums, means)",
+        "",
+        _markdown(terms),
+        "",
+        "## Trajectories (the line content, kinematic body)",
+        "",
+        "![policy](figures/results_line_policy.png)",
+        "",
+        "![optimize](figures/results_line_optimize.png)",
+        "",
+        "## Training curves",
+        "",
+        "Return against env steps (TD3, training episodes with exploration noise, rolling mean of 50) and against",
+        "wall-clock on this 2-core machine (cloning: the mean return on 16 validation contents after each DAgger",
+        "round); the dashed and dotted lines are follow and optimize on the held-out set. Runs found: "
+        + (", ".join(sorted({f"{s}: {r}" for s, r in zip(curves["style"], curves["recipe"], strict=True)})) or "none")
+        + ".",
+        "",
+        "![curves](figures/results_curves.png)",
+        "",
+        "## Videos",
+        "",
+        "The policy's motion on the line content, played on each robot the paper's way (500 points, 20 ms apart):",
+        "",
+    ]
+    lines += [f"- [{movie.name}](videos/{movie.name})" for movie in movies]
+    return "\n".join(lines) + "\n"
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
