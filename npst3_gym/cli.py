@@ -15,7 +15,9 @@ from pathlib import Path
 def _demo(args: argparse.Namespace) -> int:
     from npst3_gym.demo import run_demo
 
-    run_demo(out_dir=Path(args.out), encoder=args.encoder, seed=args.seed)
+    run_demo(
+        out_dir=Path(args.out), encoder=args.encoder, seed=args.seed, robot=args.robot, stylize=not args.no_stylize
+    )
     return 0
 
 
@@ -131,11 +133,14 @@ def build_parser() -> argparse.ArgumentParser:
         help="score a generated content motion against each bundled style with the bundled encoder",
         description="The main job on bundled defaults: generate a content motion, compute the NPST3 loss terms "
         "and reward of following it exactly and of a naive stylization for every bundled style, and write a "
-        "CSV table and the motions to --out.",
+        "CSV table and the motions to --out; then stylize the line in all four styles on a robot with the bundled "
+        "policies (plots and videos in --out/stylized).",
     )
     demo.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
     demo.add_argument("--encoder", default=None, help="encoder weights (.pt of ours or Keras .h5); default: bundled")
     demo.add_argument("--seed", type=int, default=0, help="seed of the generated content motion")
+    demo.add_argument("--robot", choices=("point", "panda", "teo"), default="panda", help="robot of the stylization")
+    demo.add_argument("--no-stylize", action="store_true", help="only the scores, no stylization")
     demo.set_defaults(handler=_demo)
 
     stylize = commands.add_parser(

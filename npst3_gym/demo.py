@@ -33,8 +33,11 @@ def style_overlay(content_mm: NDArray[np.float64], style_mm: NDArray[np.float64]
     return out
 
 
-def run_demo(out_dir: Path, encoder: str | None = None, seed: int = 0) -> list[dict[str, float | str]]:
-    """Score follow and overlay motions for every bundled style; write CSVs to ``out_dir``; return the rows."""
+def run_demo(
+    out_dir: Path, encoder: str | None = None, seed: int = 0, robot: str = "panda", stylize: bool = True
+) -> list[dict[str, float | str]]:
+    """Score follow and overlay motions for every bundled style; write CSVs to ``out_dir``; then (``stylize``)
+    stylize the line in every style on ``robot`` into ``out_dir/stylized``; return the score rows."""
     import pandas as pd
 
     from npst3_gym.encoder import load_encoder
@@ -64,4 +67,24 @@ def run_demo(out_dir: Path, encoder: str | None = None, seed: int = 0) -> list[d
     print(f"encoder: {model.source}")
     print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print(f"wrote {out_dir / 'terms.csv'} and {out_dir / 'motions.csv'}")
+    if stylize:
+        _stylize_all(out_dir / "stylized", robot, encoder)
     return rows
+
+
+def _stylize_all(out_dir: Path, robot: str, encoder: str | None) -> None:
+    import torch
+
+    from npst3_gym.style_policy import bundled_policy_path
+    from npst3_gym.styles import list_styles
+    from npst3_gym.stylize_job import run_stylize
+
+    torch.set_num_threads(1)  # single-sample policy inference (see npst3_gym.online)
+    styles = list_styles()
+    with_policy = [s for s in styles if bundled_policy_path(s, robot) is not None]
+    print(f"\nstylizing the line on {robot}: bundled policies for {', '.join(with_policy) or 'no style'}")
+    if with_policy:
+        run_stylize("line", with_policy, out=out_dir, method="policy", robot=robot, encoder=encoder)
+    others = [s for s in styles if s not in with_policy]
+    if others:
+        run_stylize("line", others, out=out_dir / "optimize", method="optimize", robot=robot, encoder=encoder)

@@ -10,7 +10,10 @@ from npst3_gym.motion import ACTION_BOUND_MM
 
 def test_demo_writes_terms_for_every_bundled_style(tmp_path):
     result = subprocess.run(
-        [sys.executable, "-m", "npst3_gym", "demo", "--out", str(tmp_path)], capture_output=True, text=True, check=True
+        [sys.executable, "-m", "npst3_gym", "demo", "--out", str(tmp_path), "--robot", "teo"],
+        capture_output=True,
+        text=True,
+        check=True,
     )
     assert "terms.csv" in result.stdout
     table = pd.read_csv(tmp_path / "terms.csv")
@@ -19,6 +22,11 @@ def test_demo_writes_terms_for_every_bundled_style(tmp_path):
     assert (follow["content_weighted"] == 0).all() and (follow["return"] < 0).all()
     motions = pd.read_csv(tmp_path / "motions.csv")
     assert len(motions) == 50 and "overlay_happy_x" in motions
+    summary = pd.read_csv(tmp_path / "stylized" / "summary.csv")  # the bundled policies on the robot
+    assert sorted(summary["style"]) == ["angry", "calm", "happy", "sad"] and (summary["method"] == "policy").all()
+    assert (summary["episode_loss"] < summary["follow_loss"]).all()
+    assert (tmp_path / "stylized" / "stylized.png").is_file()
+    assert all((tmp_path / "stylized" / video).is_file() for video in summary["video"])
 
 
 def test_overlay_respects_the_action_bound():

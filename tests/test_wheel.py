@@ -15,11 +15,16 @@ encoder = e.load_encoder()
 assert s.list_styles() == ["angry", "calm", "happy", "sad"], s.list_styles()
 for name in s.list_styles():
     assert encoder.features(s.load_style(name)).shape == (25, 256)
+    policy = npst3_gym.load_policy(name, robot="panda")  # bundled actor files (the point body's serve robots)
+    obs = {{"content": np.zeros((50, 3), np.float32), "generated": np.zeros((50, 3), np.float32)}}
+    if policy.time_feature:
+        obs["step"] = np.zeros(1, np.float32)
+    assert policy.predict(obs, deterministic=True)[0].shape == (3,)
 print("ok", npst3_gym.__file__)
 """
 
 
-def test_wheel_ships_encoder_and_styles(tmp_path):
+def test_wheel_ships_encoder_styles_and_policies(tmp_path):
     wheels = tmp_path / "wheels"
     subprocess.run(
         [

@@ -1,0 +1,91 @@
+"""Bundle trained style policies into the package (npst3_gym/data/policies/<style>_<robot>.pt + .json).
+
+    .venv/bin/python zoo_scripts/bundle_policies.py happy=runs/clone/happy/actor.pt calm=logs/.../NPST3-Point-v0.zip
+
+Each policy (an actor file written by zoo_scripts/clone_styles.py, or an SB3 TD3 zip of an rl_zoo3
+run, whose env options come from its config) is written as a small actor file whose model card
+keeps the training facts and adds its evaluation on the held-out contents (kinematic body):
+the mean returns of follow, policy and optimize, the gain, and the end-point error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from npst3_gym.evaluation import evaluate_style, held_out_contents
+from npst3_gym.style_policy import load_policy, save_policy, sha256
+
+PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / "policies"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("policies", nargs="+", help="STYLE=PATH (actor .pt or SB3 .zip)")
+    parser.add_argument("--robot", default="point", help="the body it was trained on (file name suffix)")
+    parser.add_argument("--recipe", default=None, help="how it was trained (default: from its card)")
+    parser.add_argument("--out", default=str(PACKAGE_POLICIES))
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    contents = held_out_contents()
+    for item in args.policies:
+        style, _, path = item.partition("=")
+        if not path:
+            raise SystemExit(f"expected STYLE=PATH, got {item!r}")
+        policy = load_policy(path)
+        card = {k: v for k, v in policy.card.items() if k not in ("format", "sha256", "weights", "policy_kwargs")}
+        card.pop("action_mode", None)
+        card.pop("time_feature", None)
+        if path.endswith(".zip"):
+            card.update(source_zip=Path(path).name, trained_on=args.robot)
+            meta = Path(path).parent / "0.monitor.csv"
+            if meta.is_file():
+                import pandas as pd
+
+                monitor = pd.read_csv(meta, skiprows=1)
+                card.update(steps=int(monitor["l"].sum()), wall_clock_s=round(float(monitor["t"].iloc[-1]), 1))
+        if args.recipe:
+            card["recipe"] = args.recipe
+        episodes = evaluate_style(style, policy, contents)
+        means = {
+            m: float(np.mean([e.episode_return for e in episodes if e.method == m]))
+            for m in ("follow", "policy", "optimize")
+        }
+        end_error = float(np.mean([e.end_error_mm for e in episodes if e.method == "policy"]))
+        card["evaluation"] = {
+            "contents": "npst3_gym.evaluation.held_out_contents() (43), point body",
+            "mean_return": means,
+            "gain": (means["policy"] - means["follow"]) / (means["optimize"] - means["follow"]),
+            "end_error_mm": end_error,
+        }
+        card["style"] = style
+
+        target = Path(args.out) / f"{style}_{args.robot}"
+        model = _model_with(policy)
+        written = save_policy(model, target, action_mode=policy.action_mode, time_feature=policy.time_feature, **card)
+        print(
+            f"{style}: gain {card['evaluation']['gain']:.3f} -> {written} ({written.stat().st_size / 1e6:.2f} MB, "
+            f"sha256 {sha256(written)[:12]}…)"
+        )
+        print(json.dumps(card["evaluation"], indent=2))
+    return 0
+
+
+def _model_with(policy):
+    """An SB3 NPST3Policy holding the StylePolicy's actor, for save_policy."""
+    from npst3_gym.policies import NPST3Policy
+    from npst3_gym.style_policy import _spaces
+
+    observation_space, action_space = _spaces(policy.time_feature)
+    kwargs = policy.card.get("policy_kwargs") or {"preset": "cpu"}
+    holder = NPST3Policy(observation_space, action_space, lambda _: 0.0, **kwargs)
+    holder.actor.load_state_dict(policy.actor.state_dict())
+    return holder
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
