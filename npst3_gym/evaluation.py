@@ -293,3 +293,48 @@ def write_evaluation(result: EvaluationResult, out: Any) -> list[Any]:
         matrix.to_csv(path)
         written.append(path)
     return written
+
+
+def reversal_rate(motions_mm: NDArray[np.float64], contents_mm: NDArray[np.float64]) -> float:
+    """How often the deviation from the content turns back: the fraction of consecutive step pairs, per
+    axis, whose deviation steps point opposite ways (0 smooth, about 0.5 noise, 1 pure back-and-forth)."""
+    steps = np.diff(motions_mm - contents_mm, axis=-2)
+    moving = (np.abs(steps[..., 1:, :]) > 0.5) & (np.abs(steps[..., :-1, :]) > 0.5)  # mm: ignore standstill
+    reversed_ = (np.sign(steps[..., 1:, :]) != np.sign(steps[..., :-1, :])) & moving
+    return float(reversed_.sum() / max(int(moving.sum()), 1))
+
+
+def velocity_variants(
+    contents: Mapping[str, NDArray[np.float64]], styles: Sequence[str], *, iterations: int = 60, encoder: Any = None
+) -> Any:
+    """Direct optimisation under the faithful (absolute per-axis) and the paper-text (signed) velocity term:
+    per style and variant, the recognition rate, the reversal rate and the end-point error (pandas)."""
+    import pandas as pd
+
+    from npst3_gym.losses import LossOptions
+    from npst3_gym.optimize import optimize_windows
+    from npst3_gym.styles import load_style
+
+    classifier, _ = demo_classifier()
+    stacked = np.stack(list(contents.values()))
+    rows = []
+    for style in styles:
+        for variant in ("absolute", "signed"):
+            motions = optimize_windows(
+                stacked,
+                load_style(style),
+                encoder=encoder,
+                iterations=iterations,
+                options=LossOptions(velocity=variant),
+            ).generated_mm
+            predicted = classifier.predict(deviation(motions, stacked))
+            rows.append(
+                {
+                    "style": style,
+                    "velocity term": "faithful (absolute)" if variant == "absolute" else "paper text (signed)",
+                    "recognised": float(np.mean(predicted == style)),
+                    "reversal_rate": reversal_rate(motions, stacked),
+                    "end_error_mm": float(np.linalg.norm(motions[:, -1] - stacked[:, -1], axis=-1).mean()),
+                }
+            )
+    return pd.DataFrame(rows)

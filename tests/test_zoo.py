@@ -241,3 +241,14 @@ def test_zoo_scripts_end_to_end(tmp_path):
 def test_wrapper_help_lists_the_commands():
     result = subprocess.run([sys.executable, "-m", "npst3_gym.zoo", "--help"], capture_output=True, text=True)
     assert all(command in result.stdout for command in ("train", "enjoy", "record_video", "plot_train"))
+
+
+def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
+    command = [sys.executable, str(PROJECT / "zoo_scripts" / "results_report.py"), "--docs", str(tmp_path)]
+    command += ["--robots", "point", "--random", "0", "--iterations", "5", "--runs", str(tmp_path / "no_runs")]
+    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-2000:]
+    report = (tmp_path / "results.md").read_text()
+    assert "## Gain" in report and "## Style recognition" in report
+    assert (tmp_path / "figures" / "results_confusion.png").is_file()
+    assert (tmp_path / "results_data" / "gains.csv").is_file()

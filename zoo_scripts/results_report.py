@@ -24,7 +24,14 @@ import numpy as np
 import pandas as pd
 import torch
 
-from npst3_gym.evaluation import EvaluationResult, held_out_contents, run_evaluation, write_evaluation
+from npst3_gym.evaluation import (
+    EvaluationResult,
+    held_out_contents,
+    reversal_rate,
+    run_evaluation,
+    velocity_variants,
+    write_evaluation,
+)
 from npst3_gym.plots import plot_stylized, save
 from npst3_gym.style_policy import bundled_policy_path, list_policies
 from npst3_gym.styles import list_styles
@@ -78,7 +85,8 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
                             "optimize": np.nan,
                         }
                     )
-    return pd.DataFrame(rows)
+    columns = ["style", "recipe", "steps", "wall_clock_s", "return", "x_unit", "follow", "optimize"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> None:
@@ -137,7 +145,7 @@ def _confusion_figure(result: EvaluationResult, path: Path) -> None:
 def _markdown(frame: pd.DataFrame, formats: dict[str, str] | None = None) -> str:
     formats = formats or {}
     header = "| " + " | ".join(str(c) for c in frame.columns) + " |"
-    rule = "| " + " | ".join("---" if frame[c].dtype == object else "---:" for c in frame.columns) + " |"
+    rule = "| " + " | ".join("---:" if pd.api.types.is_numeric_dtype(frame[c]) else "---" for c in frame.columns) + " |"
     lines = [header, rule]
     for _, row in frame.iterrows():
         cells = []
@@ -149,6 +157,23 @@ def _markdown(frame: pd.DataFrame, formats: dict[str, str] | None = None) -> str
                 cells.append(str(value))
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
+
+
+def _demo_reversals(style: str) -> float:
+    from npst3_gym.evaluation import deviation
+    from npst3_gym.styles import bundled_demo
+
+    motion, _ = bundled_demo(style)
+    windows = np.stack([motion[k : k + 50] for k in range(0, len(motion) - 49, 10)])
+    return reversal_rate(windows, windows - deviation(windows))  # deviation from their straight lines
+
+
+def _group(episodes: list[Any]) -> list[tuple[tuple[str, str], list[Any]]]:
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for episode in episodes:
+        if episode.robot == "point":
+            groups.setdefault((episode.style, episode.method), []).append(episode)
+    return sorted(groups.items())
 
 
 def _videos(result: EvaluationResult, robots: list[str], folder: Path) -> list[Path]:
@@ -170,9 +195,11 @@ def main() -> int:
     parser.add_argument("--random", type=int, default=20)
     parser.add_argument("--runs", default=str(ROOT / "runs"), help="training logs (for the curves)")
     parser.add_argument("--iterations", type=int, default=60)
+    parser.add_argument("--docs", default=str(DOCS), help="the docs folder to write into")
     args = parser.parse_args()
     torch.set_num_threads(1)
-    data_dir, figures, videos = DOCS / "results_data", DOCS / "figures", DOCS / "videos"
+    docs = Path(args.docs)
+    data_dir, figures, videos = docs / "results_data", docs / "figures", docs / "videos"
     policies = {style: (style if bundled_policy_path(style) is not None else None) for style in list_styles()}
     contents = held_out_contents(random=args.random)
     result = run_evaluation(policies, robots=args.robots, contents=contents, iterations=args.iterations)
@@ -193,21 +220,45 @@ def main() -> int:
         if chosen:
             content = next(e.content_mm for e in episodes)
             save(plot_stylized(content, chosen, f"line, {method}"), figures / f"results_line_{method}.png")
+    variants = velocity_variants(contents, list_styles(), iterations=args.iterations)
+    variants.to_csv(data_dir / "velocity_variants.csv", index=False)
     movie_files = _videos(result, [r for r in args.robots if r != "point"], videos)
 
     cards = {}
     for name in list_policies():
         card_path = Path(str(bundled_policy_path(name.split("_")[0]))).with_suffix(".json")
         cards[name] = json.loads(card_path.read_text())
-    text = _report(result, cards, curves, movie_files, args)
-    (DOCS / "results.md").write_text(text)
+    text = _report(result, cards, curves, movie_files, variants, args)
+    (docs / "results.md").write_text(text)
     print(text)
     return 0
 
 
 def _report(
-    result: EvaluationResult, cards: dict[str, Any], curves: pd.DataFrame, movies: list[Path], args: argparse.Namespace
+    result: EvaluationResult,
+    cards: dict[str, Any],
+    curves: pd.DataFrame,
+    movies: list[Path],
+    variants: pd.DataFrame,
+    args: argparse.Namespace,
 ) -> str:
+    reversals = pd.DataFrame(
+        [
+            {
+                "style": style,
+                "method": method,
+                "reversal_rate": reversal_rate(
+                    np.stack([e.generated_mm for e in group]), np.stack([e.content_mm for e in group])
+                ),
+            }
+            for (style, method), group in _group(result.episodes)
+            if method != "follow"
+        ]
+        + [
+            {"style": style, "method": "demo windows", "reversal_rate": _demo_reversals(style)}
+            for style in list_styles()
+        ]
+    ).sort_values(["style", "method"])
     gains = result.gains.copy()
     recognition = result.diagonals().pivot_table(index=["robot", "style"], columns="method", values="recognised")
     recognition = recognition.reset_index()
@@ -229,8 +280,9 @@ def _report(
         "",
         "Generated by `.venv/bin/python zoo_scripts/results_report.py` (no number here is typed by hand; the tables",
         "are also in `docs/results_data/`). Held-out contents: line, sine, circle, "
-        f"{args.random} random linear and {args.random} smooth random motions (seed "
-        "`npst3_gym.evaluation.HELD_OUT_SEED`, never used in training); bundled encoder; the faithful reward.",
+        f"{args.random} random linear and {args.random} smooth random",
+        "motions (seed `npst3_gym.evaluation.HELD_OUT_SEED`, never used in training); bundled encoder;",
+        "the faithful reward.",
         "",
         "Methods: **follow** (the content itself), **policy** (the bundled policy in closed loop),",
         f"**optimize** (direct optimisation, {args.iterations} iterations; robots track its planned points).",
@@ -264,14 +316,30 @@ def _report(
         "A nearest-centroid classifier on kinematic features (`npst3_gym.kinematics`: speed, acceleration, jerk,",
         "curvature, extent, vertical share) of the motion's **deviation from its content** (for the demos: from their",
         "straight start-to-end line), trained only on 5-s windows of the four bundled demonstrations; its 5-fold",
-        f"cross-validated accuracy on those windows is {result.classifier_accuracy:.1%}. Each cell: the fraction of a",
-        "style's motions recognised as that style (the diagonal of the confusion matrix; chance is 25 %). Follow has",
+        f"cross-validated accuracy on those windows is {result.classifier_accuracy:.1%}.",
+        "Each cell: the fraction of a style's motions recognised as that style (the diagonal of the confusion",
+        "matrix; chance is 25 %). Follow has",
         "no deviation at all, so the classifier gives every follow motion the same label: its column is the",
         "chance baseline, not a measurement of style. Acceptance: policy ≥ 60 % (target 75 %).",
         "",
         _markdown(recognition, {c: ".0%" for c in recognition.columns}),
         "",
         "![confusion matrices](figures/results_confusion.png)",
+        "",
+        "## Style or jitter?",
+        "",
+        "The faithful velocity term compares absolute per-axis steps, so the sign of each step is free and the",
+        "optimum can move back and forth. *Reversal rate*: the fraction of consecutive deviation steps (per axis,",
+        "both over 0.5 mm) that point opposite ways (0: smooth, ~0.5: noise, 1: pure back-and-forth). The",
+        "rate of the demos' own 5-s windows (deviation from their start-to-end line) is the human-like reference;",
+        "a rate far above it with a recognised style means jitter at the style's speed, not the style's shape.",
+        "",
+        _markdown(reversals),
+        "",
+        "The paper's text defines the velocity term on signed steps. Direct optimisation under both (held-out",
+        "contents, kinematic body):",
+        "",
+        _markdown(variants, {"recognised": ".0%"}),
         "",
         "## Content fidelity and tracking (means over the held-out contents)",
         "",
