@@ -97,7 +97,8 @@ class StylePolicy:
             return self.actor(batch).numpy(), None
 
 
-def _spaces(time_feature: bool) -> tuple[Any, Any]:
+def policy_spaces(time_feature: bool) -> tuple[Any, Any]:
+    """The observation and action spaces of the NPST3 envs (with or without the time feature)."""
     from gymnasium import spaces
 
     box = spaces.Box(-1.0, 1.0, (WINDOW_SAMPLES, 3), np.float32)
@@ -173,7 +174,7 @@ def _load_actor_file(weights: Path) -> StylePolicy:
     digest = sha256(weights)
     if digest != card.get("sha256"):
         raise ValueError(f"{weights}: sha256 {digest[:12]}… does not match its card's {str(card.get('sha256'))[:12]}…")
-    observation_space, action_space = _spaces(bool(card["time_feature"]))
+    observation_space, action_space = policy_spaces(bool(card["time_feature"]))
     policy = NPST3Policy(observation_space, action_space, lambda _: 0.0, **card["policy_kwargs"])
     try:
         state = torch.load(weights, map_location="cpu", weights_only=True)

@@ -78,9 +78,9 @@ def main() -> int:
 def _model_with(policy):
     """An SB3 NPST3Policy holding the StylePolicy's actor, for save_policy."""
     from npst3_gym.policies import NPST3Policy
-    from npst3_gym.style_policy import _spaces
+    from npst3_gym.style_policy import policy_spaces
 
-    observation_space, action_space = _spaces(policy.time_feature)
+    observation_space, action_space = policy_spaces(policy.time_feature)
     kwargs = policy.card.get("policy_kwargs") or {"preset": "cpu"}
     holder = NPST3Policy(observation_space, action_space, lambda _: 0.0, **kwargs)
     holder.actor.load_state_dict(policy.actor.state_dict())
