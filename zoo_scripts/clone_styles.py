@@ -72,6 +72,7 @@ def clone_one(style: str, args: argparse.Namespace) -> None:
                 "loss": losses[-1],
                 "return": value,
                 "gain": gain,
+                "epochs": args.epochs,
                 "wall_clock_s": progress["wall_clock_s"],
             }
         )
@@ -105,7 +106,7 @@ def clone_one(style: str, args: argparse.Namespace) -> None:
         dagger_rounds=args.dagger_rounds,
         dagger_episodes=args.dagger_episodes,
         optimiser_iterations=args.iterations,
-        epochs_per_round=args.epochs,
+        epochs_per_round=[r.get("epochs", args.epochs) for r in progress["rounds"]],
         samples=len(data),
         wall_clock_s=round(progress["wall_clock_s"], 1),
     )

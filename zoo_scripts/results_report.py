@@ -44,6 +44,7 @@ RUN_GLOBS: tuple[tuple[str, str], ...] = (
     ("TD3 from scratch, residual + time feature", "curve/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
     ("TD3 from scratch, absolute actions", "absolute/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
     ("cloned from the optimiser (BC + DAgger)", "clone/{style}/progress.json"),
+    ("cloned, then TD3 fine-tuned", "finetune/{style}/progress.json"),
 )
 
 
@@ -53,6 +54,22 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
     for style in list_styles():
         for recipe, pattern in RUN_GLOBS:
             for path in sorted(runs.glob(pattern.format(style=style))):
+                if path.name == "progress.json" and "records" in json.loads(path.read_text()):
+                    progress = json.loads(path.read_text())  # zoo_scripts/finetune_cloned.py
+                    for entry in progress["records"]:
+                        rows.append(
+                            {
+                                "style": style,
+                                "recipe": recipe,
+                                "steps": entry["steps"],
+                                "wall_clock_s": entry["wall_clock_s"],
+                                "return": entry["return"],
+                                "x_unit": "env steps",
+                                "follow": progress["follow"],
+                                "optimize": progress["optimize"],
+                            }
+                        )
+                    continue
                 if path.name == "progress.json":
                     progress = json.loads(path.read_text())
                     for entry in progress.get("rounds", []):
