@@ -113,7 +113,9 @@ def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> 
     import matplotlib.pyplot as plt
 
     styles = list_styles()
-    figure, axes = plt.subplots(2, len(styles), figsize=(4 * len(styles), 6.5), layout="constrained", squeeze=False)
+    recipes = list(dict.fromkeys(label for label, _ in RUN_GLOBS))
+    colours = {recipe: f"C{index}" for index, recipe in enumerate(recipes)}
+    figure, axes = plt.subplots(2, len(styles), figsize=(4 * len(styles), 7.2), layout="constrained", squeeze=False)
     for column, style in enumerate(styles):
         ref = reference[reference["style"] == style]
         for row, x in enumerate(("steps", "wall_clock_s")):
@@ -121,15 +123,19 @@ def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> 
             for recipe, part in curves[curves["style"] == style].groupby("recipe"):
                 if part["x_unit"].iloc[0] == "DAgger round" and x == "steps":
                     continue
-                ax.plot(part[x], part["return"], "o-" if len(part) < 8 else "-", ms=3, label=recipe)
+                style_ = "o-" if len(part) < 15 else "-"
+                ax.plot(part[x], part["return"], style_, ms=3, color=colours[str(recipe)], label=recipe)
             if not ref.empty:
                 ax.axhline(float(ref["follow"].iloc[0]), color="0.4", ls="--", lw=1, label="follow (held-out)")
                 ax.axhline(float(ref["optimize"].iloc[0]), color="black", ls=":", lw=1, label="optimize (held-out)")
             ax.set_title(style)
             ax.set_xlabel("env steps" if x == "steps" else "wall-clock (s)")
             ax.set_ylabel("episode return")
-    axes[0][0].legend(fontsize=7)
-    axes[1][0].legend(fontsize=7)
+    handles: dict[str, Any] = {}
+    for ax in axes.flat:
+        for handle, label in zip(*ax.get_legend_handles_labels(), strict=True):
+            handles.setdefault(label, handle)
+    figure.legend(handles.values(), handles.keys(), loc="outside lower center", ncol=3, fontsize=8)
     path.parent.mkdir(parents=True, exist_ok=True)
     figure.savefig(path, dpi=100)
     plt.close(figure)
@@ -191,6 +197,16 @@ def _group(episodes: list[Any]) -> list[tuple[tuple[str, str], list[Any]]]:
         if episode.robot == "point":
             groups.setdefault((episode.style, episode.method), []).append(episode)
     return sorted(groups.items())
+
+
+def _last_points(curves: pd.DataFrame) -> pd.DataFrame:
+    if curves.empty:
+        return pd.DataFrame({"style": [], "recipe": []})
+    last = curves.sort_values("wall_clock_s").groupby(["style", "recipe"]).tail(1)
+    last = last.rename(columns={"steps": "steps or rounds"})
+    return last[["style", "recipe", "x_unit", "steps or rounds", "return", "wall_clock_s"]].sort_values(
+        ["style", "recipe"]
+    )
 
 
 def _videos(result: EvaluationResult, robots: list[str], folder: Path) -> list[Path]:
@@ -313,20 +329,35 @@ def _report(
     for name, card in sorted(cards.items()):
         facts = ", ".join(
             f"{key} {card[key]}"
-            for key in ("trained_on", "seed", "episodes", "dagger_rounds", "dagger_episodes", "samples", "wall_clock_s")
+            for key in (
+                "trained_on",
+                "seed",
+                "episodes",
+                "dagger_rounds",
+                "dagger_episodes",
+                "epochs_per_round",
+                "samples",
+                "wall_clock_s",
+            )
             if key in card
         )
         lines.append(f"- `{name}`: {card.get('recipe', 'unknown recipe')}; {facts}; sha256 `{card['sha256'][:16]}…`.")
-    lines += ["", "## Gain (kinematic body and robots)", "", _markdown(gains), ""]
     point = gains[gains["robot"] == "point"]
     if "gain" in point:
-        missed = point[point["gain"] < 0.5]["style"].tolist()
-        lines.append(
-            "All bundled policies reach the acceptance gain of 0.5 on the kinematic body."
-            if not missed
-            else f"**Missed**: the gain is below 0.5 for {', '.join(missed)} (see the curves below)."
-        )
-        lines.append("")
+        recognised = result.diagonals()
+        recognised = recognised[(recognised["robot"] == "point") & (recognised["method"] == "policy")]
+        verdict = point[["style", "gain"]].merge(recognised[["style", "recognised"]], on="style")
+        verdict["gain >= 0.5"] = np.where(verdict["gain"] >= 0.5, "met", "missed")
+        verdict["recognised >= 60 %"] = np.where(verdict["recognised"] >= 0.6, "met", "missed")
+        lines += [
+            "## Acceptance (kinematic body)",
+            "",
+            _markdown(verdict, {"recognised": ".0%"}),
+            "",
+            "A missed target is missed: the closing notes of the work say what was tried.",
+            "",
+        ]
+    lines += ["## Gain (kinematic body and robots)", "", _markdown(gains), ""]
     lines += [
         "## Style recognition",
         "",
@@ -381,6 +412,15 @@ def _report(
         + ".",
         "",
         "![curves](figures/results_curves.png)",
+        "",
+        "Last point of each run (TD3: env steps and the rolling training return; cloning: DAgger rounds and the",
+        "validation return; wall-clock while up to four runs shared the two cores):",
+        "",
+        _markdown(_last_points(curves)),
+        "",
+        "Not run: TD3 from scratch with absolute actions (the feasibility prototype found it never beat follow in",
+        "20 minutes; the recipe stays available as `action_mode: absolute`) and a TD3+BC-style regularised",
+        "fine-tune, which needs a change to SB3's `TD3.train` rather than the stock algorithm.",
         "",
         "## Videos",
         "",
