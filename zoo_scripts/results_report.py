@@ -350,6 +350,7 @@ def _report(
         verdict["gain >= 0.5"] = np.where(verdict["gain"] >= 0.5, "met", "missed")
         verdict["recognised >= 60 %"] = np.where(verdict["recognised"] >= 0.6, "met", "missed")
         lines += [
+            "",
             "## Acceptance (kinematic body)",
             "",
             _markdown(verdict, {"recognised": ".0%"}),
@@ -357,6 +358,8 @@ def _report(
             "A missed target is missed: the closing notes of the work say what was tried.",
             "",
         ]
+    else:
+        lines.append("")
     lines += ["## Gain (kinematic body and robots)", "", _markdown(gains), ""]
     lines += [
         "## Style recognition",
