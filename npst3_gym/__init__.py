@@ -13,6 +13,9 @@ __version__ = "0.1.0"
 #: The registered environment ids; ``gymnasium.make`` them after ``import npst3_gym``.
 ENV_IDS: tuple[str, ...] = ("NPST3-Point-v0", "NPST3-Panda-v0", "NPST3-TEO-v0")
 
+#: The env id of each body (``point``, ``panda``, ``teo``).
+ENV_BY_ROBOT: dict[str, str] = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
+
 _ENTRY_POINTS = {
     "NPST3-Point-v0": "npst3_gym.envs.core:NPST3PointEnv",
     "NPST3-Panda-v0": "npst3_gym.envs.core:NPST3PandaEnv",
@@ -35,6 +38,7 @@ def load_policy(source: object, robot: str = "point", **kwargs: object) -> objec
 
 __all__ = [
     "ACTION_BOUND_MM",
+    "ENV_BY_ROBOT",
     "ENV_IDS",
     "EPISODE_STEPS",
     "RATE_HZ",

@@ -25,10 +25,11 @@ import torch
 from numpy.typing import NDArray
 
 from npst3_gym.content import linear_content, smooth_content
+from npst3_gym.losses import episode_returns
 from npst3_gym.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.stepping import commanded_point
 
-STEPS = WINDOW_SAMPLES - 1
+STEPS = EPISODE_STEPS
 
 
 def training_contents(count: int, seed: int) -> NDArray[np.float64]:
@@ -209,20 +210,6 @@ def clone_style(
     return data
 
 
-def episode_returns(
-    generated_mm: NDArray[np.float64],
-    content_mm: NDArray[np.float64],
-    style_mm: NDArray[np.float64],
-    encoder: Any = None,
-) -> NDArray[np.float64]:
-    """The NPST3 returns (B,) of generated motions (B, 50, 3) for their contents (the faithful reward)."""
-    from npst3_gym.encoder import load_encoder
-    from npst3_gym.losses import episode_terms, reward
-
-    model = load_encoder(encoder)
-    return np.asarray(reward(episode_terms(generated_mm, content_mm, style_mm, model.numpy_features)).sum(axis=-1))
-
-
 @dataclass
 class Validation:
     """Mean returns of follow and optimize on fixed validation contents, to score an actor as it trains."""
@@ -232,6 +219,16 @@ class Validation:
     follow: float
     optimize: float
 
+    @staticmethod
+    def returns(
+        generated_mm: NDArray[np.float64], contents: NDArray[np.float64], style_mm: NDArray[np.float64]
+    ) -> float:
+        """Mean faithful return of motions for their contents (bundled encoder)."""
+        from npst3_gym.encoder import load_encoder
+
+        features = load_encoder(None).numpy_features
+        return float(episode_returns(generated_mm, contents, style_mm, features).mean())
+
     @classmethod
     def prepare(
         cls, style_mm: NDArray[np.float64], count: int = 16, seed: int = 777, iterations: int = 60
@@ -240,10 +237,9 @@ class Validation:
 
         contents = training_contents(count, seed)
         best = optimize_windows(contents, style_mm, iterations=iterations).generated_mm
-        follow = float(episode_returns(contents, contents, style_mm).mean())
-        return cls(contents, style_mm, follow, float(episode_returns(best, contents, style_mm).mean()))
+        return cls(contents, style_mm, cls.returns(contents, contents, style_mm), cls.returns(best, contents, style_mm))
 
     def score(self, actor: Any) -> tuple[float, float]:
         """(mean return, gain) of an actor on the validation contents."""
-        value = float(episode_returns(rollout_actor(actor, self.contents), self.contents, self.style_mm).mean())
+        value = self.returns(rollout_actor(actor, self.contents), self.contents, self.style_mm)
         return value, (value - self.follow) / (self.optimize - self.follow)

@@ -26,6 +26,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from npst3_gym import ENV_BY_ROBOT
 from npst3_gym.content import example_content, linear_content, smooth_content
 from npst3_gym.losses import TERMS, LossWeights
 from npst3_gym.motion import ACTION_BOUND_MM, WINDOW_SAMPLES
@@ -33,7 +34,6 @@ from npst3_gym.motion import ACTION_BOUND_MM, WINDOW_SAMPLES
 #: Seed of the held-out contents (the training envs draw theirs from seeds 0, 1, ... per run).
 HELD_OUT_SEED = 20_261_213
 METHODS: tuple[str, ...] = ("follow", "policy", "optimize")
-ENV_IDS: dict[str, str] = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
 
 
 def held_out_contents(random: int = 20, seed: int = HELD_OUT_SEED) -> dict[str, NDArray[np.float64]]:
@@ -55,19 +55,23 @@ def deviation(motion_mm: NDArray[np.float64], content_mm: NDArray[np.float64] | 
     return motion_mm - content_mm
 
 
+def demo_windows(style: str, stride: int = 10) -> NDArray[np.float64]:
+    """The bundled demo's 5-s windows starting every ``stride`` samples, (K, 50, 3) mm."""
+    from npst3_gym.styles import bundled_demo
+
+    motion, _ = bundled_demo(style)
+    return np.stack([motion[s : s + WINDOW_SAMPLES] for s in range(0, len(motion) - WINDOW_SAMPLES + 1, stride)])
+
+
 def demo_classifier(stride: int = 10) -> tuple[Any, float]:
     """The style classifier on deviations of the bundled demos' 5-s windows (every ``stride`` samples),
     and its 5-fold cross-validated accuracy on them."""
     from npst3_gym.kinematics import StyleClassifier, cross_validated_accuracy
-    from npst3_gym.styles import bundled_demo, list_styles
+    from npst3_gym.styles import list_styles
 
-    windows, labels = [], []
-    for style in list_styles():
-        motion, _ = bundled_demo(style)
-        for start in range(0, len(motion) - WINDOW_SAMPLES + 1, stride):
-            windows.append(motion[start : start + WINDOW_SAMPLES])
-            labels.append(style)
-    deviations = deviation(np.stack(windows))
+    per_style = {style: demo_windows(style, stride) for style in list_styles()}
+    labels = [style for style, windows in per_style.items() for _ in windows]
+    deviations = deviation(np.concatenate(list(per_style.values())))
     accuracy = cross_validated_accuracy(deviations, labels, folds=5)
     return StyleClassifier().fit(deviations, labels), accuracy
 
@@ -165,13 +169,13 @@ def evaluate_style(
         planned = optimize_windows(stacked, load_style(style), encoder=encoder, iterations=iterations).generated_mm
     episodes: list[Episode] = []
     for robot in robots:
-        tracker = gym.make(ENV_IDS[robot], style=style, encoder=encoder)  # absolute actions: command a point
+        tracker = gym.make(ENV_BY_ROBOT[robot], style=style, encoder=encoder)  # absolute actions: command a point
         runs: list[tuple[str, Any, Any]] = [("follow", tracker, None), ("optimize", tracker, planned)]
         loaded = None
         if policy is not None:
             loaded = load_policy(policy, robot)
             runs.insert(
-                1, ("policy", gym.make(ENV_IDS[robot], style=style, encoder=encoder, **loaded.env_options), None)
+                1, ("policy", gym.make(ENV_BY_ROBOT[robot], style=style, encoder=encoder, **loaded.env_options), None)
             )
         for method, env, plans in runs:
             for index, name in enumerate(names):
@@ -237,6 +241,7 @@ class EvaluationResult:
     confusions: dict[tuple[str, str], Any]
     classifier_accuracy: float
     episodes: list[Episode]
+    classifier: Any = None
 
     def diagonals(self) -> Any:
         """Per method and robot, the fraction of each style's motions recognised as that style (pandas)."""
@@ -272,7 +277,7 @@ def run_evaluation(
     table = pd.DataFrame([e.row() for e in episodes])
     methods = [m for m in METHODS if m in set(table["method"])]
     confusions = {(m, r): confusion(episodes, classifier, m, r) for m in methods for r in robots}
-    return EvaluationResult(table, gain_table(table), confusions, accuracy, episodes)
+    return EvaluationResult(table, gain_table(table), confusions, accuracy, episodes, classifier)
 
 
 def write_evaluation(result: EvaluationResult, out: Any) -> list[Any]:
@@ -305,17 +310,24 @@ def reversal_rate(motions_mm: NDArray[np.float64], contents_mm: NDArray[np.float
 
 
 def velocity_variants(
-    contents: Mapping[str, NDArray[np.float64]], styles: Sequence[str], *, iterations: int = 60, encoder: Any = None
+    contents: Mapping[str, NDArray[np.float64]],
+    styles: Sequence[str],
+    *,
+    iterations: int = 60,
+    encoder: Any = None,
+    classifier: Any = None,
 ) -> Any:
     """Direct optimisation under the faithful (absolute per-axis) and the paper-text (signed) velocity term:
-    per style and variant, the recognition rate, the reversal rate and the end-point error (pandas)."""
+    per style and variant, the recognition rate, the reversal rate and the end-point error (pandas).
+    ``classifier``: a fitted style classifier (default: :func:`demo_classifier`'s)."""
     import pandas as pd
 
     from npst3_gym.losses import LossOptions
     from npst3_gym.optimize import optimize_windows
     from npst3_gym.styles import load_style
 
-    classifier, _ = demo_classifier()
+    if classifier is None:
+        classifier, _ = demo_classifier()
     stacked = np.stack(list(contents.values()))
     rows = []
     for style in styles:

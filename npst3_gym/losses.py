@@ -374,3 +374,19 @@ def episode_terms(
         rt_mm=rt_mm,
     )
     return terms
+
+
+def episode_returns(
+    generated_mm: ArrayLike,
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    features: FeaturesFn,
+    options: LossOptions | None = None,
+    weights: LossWeights | Mapping[str, float] | None = None,
+) -> NDArray[np.float64]:
+    """The NPST3 return (sum of the 49 step rewards) of whole episodes: () or (B,) from (50, 3) or (B, 50, 3).
+
+    Arguments as :func:`episode_terms`; ``weights`` as :func:`reward`. Minus it is the episode loss.
+    """
+    terms = episode_terms(generated_mm, content_mm, style_mm, features, options)
+    return np.asarray(reward(terms, weights).sum(axis=-1))

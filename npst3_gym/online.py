@@ -24,11 +24,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from npst3_gym.motion import EPISODE_STEPS as SPAN
 from npst3_gym.motion import RT_MM, WINDOW_SAMPLES
 from npst3_gym.stepping import commanded_point, observation
 from npst3_gym.style_policy import StylePolicy, load_policy
-
-SPAN = WINDOW_SAMPLES - 1
 
 
 class OnlineStylizer:
@@ -80,7 +79,6 @@ class OnlineStylizer:
             raise ValueError(f"a content point must be 3 finite numbers in mm; got {point_mm!r}")
         if self.ticks == 0:
             self._start_window(point, point)
-            self._content[0] = 0.0
             self.ticks = 1
             return point.copy()
         if executed_mm is not None:

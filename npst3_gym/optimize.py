@@ -22,7 +22,7 @@ import torch
 from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.encoder import KERNEL_SIZE, Encoder, load_encoder
-from npst3_gym.losses import LossOptions, LossWeights, episode_terms, reward
+from npst3_gym.losses import LossOptions, LossWeights, episode_returns
 from npst3_gym.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
 
 STEPS = WINDOW_SAMPLES - 1
@@ -335,8 +335,9 @@ def optimize_windows(
 
     def exact_loss(motions: torch.Tensor) -> NDArray[np.float64]:
         """The episode loss in float64, from the numpy reward."""
-        terms = episode_terms(motions.numpy(), content.numpy(), style.numpy(), model.numpy_features, loss_options)
-        return np.asarray(-reward(terms, loss_weights).sum(axis=-1))
+        return -episode_returns(
+            motions.numpy(), content.numpy(), style.numpy(), model.numpy_features, loss_options, loss_weights
+        )
 
     return OptimizeResult(
         generated_mm=generated.numpy(),

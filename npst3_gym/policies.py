@@ -148,19 +148,20 @@ class ScaledAdam(torch.optim.Adam):
     """
 
     def __init__(self, params: Any, lr_scale: float = 1.0, **kwargs: Any) -> None:
-        if not lr_scale > 0:
-            raise ValueError(f"lr_scale must be > 0; got {lr_scale}")
+        if not lr_scale >= 0:
+            raise ValueError(f"lr_scale must be >= 0 (0 freezes the parameters); got {lr_scale}")
         super().__init__(params, **kwargs)
         self.lr_scale = float(lr_scale)
 
     def step(self, closure: Any = None) -> Any:
+        rates = [group["lr"] for group in self.param_groups]
         for group in self.param_groups:
             group["lr"] *= self.lr_scale
         try:
             return super().step(closure)
         finally:
-            for group in self.param_groups:
-                group["lr"] /= self.lr_scale
+            for group, rate in zip(self.param_groups, rates, strict=True):
+                group["lr"] = rate
 
 
 class NPST3Policy(MultiInputPolicy):

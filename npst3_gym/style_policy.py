@@ -30,10 +30,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from npst3_gym import ENV_BY_ROBOT
 from npst3_gym.motion import WINDOW_SAMPLES
 from npst3_gym.stepping import ACTION_MODES
 
-ROBOTS: tuple[str, ...] = ("point", "panda", "teo")
+ROBOTS: tuple[str, ...] = tuple(ENV_BY_ROBOT)
 FORMAT = "npst3-gym actor v1"
 
 
@@ -65,11 +66,16 @@ class StylePolicy:
         """The env keyword arguments this policy needs (pass them to ``gymnasium.make``)."""
         return {"action_mode": self.action_mode, "time_feature": self.time_feature}
 
+    @property
+    def observation_keys(self) -> tuple[str, ...]:
+        """The observation keys the actor reads."""
+        return ("content", "generated", "step") if self.time_feature else ("content", "generated")
+
     def act(self, observation: dict[str, NDArray[np.float32]]) -> NDArray[np.float32]:
         """The deterministic action (3,) for one observation; the fast path of :meth:`predict`."""
         import torch
 
-        keys = ("content", "generated", "step") if self.time_feature else ("content", "generated")
+        keys = self.observation_keys
         missing = [key for key in keys if key not in observation]
         if missing:
             raise ValueError(f"the observation lacks {missing}; run the policy in an env made with {self.env_options}")
@@ -91,9 +97,8 @@ class StylePolicy:
         content = np.asarray(observation["content"], dtype=np.float32)
         if content.shape == (WINDOW_SAMPLES, 3):
             return self.act(observation), None
-        keys = ("content", "generated", "step") if self.time_feature else ("content", "generated")
         with torch.no_grad():
-            batch = {key: torch.as_tensor(np.asarray(observation[key], dtype=np.float32)) for key in keys}
+            batch = {k: torch.as_tensor(np.asarray(observation[k], dtype=np.float32)) for k in self.observation_keys}
             return self.actor(batch).numpy(), None
 
 
@@ -199,9 +204,13 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
     return StylePolicy(model.policy.actor, mode, time_feature, saved.get("style"), {"source": str(path)})
 
 
+def _bundled_folder() -> Path:
+    return Path(str(resources.files("npst3_gym") / "data" / "policies"))
+
+
 def bundled_policy_path(style: str, robot: str = "point") -> Path | None:
     """The bundled actor file for a style (the robot's own if one was trained, else the point body's)."""
-    folder = Path(str(resources.files("npst3_gym") / "data" / "policies"))
+    folder = _bundled_folder()
     for name in (f"{style}_{robot}", f"{style}_point"):
         candidate = folder / f"{name}.pt"
         if candidate.is_file():
@@ -211,7 +220,7 @@ def bundled_policy_path(style: str, robot: str = "point") -> Path | None:
 
 def list_policies() -> list[str]:
     """Names (``style_robot``) of the bundled policies."""
-    folder = Path(str(resources.files("npst3_gym") / "data" / "policies"))
+    folder = _bundled_folder()
     return sorted(p.stem for p in folder.glob("*.pt")) if folder.is_dir() else []
 
 

@@ -28,11 +28,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from npst3_gym import ENV_BY_ROBOT
+from npst3_gym.motion import EPISODE_STEPS as SPAN
 from npst3_gym.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample, validate_motion
 
 METHODS: tuple[str, ...] = ("optimize", "policy")
-ROBOT_ENV_IDS: dict[str, str] = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
-SPAN = WINDOW_SAMPLES - 1
 #: Stylizes one window: (content (50, 3) from the origin, start point (3,)) -> generated (50, 3), mm.
 WindowStylizer = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
@@ -68,8 +68,8 @@ def stylize(
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
-    if robot not in ROBOT_ENV_IDS:
-        raise ValueError(f"robot must be one of {list(ROBOT_ENV_IDS)}; got {robot!r}")
+    if robot not in ENV_BY_ROBOT:
+        raise ValueError(f"robot must be one of {list(ENV_BY_ROBOT)}; got {robot!r}")
     if not (isinstance(strength, (int, float)) and 0.0 <= strength <= 1.0):
         raise ValueError(f"strength must be a number in [0, 1]; got {strength!r}")
     content = validate_motion(content_mm, name="content_mm", min_samples=2)
@@ -96,6 +96,12 @@ def stylize(
     return content + float(strength) * (stylized - content)
 
 
+def _window_layout(samples: int) -> tuple[int, int]:
+    """(windows, padded length) of a motion of ``samples`` cut into shared-boundary windows."""
+    windows = max(1, int(np.ceil((samples - 1) / SPAN)))
+    return windows, windows * SPAN + 1
+
+
 def stylize_windows(
     content_mm: NDArray[np.float64], window_stylizer: WindowStylizer, *, progress: bool = False
 ) -> NDArray[np.float64]:
@@ -104,8 +110,8 @@ def stylize_windows(
     from tqdm.auto import tqdm
 
     samples = content_mm.shape[0]
-    windows = max(1, int(np.ceil((samples - 1) / SPAN)))
-    padded = pad(content_mm, windows * SPAN + 1, "last") if samples < windows * SPAN + 1 else content_mm
+    windows, length = _window_layout(samples)
+    padded = pad(content_mm, length, "last") if samples < length else content_mm
     out = np.empty_like(padded)
     out[0] = padded[0]
     for k in tqdm(range(windows), desc="windows", unit="window", disable=not progress or windows == 1):
@@ -131,12 +137,10 @@ class PolicyRunner:
     def __init__(self, policy: Any, style_mm: NDArray[np.float64], *, robot: str = "point", encoder: Any = None):
         import gymnasium as gym
 
-        import npst3_gym  # noqa: F401 - registers the env ids
         from npst3_gym.style_policy import load_policy
 
         self.policy = load_policy(policy, robot)
-        self.env = gym.make(ROBOT_ENV_IDS[robot], style=style_mm, encoder=encoder, **self.policy.env_options)
-        self.executed: list[NDArray[np.float64]] = []
+        self.env = gym.make(ENV_BY_ROBOT[robot], style=style_mm, encoder=encoder, **self.policy.env_options)
 
     def __call__(self, window_mm: NDArray[np.float64], start_mm: NDArray[np.float64]) -> NDArray[np.float64]:
         obs, _ = self.env.reset(options={"content": window_mm, "start": start_mm})
@@ -145,7 +149,6 @@ class PolicyRunner:
         while not terminated:
             obs, _, terminated, _, info = self.env.step(self.policy.act(obs))
         generated: NDArray[np.float64] = info["generated_mm"]
-        self.executed.append(generated)
         return generated
 
     def close(self) -> None:
@@ -167,26 +170,24 @@ def score(
     Windows past the end are padded with the last value, as :func:`stylize` does.
     """
     from npst3_gym.encoder import load_encoder
-    from npst3_gym.losses import episode_terms, reward
+    from npst3_gym.losses import episode_returns
     from npst3_gym.styles import load_style
 
     model = load_encoder(encoder)
     style_window = load_style(style)
     samples = content_mm.shape[0]
-    windows = max(1, int(np.ceil((samples - 1) / SPAN)))
-    length = windows * SPAN + 1
+    windows, length = _window_layout(samples)
     content = pad(content_mm, length, "last") if samples < length else content_mm
     stylized = pad(stylized_mm, length, "last") if samples < length else stylized_mm
     index = np.arange(WINDOW_SAMPLES)[None, :] + SPAN * np.arange(windows)[:, None]
     origins = content[index[:, 0]][:, None, :]
     content_windows, stylized_windows = content[index] - origins, stylized[index] - origins
-    terms = episode_terms(
+    losses = -episode_returns(
         np.concatenate([stylized_windows, content_windows]),
         np.tile(content_windows, (2, 1, 1)),
         style_window,
         model.features,
     )
-    losses = -reward(terms).sum(axis=-1)
     errors = np.linalg.norm(stylized_mm - content_mm, axis=1)
     return {
         "episode_loss": float(losses[:windows].sum()),

@@ -24,10 +24,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from npst3_gym import ENV_BY_ROBOT  # noqa: F401 - the zoo_scripts' ``--robot`` choices
+
 DEFAULT_CONFIG = "npst3_gym.hyperparams.td3"
 COMMANDS = ("train", "enjoy", "record_video", "plot_train")
-#: Env id of each body, for the zoo_scripts' ``--robot``.
-ENV_BY_ROBOT = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
 #: The bundled styles, in the zoo_scripts' order.
 STYLES = ("angry", "happy", "calm", "sad")
 

@@ -12,12 +12,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import shutil
 from pathlib import Path
 
-import numpy as np
+import pandas as pd
 import torch
 
-from npst3_gym.evaluation import evaluate_style, held_out_contents
+from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
 from npst3_gym.style_policy import load_policy, save_policy, sha256
 
 PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / "policies"
@@ -37,54 +38,44 @@ def main() -> int:
         if not path:
             raise SystemExit(f"expected STYLE=PATH, got {item!r}")
         policy = load_policy(path)
-        card = {k: v for k, v in policy.card.items() if k not in ("format", "sha256", "weights", "policy_kwargs")}
-        card.pop("action_mode", None)
-        card.pop("time_feature", None)
+        kept = ("format", "sha256", "weights", "policy_kwargs", "action_mode", "time_feature")
+        card = {k: v for k, v in policy.card.items() if k not in kept}
         if path.endswith(".zip"):
             card.update(source_zip=Path(path).name, trained_on=args.robot)
             meta = Path(path).parent / "0.monitor.csv"
             if meta.is_file():
-                import pandas as pd
-
                 monitor = pd.read_csv(meta, skiprows=1)
                 card.update(steps=int(monitor["l"].sum()), wall_clock_s=round(float(monitor["t"].iloc[-1]), 1))
         if args.recipe:
             card["recipe"] = args.recipe
         episodes = evaluate_style(style, policy, contents)
-        means = {
-            m: float(np.mean([e.episode_return for e in episodes if e.method == m]))
-            for m in ("follow", "policy", "optimize")
-        }
-        end_error = float(np.mean([e.end_error_mm for e in episodes if e.method == "policy"]))
+        table = pd.DataFrame([e.row() for e in episodes])
+        gains = gain_table(table).iloc[0]
         card["evaluation"] = {
             "contents": "npst3_gym.evaluation.held_out_contents() (43), point body",
-            "mean_return": means,
-            "gain": (means["policy"] - means["follow"]) / (means["optimize"] - means["follow"]),
-            "end_error_mm": end_error,
+            "mean_return": {m: float(gains[m]) for m in ("follow", "policy", "optimize")},
+            "gain": float(gains["gain"]),
+            "end_error_mm": float(table[table["method"] == "policy"]["end_error_mm"].mean()),
         }
         card["style"] = style
 
-        target = Path(args.out) / f"{style}_{args.robot}"
-        model = _model_with(policy)
-        written = save_policy(model, target, action_mode=policy.action_mode, time_feature=policy.time_feature, **card)
+        target = Path(args.out) / f"{style}_{args.robot}.pt"
+        if path.endswith(".zip"):
+            from stable_baselines3 import TD3
+
+            model = TD3.load(path, device="cpu")
+            save_policy(model, target, action_mode=policy.action_mode, time_feature=policy.time_feature, **card)
+        else:  # an actor file already: copy its tensors unchanged, extend its card
+            target.parent.mkdir(parents=True, exist_ok=True)
+            shutil.copyfile(path, target)
+            full = {**policy.card, **card, "weights": target.name, "sha256": sha256(target)}
+            target.with_suffix(".json").write_text(json.dumps(full, indent=2) + "\n")
         print(
-            f"{style}: gain {card['evaluation']['gain']:.3f} -> {written} ({written.stat().st_size / 1e6:.2f} MB, "
-            f"sha256 {sha256(written)[:12]}…)"
+            f"{style}: gain {card['evaluation']['gain']:.3f} -> {target} ({target.stat().st_size / 1e6:.2f} MB, "
+            f"sha256 {sha256(target)[:12]}…)"
         )
         print(json.dumps(card["evaluation"], indent=2))
     return 0
-
-
-def _model_with(policy):
-    """An SB3 NPST3Policy holding the StylePolicy's actor, for save_policy."""
-    from npst3_gym.policies import NPST3Policy
-    from npst3_gym.style_policy import policy_spaces
-
-    observation_space, action_space = policy_spaces(policy.time_feature)
-    kwargs = policy.card.get("policy_kwargs") or {"preset": "cpu"}
-    holder = NPST3Policy(observation_space, action_space, lambda _: 0.0, **kwargs)
-    holder.actor.load_state_dict(policy.actor.state_dict())
-    return holder
 
 
 if __name__ == "__main__":

@@ -6,7 +6,7 @@ critic warmed up with the actor frozen, then TD3 with a smaller actor step.
 The cloned model (``<clone>/<style>/model.zip`` from zoo_scripts/clone_styles.py) is loaded into TD3
 (CPU profile's hyperparameters) on NPST3-Point-v0 with residual actions and the time feature. The
 replay buffer first receives ``--prefill`` optimiser episodes (their real env transitions and rewards).
-For the first ``--critic-warmup`` gradient updates the actor's Adam step is scaled by 1e-9 (a callback
+For the first ``--critic-warmup`` gradient updates the actor's Adam step is scaled by 0 (a callback
 swaps in npst3_gym.policies.ScaledAdam), then by ``--actor-scale``. Every ``--eval-every`` env steps the
 actor is scored on the cloning validation contents (gain against follow and optimize); results and a
 checkpoint go to ``<out>/<style>/`` (progress.json, model.zip).
@@ -40,9 +40,7 @@ class Schedule(BaseCallback):
     def _on_training_start(self) -> None:
         policy = self.model.policy
         lr = policy.actor.optimizer.param_groups[0]["lr"]
-        policy.actor.optimizer = ScaledAdam(
-            policy.actor.parameters(), lr_scale=1e-9, lr=lr
-        )  # frozen (ScaledAdam divides by the scale)
+        policy.actor.optimizer = ScaledAdam(policy.actor.parameters(), lr_scale=0.0, lr=lr)  # frozen for the warm-up
         self._record()
 
     def _record(self) -> None:

@@ -48,60 +48,43 @@ RUN_GLOBS: tuple[tuple[str, str], ...] = (
 )
 
 
+def _curve_points(path: Path, window: int) -> tuple[str, list[tuple[float, float, float]], float, float]:
+    """(x unit, [(steps or rounds, wall-clock s, return)], follow, optimize) of one training log."""
+    if path.name == "progress.json":
+        progress = json.loads(path.read_text())
+        if "records" in progress:  # zoo_scripts/finetune_cloned.py
+            points = [(r["steps"], r["wall_clock_s"], r["return"]) for r in progress["records"]]
+            return "env steps", points, progress["follow"], progress["optimize"]
+        points = [(r["round"] + 1, r["wall_clock_s"], r["return"]) for r in progress.get("rounds", [])]  # cloning
+        return "DAgger round", points, progress["validation"]["follow"], progress["validation"]["optimize"]
+    monitor = pd.read_csv(path, skiprows=1)  # rl_zoo3 monitor of a TD3 run
+    smooth = monitor["r"].rolling(window, min_periods=1).mean()
+    steps = monitor["l"].cumsum()
+    chosen = range(window - 1, len(monitor), max(1, len(monitor) // 60))
+    points = [(int(steps.iloc[k]), float(monitor["t"].iloc[k]), float(smooth.iloc[k])) for k in chosen]
+    return "env steps", points, np.nan, np.nan
+
+
 def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
     """Return-vs-steps/wall-clock points of every training run found under ``runs``."""
     rows: list[dict[str, Any]] = []
     for style in list_styles():
         for recipe, pattern in RUN_GLOBS:
             for path in sorted(runs.glob(pattern.format(style=style))):
-                if path.name == "progress.json" and "records" in json.loads(path.read_text()):
-                    progress = json.loads(path.read_text())  # zoo_scripts/finetune_cloned.py
-                    for entry in progress["records"]:
-                        rows.append(
-                            {
-                                "style": style,
-                                "recipe": recipe,
-                                "steps": entry["steps"],
-                                "wall_clock_s": entry["wall_clock_s"],
-                                "return": entry["return"],
-                                "x_unit": "env steps",
-                                "follow": progress["follow"],
-                                "optimize": progress["optimize"],
-                            }
-                        )
-                    continue
-                if path.name == "progress.json":
-                    progress = json.loads(path.read_text())
-                    for entry in progress.get("rounds", []):
-                        rows.append(
-                            {
-                                "style": style,
-                                "recipe": recipe,
-                                "steps": (entry["round"] + 1),
-                                "wall_clock_s": entry["wall_clock_s"],
-                                "return": entry["return"],
-                                "x_unit": "DAgger round",
-                                "follow": progress["validation"]["follow"],
-                                "optimize": progress["validation"]["optimize"],
-                            }
-                        )
-                    continue
-                monitor = pd.read_csv(path, skiprows=1)
-                smooth = monitor["r"].rolling(window, min_periods=1).mean()
-                steps = monitor["l"].cumsum()
-                for index in range(window - 1, len(monitor), max(1, len(monitor) // 60)):
-                    rows.append(
-                        {
-                            "style": style,
-                            "recipe": recipe,
-                            "steps": int(steps.iloc[index]),
-                            "wall_clock_s": float(monitor["t"].iloc[index]),
-                            "return": float(smooth.iloc[index]),
-                            "x_unit": "env steps",
-                            "follow": np.nan,
-                            "optimize": np.nan,
-                        }
-                    )
+                unit, points, follow, optimize = _curve_points(path, window)
+                rows += [
+                    {
+                        "style": style,
+                        "recipe": recipe,
+                        "steps": steps,
+                        "wall_clock_s": seconds,
+                        "return": value,
+                        "x_unit": unit,
+                        "follow": follow,
+                        "optimize": optimize,
+                    }
+                    for steps, seconds, value in points
+                ]
     columns = ["style", "recipe", "steps", "wall_clock_s", "return", "x_unit", "follow", "optimize"]
     return pd.DataFrame(rows, columns=columns)
 
@@ -183,11 +166,9 @@ def _markdown(frame: pd.DataFrame, formats: dict[str, str] | None = None) -> str
 
 
 def _demo_reversals(style: str) -> float:
-    from npst3_gym.evaluation import deviation
-    from npst3_gym.styles import bundled_demo
+    from npst3_gym.evaluation import demo_windows, deviation
 
-    motion, _ = bundled_demo(style)
-    windows = np.stack([motion[k : k + 50] for k in range(0, len(motion) - 49, 10)])
+    windows = demo_windows(style)
     return reversal_rate(windows, windows - deviation(windows))  # deviation from their straight lines
 
 
@@ -253,14 +234,14 @@ def main() -> int:
         if chosen:
             content = next(e.content_mm for e in episodes)
             save(plot_stylized(content, chosen, f"line, {method}"), figures / f"results_line_{method}.png")
-    variants = velocity_variants(contents, list_styles(), iterations=args.iterations)
+    variants = velocity_variants(contents, list_styles(), iterations=args.iterations, classifier=result.classifier)
     variants.to_csv(data_dir / "velocity_variants.csv", index=False)
     movie_files = _videos(result, [r for r in args.robots if r != "point"], videos)
 
-    cards = {}
-    for name in list_policies():
-        card_path = Path(str(bundled_policy_path(name.split("_")[0]))).with_suffix(".json")
-        cards[name] = json.loads(card_path.read_text())
+    cards = {
+        name: json.loads(Path(str(bundled_policy_path(*name.split("_", 1)))).with_suffix(".json").read_text())
+        for name in list_policies()
+    }
     text = _report(result, cards, curves, movie_files, variants, args)
     (docs / "results.md").write_text(text)
     print(text)
