@@ -25,9 +25,8 @@ import torch
 from numpy.typing import NDArray
 
 from npst3_gym.content import linear_content, smooth_content
-from npst3_gym.losses import episode_returns
+from npst3_gym.losses import LossOptions, episode_returns
 from npst3_gym.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
-from npst3_gym.stepping import commanded_point
 
 STEPS = EPISODE_STEPS
 
@@ -112,19 +111,10 @@ def fit_actor(
 
 def rollout_actor(actor: Any, content_mm: NDArray[np.float64]) -> NDArray[np.float64]:
     """Run the actor (residual mode, time feature) on B contents at once on the point body; (B, 50, 3) mm."""
-    from npst3_gym.stepping import observation
+    from npst3_gym.refine import rollout
 
-    batch = content_mm.shape[0]
-    generated = np.zeros_like(content_mm)
-    generated[:, 0] = content_mm[:, 0]
-    for n in range(1, WINDOW_SAMPLES):
-        observations = [observation(content_mm[b], generated[b], n, True) for b in range(batch)]
-        stacked = {key: torch.as_tensor(np.stack([o[key] for o in observations])) for key in observations[0]}
-        with torch.no_grad():
-            actions = actor(stacked).numpy()
-        for b in range(batch):
-            generated[b, n] = commanded_point(actions[b], generated[b, n - 1], content_mm[b, n], "residual")
-    return generated
+    with torch.no_grad():
+        return rollout(actor, torch.as_tensor(np.asarray(content_mm, dtype=np.float64))).numpy()
 
 
 def teacher_labels(
@@ -218,28 +208,39 @@ class Validation:
     style_mm: NDArray[np.float64]
     follow: float
     optimize: float
+    options: LossOptions = field(default_factory=LossOptions)
 
     @staticmethod
     def returns(
-        generated_mm: NDArray[np.float64], contents: NDArray[np.float64], style_mm: NDArray[np.float64]
+        generated_mm: NDArray[np.float64],
+        contents: NDArray[np.float64],
+        style_mm: NDArray[np.float64],
+        options: LossOptions | None = None,
     ) -> float:
-        """Mean faithful return of motions for their contents (bundled encoder)."""
+        """Mean return of motions for their contents (bundled encoder; the faithful loss unless ``options``)."""
         from npst3_gym.encoder import load_encoder
 
         features = load_encoder(None).numpy_features
-        return float(episode_returns(generated_mm, contents, style_mm, features).mean())
+        return float(episode_returns(generated_mm, contents, style_mm, features, options).mean())
 
     @classmethod
     def prepare(
-        cls, style_mm: NDArray[np.float64], count: int = 16, seed: int = 777, iterations: int = 60
+        cls,
+        style_mm: NDArray[np.float64],
+        count: int = 16,
+        seed: int = 777,
+        iterations: int = 60,
+        options: LossOptions | None = None,
     ) -> Validation:
         from npst3_gym.optimize import optimize_windows
 
+        opts = options or LossOptions()
         contents = training_contents(count, seed)
-        best = optimize_windows(contents, style_mm, iterations=iterations).generated_mm
-        return cls(contents, style_mm, cls.returns(contents, contents, style_mm), cls.returns(best, contents, style_mm))
+        best = optimize_windows(contents, style_mm, iterations=iterations, options=opts).generated_mm
+        follow = cls.returns(contents, contents, style_mm, opts)
+        return cls(contents, style_mm, follow, cls.returns(best, contents, style_mm, opts), opts)
 
     def score(self, actor: Any) -> tuple[float, float]:
         """(mean return, gain) of an actor on the validation contents."""
-        value = self.returns(rollout_actor(actor, self.contents), self.contents, self.style_mm)
+        value = self.returns(rollout_actor(actor, self.contents), self.contents, self.style_mm, self.options)
         return value, (value - self.follow) / (self.optimize - self.follow)

@@ -1,0 +1,195 @@
+"""Refine a style policy by gradient descent on the NPST3 episode loss, through the kinematic body.
+
+On the point body an episode is a differentiable function of the actor's weights: step n observes
+content[0 : n + 1] and generated[0 : n] (:func:`npst3_gym.stepping.observation`), the actor answers
+a in [-1, 1]^3, and the next point is ``clip(g[n-1] + clip(c[n] - g[n-1] + AR a, +-AR), +-RT)``
+(residual mode; ``clip(g[n-1] + AR a, +-RT)`` in absolute mode). The episode loss (minus the return
+the envs sum) is :class:`npst3_gym.optimize.EpisodeLossTorch`, the direct optimiser's. So the exact
+gradient of the return with respect to the weights comes by backpropagation through the 49 steps
+(an analytic policy gradient: no critic, no exploration noise), on fresh random training contents
+every step.
+
+Why it is here: behaviour cloning (:mod:`npst3_gym.cloning`) regresses on the optimiser's actions,
+but the faithful velocity term leaves each step's sign free, so the optimum has many equally good
+back-and-forth variants; regression averages them towards small steps and loses most of the
+velocity reward. Descending the return itself lets the actor commit to one variant. It starts best
+from a cloned actor (docs/results.md has the measured curves).
+
+The actor stays a stock SB3 TD3 actor (:class:`npst3_gym.policies.NPST3Policy`), so it saves as an
+actor file or a TD3 zip, and TD3 can train it further.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from npst3_gym.losses import LossOptions, LossWeights
+from npst3_gym.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
+from npst3_gym.stepping import ACTION_MODES
+
+#: Training contents of refinement step k come from seed ``CONTENT_SEED + 1_000_000 * seed + k``: apart
+#: from the cloning seeds (0, 1000 k), the validation seed (777) and the evaluation's held-out seed.
+CONTENT_SEED = 10_000_000
+
+
+def rollout(
+    actor: Callable[[dict[str, torch.Tensor]], torch.Tensor],
+    content_mm: torch.Tensor,
+    *,
+    action_mode: str = "residual",
+    time_feature: bool = True,
+    start_mm: torch.Tensor | None = None,
+) -> torch.Tensor:
+    """Run an actor on B contents (B, 50, 3) mm on the point body; the generated motions (B, 50, 3) mm.
+
+    Differentiable with respect to the actor's weights (wrap in ``torch.no_grad()`` to only run it).
+    The motion is computed in ``content_mm``'s dtype, the observations in float32 as the envs give them.
+    ``start_mm`` (B, 3): where each motion starts (default: the content's first point, as the envs).
+    """
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
+    if content_mm.ndim != 3 or content_mm.shape[1:] != (WINDOW_SAMPLES, 3):
+        raise ValueError(f"content_mm must have shape (B, 50, 3); got {tuple(content_mm.shape)}")
+    batch = content_mm.shape[0]
+    time = torch.arange(WINDOW_SAMPLES)[None, :, None]
+    content_obs = (content_mm / RT_MM).float()
+    points = [content_mm[:, 0] if start_mm is None else start_mm.to(content_mm.dtype)]
+    for n in range(1, WINDOW_SAMPLES):
+        known = torch.clamp(torch.stack(points, dim=1) / RT_MM, -1.0, 1.0).float()
+        observation = {
+            "content": torch.where(time <= n, content_obs, 0.0),
+            "generated": torch.cat([known, known.new_zeros(batch, WINDOW_SAMPLES - n, 3)], dim=1),
+        }
+        if time_feature:
+            observation["step"] = torch.full((batch, 1), (n - 1) / EPISODE_STEPS)
+        step = torch.clamp(actor(observation), -1.0, 1.0).to(content_mm.dtype) * ACTION_BOUND_MM
+        previous = points[-1]
+        if action_mode == "residual":
+            step = torch.clamp(content_mm[:, n] - previous + step, -ACTION_BOUND_MM, ACTION_BOUND_MM)
+        points.append(torch.clamp(previous + step, -RT_MM, RT_MM))
+    return torch.stack(points, dim=1)
+
+
+@dataclass(frozen=True)
+class RefineSettings:
+    """How to refine.
+
+    Attributes:
+        steps: gradient steps (each on ``batch`` fresh training contents).
+        batch: contents per step.
+        learning_rate: Adam's step size at the start; it decays on a cosine to
+            ``final_fraction`` x that at the last step.
+        final_fraction: the last step's learning rate over the first's.
+        max_grad_norm: gradients are clipped to this global norm.
+        seed: picks the training contents (:data:`CONTENT_SEED`).
+        signed_share: the training loss is (1 - share) x the faithful episode loss + share x the loss
+            with the paper text's signed velocity term. 0 (default) trains for the faithful reward
+            alone; a share > 0 breaks the faithful term's sign symmetry towards the demo's own step
+            directions, trading some faithful return for motions that keep the demo's shape (less
+            back-and-forth). The policy is still judged on the faithful reward.
+        action_mode, time_feature: the env options of the actor.
+    """
+
+    steps: int = 1500
+    batch: int = 64
+    learning_rate: float = 5e-4
+    final_fraction: float = 0.1
+    max_grad_norm: float = 1.0
+    seed: int = 0
+    signed_share: float = 0.0
+    action_mode: str = "residual"
+    time_feature: bool = True
+
+    def __post_init__(self) -> None:
+        if self.steps < 0 or self.batch < 1:
+            raise ValueError(f"steps must be >= 0 and batch >= 1; got steps={self.steps}, batch={self.batch}")
+        if not (self.learning_rate > 0 and 0 < self.final_fraction <= 1 and self.max_grad_norm > 0):
+            raise ValueError("learning_rate and max_grad_norm must be > 0 and final_fraction in (0, 1]")
+        if not 0.0 <= self.signed_share <= 1.0:
+            raise ValueError(f"signed_share must be in [0, 1]; got {self.signed_share}")
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {self.action_mode!r}")
+
+    def rate(self, step: int) -> float:
+        """The learning rate of step ``step`` (0-based)."""
+        progress = step / max(self.steps - 1, 1)
+        fraction = self.final_fraction + (1 - self.final_fraction) * 0.5 * (1 + math.cos(math.pi * progress))
+        return self.learning_rate * fraction
+
+    def as_dict(self) -> dict[str, Any]:
+        """The settings as a JSON-friendly dict (for model cards)."""
+        return asdict(self)
+
+
+def training_batch(settings: RefineSettings, step: int) -> NDArray[np.float64]:
+    """The training contents (batch, 50, 3) mm of refinement step ``step``: the same on every resume."""
+    from npst3_gym.cloning import training_contents
+
+    return training_contents(settings.batch, CONTENT_SEED + 1_000_000 * settings.seed + step)
+
+
+def _training_loss(
+    encoder: Any, contents: torch.Tensor, style: torch.Tensor, signed_share: float, generated: torch.Tensor
+) -> torch.Tensor:
+    from npst3_gym.optimize import EpisodeLossTorch
+
+    shares = {"absolute": 1.0 - signed_share, "signed": signed_share}
+    total = generated.new_zeros(())
+    for velocity, share in shares.items():
+        if share > 0:
+            loss_fn = EpisodeLossTorch(encoder, contents, style, LossWeights(), LossOptions(velocity=velocity))  # type: ignore[arg-type]
+            total = total + share * loss_fn(generated).mean()
+    return total
+
+
+def refine_actor(
+    actor: torch.nn.Module,
+    style_mm: NDArray[np.float64],
+    settings: RefineSettings,
+    *,
+    encoder: Any = None,
+    optimizer_state: dict[str, Any] | None = None,
+    first_step: int = 0,
+    on_step: Callable[[int, float, torch.optim.Optimizer], None] | None = None,
+) -> torch.optim.Optimizer:
+    """Refine ``actor`` in place for ``settings.steps`` steps (from ``first_step``, for resuming).
+
+    Each step rolls the actor out on fresh training contents (:func:`training_batch`), computes the
+    mean episode loss of ``style_mm`` (50, 3) mm (the paper's weights; the faithful loss mixed with
+    the signed-velocity one by ``settings.signed_share``) and takes one Adam step.
+    ``on_step(step, loss, optimizer)`` is called after each step (validation, checkpoints);
+    ``optimizer_state`` restores Adam's moments on resume. Returns the optimizer.
+    """
+    from npst3_gym.encoder import load_encoder
+
+    model = load_encoder(encoder)
+    style = torch.as_tensor(np.asarray(style_mm, dtype=np.float32))[None]
+    if style.shape != (1, WINDOW_SAMPLES, 3) or not torch.isfinite(style).all():
+        raise ValueError(f"style_mm must be a finite (50, 3) window; got {tuple(style.shape[1:])}")
+    optimizer = torch.optim.Adam(actor.parameters(), lr=settings.rate(first_step))
+    if optimizer_state is not None:
+        optimizer.load_state_dict(optimizer_state)
+    actor.train()
+    for step in range(first_step, settings.steps):
+        for group in optimizer.param_groups:
+            group["lr"] = settings.rate(step)
+        contents = torch.as_tensor(training_batch(settings, step), dtype=torch.float32)
+        generated = rollout(actor, contents, action_mode=settings.action_mode, time_feature=settings.time_feature)
+        loss = _training_loss(model, contents, style, settings.signed_share, generated)
+        optimizer.zero_grad()
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(actor.parameters(), settings.max_grad_norm)
+        optimizer.step()
+        if on_step is not None:
+            actor.eval()
+            on_step(step, float(loss.item()), optimizer)
+            actor.train()
+    actor.eval()
+    return optimizer

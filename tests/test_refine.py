@@ -1,0 +1,107 @@
+"""Refinement by gradient descent through the kinematic body: the rollout is the env's, steps lower the loss,
+and a resumed run equals an uninterrupted one."""
+
+import copy
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+
+import npst3_gym  # noqa: F401
+from npst3_gym.cloning import Validation, training_contents
+from npst3_gym.refine import RefineSettings, refine_actor, rollout, training_batch
+from npst3_gym.style_policy import load_policy
+from npst3_gym.styles import load_style
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+
+def _actor(path):
+    return load_policy(path).actor
+
+
+def test_rollout_is_the_point_envs_motion(untrained_policy):
+    policy = load_policy(untrained_policy)
+    contents = training_contents(2, seed=11)
+    with torch.no_grad():
+        batched = rollout(policy.actor, torch.as_tensor(contents)).numpy()
+    env = gym.make("NPST3-Point-v0", style="happy", **policy.env_options)
+    for b in range(2):
+        obs, _ = env.reset(seed=0, options={"content": contents[b]})
+        for _ in range(49):
+            obs, _, terminated, _, _ = env.step(policy.predict(obs)[0])
+        assert terminated
+        np.testing.assert_allclose(env.unwrapped.generated_mm, batched[b], atol=1e-6)
+    env.close()
+
+
+def test_rollout_passes_gradients_to_the_actor(untrained_policy):
+    actor = _actor(untrained_policy)
+    contents = torch.as_tensor(training_contents(2, seed=3), dtype=torch.float32)
+    rollout(actor, contents).sum().backward()
+    grads = [p.grad for p in actor.parameters()]
+    assert all(g is not None for g in grads) and sum(float(g.abs().sum()) for g in grads) > 0
+
+
+def test_refining_raises_the_validation_return(untrained_policy):
+    actor = _actor(untrained_policy)
+    validation = Validation(training_contents(4, seed=777), load_style("happy"), 0.0, 1.0)
+    before, _ = validation.score(actor)
+    refine_actor(actor, load_style("happy"), RefineSettings(steps=12, batch=8, learning_rate=1e-2))
+    after, _ = validation.score(actor)
+    assert after > before + 0.01  # measured: about +0.04 on these contents
+    assert not actor.training
+
+
+def test_a_resumed_run_equals_an_uninterrupted_one(untrained_policy):
+    settings = RefineSettings(steps=4, batch=2, learning_rate=1e-3)
+    straight = _actor(untrained_policy)
+    refine_actor(straight, load_style("calm"), settings)
+
+    resumed = _actor(untrained_policy)
+    saved = {}
+
+    def checkpoint(step, loss, optimizer):
+        if step + 1 == 2:
+            saved["actor"] = {k: v.clone() for k, v in resumed.state_dict().items()}
+            saved["optimizer"] = copy.deepcopy(optimizer.state_dict())  # its tensors change in place
+
+    refine_actor(resumed, load_style("calm"), RefineSettings(steps=4, batch=2, learning_rate=1e-3), on_step=checkpoint)
+    restarted = _actor(untrained_policy)
+    restarted.load_state_dict(saved["actor"])
+    refine_actor(restarted, load_style("calm"), settings, optimizer_state=saved["optimizer"], first_step=2)
+    for key, value in straight.state_dict().items():
+        torch.testing.assert_close(restarted.state_dict()[key], value)
+
+
+def test_training_batches_are_fixed_per_step_and_apart_from_each_other():
+    settings = RefineSettings(batch=3)
+    np.testing.assert_array_equal(training_batch(settings, 5), training_batch(settings, 5))
+    assert not np.allclose(training_batch(settings, 5), training_batch(settings, 6))
+
+
+def test_learning_rate_decays_on_a_cosine():
+    settings = RefineSettings(steps=101, learning_rate=1e-3, final_fraction=0.1)
+    assert settings.rate(0) == pytest.approx(1e-3)
+    assert settings.rate(50) == pytest.approx(0.55e-3)
+    assert settings.rate(100) == pytest.approx(1e-4)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"batch": 0}, "batch"),
+        ({"learning_rate": 0.0}, "learning_rate"),
+        ({"signed_share": 1.5}, "signed_share"),
+        ({"action_mode": "delta"}, "action_mode"),
+    ],
+)
+def test_bad_settings_say_what_is_wrong(kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        RefineSettings(**kwargs)
+
+
+def test_rollout_rejects_wrong_shapes(untrained_policy):
+    with pytest.raises(ValueError, match=r"\(B, 50, 3\)"):
+        rollout(_actor(untrained_policy), torch.zeros(2, 40, 3))

@@ -1,0 +1,163 @@
+"""Refine style policies by gradient descent on the episode loss through the kinematic body (npst3_gym.refine).
+
+    .venv/bin/python zoo_scripts/refine_styles.py --styles happy calm --init runs/clone/{style}/actor.pt
+
+Each style gets ``<out>/<style>/`` (``<style>_signed<share>/`` with ``--signed-share``): ``checkpoint.pt``
+(actor weights, Adam's state and the step, every ``--checkpoint-every`` steps; ``--resume`` goes
+on from it, so a crash loses at most one interval), ``progress.json`` (the curve: training loss,
+validation return, gain and style recognition, wall-clock) and, at the end, ``actor.pt``/``actor.json`` (the small actor
+file :func:`npst3_gym.load_policy` reads; its card says how it was made).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from npst3_gym.cloning import Validation, rollout_actor
+from npst3_gym.evaluation import demo_classifier, deviation
+from npst3_gym.refine import RefineSettings, refine_actor
+from npst3_gym.zoo import STYLES
+
+
+def make_policy(init: str):
+    """An NPST3Policy holding the actor of ``init`` (an actor file), and that file's card."""
+    from npst3_gym.policies import NPST3Policy
+    from npst3_gym.style_policy import load_policy, policy_spaces
+
+    source = load_policy(init)
+    observation_space, action_space = policy_spaces(source.time_feature)
+    policy = NPST3Policy(observation_space, action_space, lambda _: 0.0, **source.card["policy_kwargs"])
+    policy.actor.load_state_dict(source.actor.state_dict())
+    return policy, source
+
+
+def refine_one(style: str, args: argparse.Namespace) -> None:
+    from npst3_gym.style_policy import save_policy, sha256
+    from npst3_gym.styles import load_style
+
+    init = args.init.format(style=style)
+    policy, source = make_policy(init)
+    settings = RefineSettings(
+        steps=args.steps,
+        batch=args.batch,
+        learning_rate=args.learning_rate,
+        seed=args.seed,
+        signed_share=args.signed_share,
+        action_mode=source.action_mode,
+        time_feature=source.time_feature,
+    )
+    folder = Path(args.out) / (f"{style}_signed{args.signed_share:g}" if args.signed_share else style)
+    folder.mkdir(parents=True, exist_ok=True)
+    checkpoint_file, progress_file = folder / "checkpoint.pt", folder / "progress.json"
+    optimizer_state, first_step = None, 0
+    progress: dict = {}
+    if args.resume and checkpoint_file.is_file() and progress_file.is_file():
+        saved = torch.load(checkpoint_file, map_location="cpu", weights_only=True)
+        policy.actor.load_state_dict(saved["actor"])
+        optimizer_state, first_step = saved["optimizer"], int(saved["step"])
+        progress = json.loads(progress_file.read_text())
+        progress["curve"] = [row for row in progress["curve"] if row["step"] <= first_step]
+        print(f"{style}: resuming at step {first_step}", flush=True)
+    if not progress:
+        progress = {
+            "style": style,
+            "init": init,
+            "init_sha256": sha256(Path(init)) if Path(init).is_file() else None,
+            "settings": settings.as_dict(),
+            "wall_clock_s": 0.0,
+            "curve": [],
+        }
+    style_mm = load_style(style)
+    validation = Validation.prepare(style_mm)  # judged on the faithful reward, whatever the training loss
+    classifier, _ = demo_classifier()
+    progress["validation"] = {"follow": validation.follow, "optimize": validation.optimize}
+    started, base_s = time.perf_counter(), float(progress["wall_clock_s"])
+    recent: list[float] = []
+
+    def record(step: int, loss: float, actor: torch.nn.Module) -> None:
+        value, gain = validation.score(actor)
+        row = {"step": step, "train_loss": sum(recent) / max(len(recent), 1), "return": value, "gain": gain}
+        motions = rollout_actor(actor, validation.contents)
+        row["recognised"] = float(np.mean(classifier.predict(deviation(motions, validation.contents)) == style))
+        row["wall_clock_s"] = base_s + time.perf_counter() - started
+        progress["curve"].append(row)
+        recent.clear()
+        print(
+            f"{style}: step {step}: loss {row['train_loss']:.4f}, validation gain {gain:.3f}, "
+            f"recognised {row['recognised']:.0%}",
+            flush=True,
+        )
+
+    if first_step == 0 and not progress["curve"]:
+        record(0, float("nan"), policy.actor)
+
+    def on_step(step: int, loss: float, optimizer: torch.optim.Optimizer) -> None:
+        recent.append(loss)
+        done = step + 1
+        if done % args.checkpoint_every == 0 or done == settings.steps:
+            record(done, loss, policy.actor)
+            state = {"actor": policy.actor.state_dict(), "optimizer": optimizer.state_dict(), "step": done}
+            torch.save(state, checkpoint_file.with_suffix(".tmp"))
+            checkpoint_file.with_suffix(".tmp").replace(checkpoint_file)  # a crash mid-write keeps the last one
+            progress["wall_clock_s"] = progress["curve"][-1]["wall_clock_s"]
+            progress_file.write_text(json.dumps(progress, indent=2) + "\n")
+
+    refine_actor(
+        policy.actor,
+        style_mm,
+        settings,
+        optimizer_state=optimizer_state,
+        first_step=first_step,
+        on_step=on_step,
+    )
+    init_card = {k: v for k, v in source.card.items() if k not in ("format", "sha256", "weights", "evaluation")}
+    recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.refine)"
+    if args.signed_share:
+        recipe += f"; training loss {1 - args.signed_share:g} x faithful + {args.signed_share:g} x signed velocity term"
+    save_policy(
+        policy,
+        folder / "actor",
+        action_mode=settings.action_mode,
+        time_feature=settings.time_feature,
+        style=style,
+        recipe=recipe,
+        trained_on="point",
+        seed=args.seed,
+        refine=settings.as_dict(),
+        refine_wall_clock_s=round(progress["wall_clock_s"], 1),
+        init={"path": init, "sha256": progress["init_sha256"], "card": init_card},
+        validation_gain=progress["curve"][-1]["gain"],
+    )
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--styles", nargs="+", choices=STYLES, default=list(STYLES))
+    parser.add_argument("--init", default="runs/clone/{style}/actor.pt", help="actor file to start from ({style})")
+    parser.add_argument("--out", default="runs/refine")
+    parser.add_argument("--steps", type=int, default=1500)
+    parser.add_argument("--batch", type=int, default=64, help="training contents per step")
+    parser.add_argument("--learning-rate", type=float, default=5e-4)
+    parser.add_argument(
+        "--signed-share", type=float, default=0.0, help="share of the signed-velocity loss in the training loss (0..1)"
+    )
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--checkpoint-every", type=int, default=100)
+    parser.add_argument("--threads", type=int, default=1, help="torch threads")
+    parser.add_argument("--resume", action="store_true", help="go on from each style's last checkpoint")
+    args = parser.parse_args()
+    torch.set_num_threads(args.threads)
+    torch.manual_seed(args.seed)
+    for style in args.styles:
+        refine_one(style, args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
