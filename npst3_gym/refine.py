@@ -157,6 +157,7 @@ def refine_actor(
     encoder: Any = None,
     optimizer_state: dict[str, Any] | None = None,
     first_step: int = 0,
+    stop_step: int | None = None,
     on_step: Callable[[int, float, torch.optim.Optimizer], None] | None = None,
 ) -> torch.optim.Optimizer:
     """Refine ``actor`` in place for ``settings.steps`` steps (from ``first_step``, for resuming).
@@ -165,7 +166,8 @@ def refine_actor(
     mean episode loss of ``style_mm`` (50, 3) mm (the paper's weights; the faithful loss mixed with
     the signed-velocity one by ``settings.signed_share``) and takes one Adam step.
     ``on_step(step, loss, optimizer)`` is called after each step (validation, checkpoints);
-    ``optimizer_state`` restores Adam's moments on resume. Returns the optimizer.
+    ``optimizer_state`` restores Adam's moments on resume; ``stop_step`` ends the run early (before that
+    step) while keeping the schedule of ``settings.steps``. Returns the optimizer.
     """
     from npst3_gym.encoder import load_encoder
 
@@ -177,7 +179,7 @@ def refine_actor(
     if optimizer_state is not None:
         optimizer.load_state_dict(optimizer_state)
     actor.train()
-    for step in range(first_step, settings.steps):
+    for step in range(first_step, settings.steps if stop_step is None else min(stop_step, settings.steps)):
         for group in optimizer.param_groups:
             group["lr"] = settings.rate(step)
         contents = torch.as_tensor(training_batch(settings, step), dtype=torch.float32)

@@ -105,3 +105,24 @@ def test_bad_settings_say_what_is_wrong(kwargs, message):
 def test_rollout_rejects_wrong_shapes(untrained_policy):
     with pytest.raises(ValueError, match=r"\(B, 50, 3\)"):
         rollout(_actor(untrained_policy), torch.zeros(2, 40, 3))
+
+
+def test_refine_script_checkpoints_resumes_and_writes_an_actor_file(untrained_policy, tmp_path):
+    import json
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    script = Path(__file__).resolve().parents[1] / "zoo_scripts" / "refine_styles.py"
+    command = [sys.executable, str(script), "--styles", "calm", "--init", str(untrained_policy), "--out", str(tmp_path)]
+    command += ["--batch", "2", "--checkpoint-every", "1"]
+    first = subprocess.run([*command, "--steps", "1"], capture_output=True, text=True, timeout=600)
+    assert first.returncode == 0, first.stderr[-2000:]
+    second = subprocess.run([*command, "--steps", "2", "--resume"], capture_output=True, text=True, timeout=600)
+    assert second.returncode == 0, second.stderr[-2000:]
+    assert "resuming at step 1" in second.stdout
+    progress = json.loads((tmp_path / "calm" / "progress.json").read_text())
+    assert [row["step"] for row in progress["curve"]] == [0, 1, 2]
+    policy = load_policy(tmp_path / "calm" / "actor.pt")
+    assert "refined on the episode loss" in policy.card["recipe"] and policy.card["refine"]["steps"] == 2
+    assert policy.env_options == {"action_mode": "residual", "time_feature": True}

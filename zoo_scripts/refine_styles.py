@@ -100,7 +100,7 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
     def on_step(step: int, loss: float, optimizer: torch.optim.Optimizer) -> None:
         recent.append(loss)
         done = step + 1
-        if done % args.checkpoint_every == 0 or done == settings.steps:
+        if done % args.checkpoint_every == 0 or done in (settings.steps, args.stop_at):
             record(done, loss, policy.actor)
             state = {"actor": policy.actor.state_dict(), "optimizer": optimizer.state_dict(), "step": done}
             torch.save(state, checkpoint_file.with_suffix(".tmp"))
@@ -114,8 +114,10 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         settings,
         optimizer_state=optimizer_state,
         first_step=first_step,
+        stop_step=args.stop_at,
         on_step=on_step,
     )
+    steps_done = min(args.stop_at, settings.steps) if args.stop_at is not None else settings.steps
     init_card = {k: v for k, v in source.card.items() if k not in ("format", "sha256", "weights", "evaluation")}
     recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.refine)"
     if args.signed_share:
@@ -129,7 +131,7 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         recipe=recipe,
         trained_on="point",
         seed=args.seed,
-        refine=settings.as_dict(),
+        refine={**settings.as_dict(), "steps_done": steps_done},
         refine_wall_clock_s=round(progress["wall_clock_s"], 1),
         init={"path": init, "sha256": progress["init_sha256"], "card": init_card},
         validation_gain=progress["curve"][-1]["gain"],
@@ -150,6 +152,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--checkpoint-every", type=int, default=100)
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
+    parser.add_argument(
+        "--stop-at", type=int, default=None, help="stop after this many steps (of the --steps schedule) and save"
+    )
     parser.add_argument("--resume", action="store_true", help="go on from each style's last checkpoint")
     args = parser.parse_args()
     torch.set_num_threads(args.threads)

@@ -45,13 +45,25 @@ RUN_GLOBS: tuple[tuple[str, str], ...] = (
     ("TD3 from scratch, absolute actions", "absolute/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
     ("cloned from the optimiser (BC + DAgger)", "clone/{style}/progress.json"),
     ("cloned, then TD3 fine-tuned", "finetune/{style}/progress.json"),
+    ("cloned, then refined on the episode loss", "refine/{style}/progress.json"),
+    ("cloned, then refined, signed share {share}", "refine/{style}_signed*/progress.json"),
 )
+
+
+def _init_wall_clock(progress: dict[str, Any]) -> float:
+    """The wall-clock of the run a refinement started from (its card's), so that curves add up."""
+    card = Path(str(progress.get("init", ""))).with_suffix(".json")
+    return float(json.loads(card.read_text()).get("wall_clock_s", 0.0)) if card.is_file() else 0.0
 
 
 def _curve_points(path: Path, window: int) -> tuple[str, list[tuple[float, float, float]], float, float]:
     """(x unit, [(steps or rounds, wall-clock s, return)], follow, optimize) of one training log."""
     if path.name == "progress.json":
         progress = json.loads(path.read_text())
+        if "curve" in progress:  # zoo_scripts/refine_styles.py: after the cloning run it started from
+            offset = _init_wall_clock(progress)
+            points = [(r["step"], offset + r["wall_clock_s"], r["return"]) for r in progress["curve"]]
+            return "refinement step", points, progress["validation"]["follow"], progress["validation"]["optimize"]
         if "records" in progress:  # zoo_scripts/finetune_cloned.py
             points = [(r["steps"], r["wall_clock_s"], r["return"]) for r in progress["records"]]
             return "env steps", points, progress["follow"], progress["optimize"]
@@ -72,10 +84,13 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
         for recipe, pattern in RUN_GLOBS:
             for path in sorted(runs.glob(pattern.format(style=style))):
                 unit, points, follow, optimize = _curve_points(path, window)
+                share = (
+                    json.loads(path.read_text()).get("settings", {}).get("signed_share") if "{share}" in recipe else 0
+                )
                 rows += [
                     {
                         "style": style,
-                        "recipe": recipe,
+                        "recipe": recipe.format(share=share),
                         "steps": steps,
                         "wall_clock_s": seconds,
                         "return": value,
@@ -89,6 +104,49 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
     return pd.DataFrame(rows, columns=columns)
 
 
+#: Trained actor files compared side by side (bundled or not), under --runs.
+CANDIDATE_GLOBS: tuple[str, ...] = ("clone/*/actor.pt", "refine/*/actor.pt")
+
+
+def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str, Any]) -> pd.DataFrame:
+    """Every trained actor file under ``runs`` on the held-out contents (kinematic body): gain, recognition,
+    reversal rate and end error, against the same follow and optimize motions as the bundled policies."""
+    from npst3_gym.evaluation import deviation, evaluate_style, gain_table
+    from npst3_gym.style_policy import load_policy
+
+    names = list(contents)
+    rows = []
+    for pattern in CANDIDATE_GLOBS:
+        for path in sorted(runs.glob(pattern)):
+            policy = load_policy(path)
+            style = str(policy.style)
+            planned = {
+                e.content: e.generated_mm
+                for e in result.episodes
+                if (e.style, e.method, e.robot) == (style, "optimize", "point")
+            }
+            if set(planned) != set(names):
+                continue  # a style the report did not evaluate
+            episodes = evaluate_style(style, policy, contents, planned=np.stack([planned[n] for n in names]))
+            gain = float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
+            mine = [e for e in episodes if e.method == "policy"]
+            motions, targets = np.stack([e.generated_mm for e in mine]), np.stack([e.content_mm for e in mine])
+            rows.append(
+                {
+                    "style": style,
+                    "run": str(path.parent.relative_to(runs)),
+                    "signed_share": float(policy.card.get("refine", {}).get("signed_share", 0.0)),
+                    "gain": gain,
+                    "recognised": float(np.mean(result.classifier.predict(deviation(motions, targets)) == style)),
+                    "reversal_rate": reversal_rate(motions, targets),
+                    "end_error_mm": float(np.mean([e.end_error_mm for e in mine])),
+                }
+            )
+    return pd.DataFrame(
+        rows, columns=["style", "run", "signed_share", "gain", "recognised", "reversal_rate", "end_error_mm"]
+    )
+
+
 def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> None:
     import matplotlib
 
@@ -96,16 +154,16 @@ def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> 
     import matplotlib.pyplot as plt
 
     styles = list_styles()
-    recipes = list(dict.fromkeys(label for label, _ in RUN_GLOBS))
-    colours = {recipe: f"C{index}" for index, recipe in enumerate(recipes)}
+    recipes = list(dict.fromkeys(label for label, _ in RUN_GLOBS)) + sorted(set(curves["recipe"]))
+    colours = {recipe: f"C{index % 10}" for index, recipe in enumerate(dict.fromkeys(recipes))}
     figure, axes = plt.subplots(2, len(styles), figsize=(4 * len(styles), 7.2), layout="constrained", squeeze=False)
     for column, style in enumerate(styles):
         ref = reference[reference["style"] == style]
         for row, x in enumerate(("steps", "wall_clock_s")):
             ax = axes[row][column]
             for recipe, part in curves[curves["style"] == style].groupby("recipe"):
-                if part["x_unit"].iloc[0] == "DAgger round" and x == "steps":
-                    continue
+                if part["x_unit"].iloc[0] != "env steps" and x == "steps":
+                    continue  # DAgger rounds and refinement steps are not env steps: wall-clock only
                 style_ = "o-" if len(part) < 15 else "-"
                 ax.plot(part[x], part["return"], style_, ms=3, color=colours[str(recipe)], label=recipe)
             if not ref.empty:
@@ -236,22 +294,45 @@ def main() -> int:
             save(plot_stylized(content, chosen, f"line, {method}"), figures / f"results_line_{method}.png")
     variants = velocity_variants(contents, list_styles(), iterations=args.iterations, classifier=result.classifier)
     variants.to_csv(data_dir / "velocity_variants.csv", index=False)
+    candidates_file = data_dir / "candidates.csv"
+    candidates = compare_candidates(Path(args.runs), result, contents)
+    if candidates.empty and candidates_file.is_file():
+        candidates = pd.read_csv(candidates_file)
+    elif not candidates.empty:
+        candidates.to_csv(candidates_file, index=False)
     movie_files = _videos(result, [r for r in args.robots if r != "point"], videos)
 
     cards = {
         name: json.loads(Path(str(bundled_policy_path(*name.split("_", 1)))).with_suffix(".json").read_text())
         for name in list_policies()
     }
-    text = _report(result, cards, curves, movie_files, variants, args)
+    text = _report(result, cards, curves, candidates, movie_files, variants, args)
     (docs / "results.md").write_text(text)
     print(text)
     return 0
+
+
+CLONING_FACTS = ("episodes", "dagger_rounds", "dagger_episodes", "epochs_per_round", "samples", "wall_clock_s")
+REFINE_FACTS = ("steps", "steps_done", "batch", "learning_rate", "final_fraction", "signed_share")
+
+
+def _training_facts(card: dict[str, Any]) -> str:
+    """The model card's training facts in one line: cloning's, then the refinement's if any."""
+    facts = [f"{key} {card[key]}" for key in ("trained_on", "seed") if key in card]
+    cloning = card.get("init", {}).get("card", card)
+    facts += [f"{key} {cloning[key]}" for key in CLONING_FACTS if key in cloning]
+    if "refine" in card:
+        refine = card["refine"]
+        facts += [f"refinement {key} {refine[key]}" for key in REFINE_FACTS if key in refine]
+        facts.append(f"refinement wall_clock_s {card.get('refine_wall_clock_s')}")
+    return ", ".join(facts)
 
 
 def _report(
     result: EvaluationResult,
     cards: dict[str, Any],
     curves: pd.DataFrame,
+    candidates: pd.DataFrame,
     movies: list[Path],
     variants: pd.DataFrame,
     args: argparse.Namespace,
@@ -308,33 +389,29 @@ def _report(
     if not cards:
         lines.append("No policy is bundled yet: the tables show follow and optimize only.")
     for name, card in sorted(cards.items()):
-        facts = ", ".join(
-            f"{key} {card[key]}"
-            for key in (
-                "trained_on",
-                "seed",
-                "episodes",
-                "dagger_rounds",
-                "dagger_episodes",
-                "epochs_per_round",
-                "samples",
-                "wall_clock_s",
-            )
-            if key in card
+        lines.append(
+            f"- `{name}`: {card.get('recipe', 'unknown recipe')}; {_training_facts(card)}; "
+            f"sha256 `{card['sha256'][:16]}…`."
         )
-        lines.append(f"- `{name}`: {card.get('recipe', 'unknown recipe')}; {facts}; sha256 `{card['sha256'][:16]}…`.")
     point = gains[gains["robot"] == "point"]
     if "gain" in point:
         recognised = result.diagonals()
         recognised = recognised[(recognised["robot"] == "point") & (recognised["method"] == "policy")]
-        verdict = point[["style", "gain"]].merge(recognised[["style", "recognised"]], on="style")
+        baseline = result.diagonals()
+        baseline = baseline[(baseline["robot"] == "point") & (baseline["method"] == "follow")]
+        verdict = point[["style", "follow", "policy", "gain"]].rename(
+            columns={"follow": "return follow", "policy": "return policy"}
+        )
+        verdict = verdict.merge(recognised[["style", "recognised"]], on="style").merge(
+            baseline[["style", "recognised"]].rename(columns={"recognised": "follow recognised"}), on="style"
+        )
         verdict["gain >= 0.5"] = np.where(verdict["gain"] >= 0.5, "met", "missed")
         verdict["recognised >= 60 %"] = np.where(verdict["recognised"] >= 0.6, "met", "missed")
         lines += [
             "",
             "## Acceptance (kinematic body)",
             "",
-            _markdown(verdict, {"recognised": ".0%"}),
+            _markdown(verdict, {"recognised": ".0%", "follow recognised": ".0%"}),
             "",
             "A missed target is missed: the closing notes of the work say what was tried.",
             "",
@@ -401,6 +478,15 @@ def _report(
         "validation return; wall-clock while up to four runs shared the two cores):",
         "",
         _markdown(_last_points(curves)),
+        "",
+        "## Every trained policy, side by side",
+        "",
+        "Each actor file the runs produced (cloning: `runs/clone/<style>`; refinement: `runs/refine/<style>`,",
+        "with `_signed<share>` when the training loss mixed in the signed velocity term), on the same held-out",
+        "contents, kinematic body, judged on the faithful reward. The bundled policy of each style was chosen",
+        "among them on the 16 validation contents (`npst3_gym.cloning.Validation`, seed 777), not on this table.",
+        "",
+        _markdown(candidates, {"recognised": ".0%", "signed_share": ".2f"}) if not candidates.empty else "None found.",
         "",
         "Not run: TD3 from scratch with absolute actions (the feasibility prototype found it never beat follow in",
         "20 minutes; the recipe stays available as `action_mode: absolute`) and a TD3+BC-style regularised",
