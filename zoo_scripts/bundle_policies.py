@@ -24,6 +24,26 @@ from npst3_gym.style_policy import load_policy, save_policy, sha256
 PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / "policies"
 
 
+def validation_scores(style: str, policy) -> dict[str, float | str]:
+    """Gain and style recognition on the 16 validation contents (seed 777; how bundled policies are chosen)."""
+    import numpy as np
+
+    from npst3_gym.cloning import Validation
+    from npst3_gym.evaluation import demo_classifier, deviation
+    from npst3_gym.refine import rollout
+    from npst3_gym.styles import load_style
+
+    validation = Validation.prepare(load_style(style))
+    with torch.no_grad():
+        options = {"action_mode": policy.action_mode, "time_feature": policy.time_feature}
+        motions = rollout(policy.actor, torch.as_tensor(validation.contents), **options).numpy()
+    value = validation.returns(motions, validation.contents, validation.style_mm)
+    gain = (value - validation.follow) / (validation.optimize - validation.follow)
+    classifier, _ = demo_classifier()
+    recognised = float(np.mean(classifier.predict(deviation(motions, validation.contents)) == style))
+    return {"contents": "npst3_gym.cloning.Validation (16, seed 777)", "gain": gain, "recognised": recognised}
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("policies", nargs="+", help="STYLE=PATH (actor .pt or SB3 .zip)")
@@ -57,6 +77,7 @@ def main() -> int:
             "gain": float(gains["gain"]),
             "end_error_mm": float(table[table["method"] == "policy"]["end_error_mm"].mean()),
         }
+        card["validation"] = validation_scores(style, policy)
         card["style"] = style
 
         target = Path(args.out) / f"{style}_{args.robot}.pt"

@@ -119,7 +119,7 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
     for pattern in CANDIDATE_GLOBS:
         for path in sorted(runs.glob(pattern)):
             policy = load_policy(path)
-            style = str(policy.style)
+            style, refine = str(policy.style), policy.card.get("refine", {})
             planned = {
                 e.content: e.generated_mm
                 for e in result.episodes
@@ -136,6 +136,7 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
                     "style": style,
                     "run": str(path.parent.relative_to(runs)),
                     "signed_share": float(policy.card.get("refine", {}).get("signed_share", 0.0)),
+                    "refinement_steps": int(refine.get("steps_done", refine.get("steps", 0))),
                     "gain": gain,
                     "recognised": float(np.mean(result.classifier.predict(deviation(motions, targets)) == style)),
                     "reversal_rate": reversal_rate(motions, targets),
@@ -143,7 +144,17 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
                 }
             )
     return pd.DataFrame(
-        rows, columns=["style", "run", "signed_share", "gain", "recognised", "reversal_rate", "end_error_mm"]
+        rows,
+        columns=[
+            "style",
+            "run",
+            "signed_share",
+            "refinement_steps",
+            "gain",
+            "recognised",
+            "reversal_rate",
+            "end_error_mm",
+        ],
     )
 
 
@@ -325,6 +336,9 @@ def _training_facts(card: dict[str, Any]) -> str:
         refine = card["refine"]
         facts += [f"refinement {key} {refine[key]}" for key in REFINE_FACTS if key in refine]
         facts.append(f"refinement wall_clock_s {card.get('refine_wall_clock_s')}")
+    if "validation" in card:
+        scores = card["validation"]
+        facts.append(f"validation gain {scores['gain']:.3f} and recognised {scores['recognised']:.0%}")
     return ", ".join(facts)
 
 
@@ -388,6 +402,14 @@ def _report(
     ]
     if not cards:
         lines.append("No policy is bundled yet: the tables show follow and optimize only.")
+    else:
+        lines += [
+            "Each style's bundled policy was chosen among the trained actor files (all of them are compared in",
+            "'Every trained policy, side by side' below) on the 16 validation contents: the one that meets both",
+            "acceptance criteria there with the highest gain, or, where none meets both, the one with the highest",
+            "gain.",
+            "",
+        ]
     for name, card in sorted(cards.items()):
         lines.append(
             f"- `{name}`: {card.get('recipe', 'unknown recipe')}; {_training_facts(card)}; "
@@ -468,14 +490,16 @@ def _report(
         "",
         "Return against env steps (TD3, training episodes with exploration noise, rolling mean of 50) and against",
         "wall-clock on this 2-core machine (cloning: the mean return on 16 validation contents after each DAgger",
-        "round); the dashed and dotted lines are follow and optimize on the held-out set. Runs found: "
+        "round; refinement: the same every 100 refinement steps, after the wall-clock of the cloning run it started",
+        "from); the dashed and dotted lines are follow and optimize on the held-out set. Runs found: "
         + (", ".join(sorted({f"{s}: {r}" for s, r in zip(curves["style"], curves["recipe"], strict=True)})) or "none")
         + ".",
         "",
         "![curves](figures/results_curves.png)",
         "",
         "Last point of each run (TD3: env steps and the rolling training return; cloning: DAgger rounds and the",
-        "validation return; wall-clock while up to four runs shared the two cores):",
+        "validation return; refinement: steps of 64 contents each and the validation return; wall-clock while up",
+        "to six runs shared the two cores):",
         "",
         _markdown(_last_points(curves)),
         "",
@@ -489,8 +513,10 @@ def _report(
         _markdown(candidates, {"recognised": ".0%", "signed_share": ".2f"}) if not candidates.empty else "None found.",
         "",
         "Not run: TD3 from scratch with absolute actions (the feasibility prototype found it never beat follow in",
-        "20 minutes; the recipe stays available as `action_mode: absolute`) and a TD3+BC-style regularised",
-        "fine-tune, which needs a change to SB3's `TD3.train` rather than the stock algorithm.",
+        "20 minutes; the recipe stays available as `action_mode: absolute`), a TD3+BC-style regularised",
+        "fine-tune, which needs a change to SB3's `TD3.train` rather than the stock algorithm, and TD3 started",
+        "from a refined actor. Runs with `refinement_steps` below 1500 were stopped early (`--stop-at`) on a",
+        "1500-step schedule to free the two cores for the runs that followed.",
         "",
         "## Videos",
         "",
