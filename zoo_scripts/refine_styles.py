@@ -80,10 +80,11 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
     started, base_s = time.perf_counter(), float(progress["wall_clock_s"])
     recent: list[float] = []
 
-    def record(step: int, loss: float, actor: torch.nn.Module) -> None:
-        value, gain = validation.score(actor)
-        row = {"step": step, "train_loss": sum(recent) / max(len(recent), 1), "return": value, "gain": gain}
+    def record(step: int, actor: torch.nn.Module) -> None:
         motions = rollout_actor(actor, validation.contents)
+        value = validation.returns(motions, validation.contents, validation.style_mm)
+        gain = (value - validation.follow) / (validation.optimize - validation.follow)
+        row = {"step": step, "train_loss": sum(recent) / max(len(recent), 1), "return": value, "gain": gain}
         row["recognised"] = float(np.mean(classifier.predict(deviation(motions, validation.contents)) == style))
         row["wall_clock_s"] = base_s + time.perf_counter() - started
         progress["curve"].append(row)
@@ -95,13 +96,13 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         )
 
     if first_step == 0 and not progress["curve"]:
-        record(0, float("nan"), policy.actor)
+        record(0, policy.actor)
 
     def on_step(step: int, loss: float, optimizer: torch.optim.Optimizer) -> None:
         recent.append(loss)
         done = step + 1
         if done % args.checkpoint_every == 0 or done in (settings.steps, args.stop_at):
-            record(done, loss, policy.actor)
+            record(done, policy.actor)
             state = {"actor": policy.actor.state_dict(), "optimizer": optimizer.state_dict(), "step": done}
             torch.save(state, checkpoint_file.with_suffix(".tmp"))
             checkpoint_file.with_suffix(".tmp").replace(checkpoint_file)  # a crash mid-write keeps the last one
