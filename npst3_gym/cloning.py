@@ -240,7 +240,11 @@ class Validation:
         follow = cls.returns(contents, contents, style_mm, opts)
         return cls(contents, style_mm, follow, cls.returns(best, contents, style_mm, opts), opts)
 
-    def score(self, actor: Any) -> tuple[float, float]:
-        """(mean return, gain) of an actor on the validation contents."""
-        value = self.returns(rollout_actor(actor, self.contents), self.contents, self.style_mm, self.options)
+    def rate(self, motions_mm: NDArray[np.float64]) -> tuple[float, float]:
+        """(mean return, gain) of motions (16, 50, 3) mm generated for the validation contents."""
+        value = self.returns(motions_mm, self.contents, self.style_mm, self.options)
         return value, (value - self.follow) / (self.optimize - self.follow)
+
+    def score(self, actor: Any) -> tuple[float, float]:
+        """(mean return, gain) of an actor (residual mode, time feature) on the validation contents."""
+        return self.rate(rollout_actor(actor, self.contents))

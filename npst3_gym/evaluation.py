@@ -55,6 +55,13 @@ def deviation(motion_mm: NDArray[np.float64], content_mm: NDArray[np.float64] | 
     return motion_mm - content_mm
 
 
+def recognition_rate(
+    classifier: Any, motions_mm: NDArray[np.float64], contents_mm: NDArray[np.float64], style: str
+) -> float:
+    """The fraction of motions (B, 50, 3) mm whose deviation from their contents the classifier labels ``style``."""
+    return float(np.mean(classifier.predict(deviation(motions_mm, contents_mm)) == style))
+
+
 def demo_windows(style: str, stride: int = 10) -> NDArray[np.float64]:
     """The bundled demo's 5-s windows starting every ``stride`` samples, (K, 50, 3) mm."""
     from npst3_gym.styles import bundled_demo
@@ -339,12 +346,11 @@ def velocity_variants(
                 iterations=iterations,
                 options=LossOptions(velocity=variant),
             ).generated_mm
-            predicted = classifier.predict(deviation(motions, stacked))
             rows.append(
                 {
                     "style": style,
                     "velocity term": "faithful (absolute)" if variant == "absolute" else "paper text (signed)",
-                    "recognised": float(np.mean(predicted == style)),
+                    "recognised": recognition_rate(classifier, motions, stacked, style),
                     "reversal_rate": reversal_rate(motions, stacked),
                     "end_error_mm": float(np.linalg.norm(motions[:, -1] - stacked[:, -1], axis=-1).mean()),
                 }

@@ -26,10 +26,9 @@ PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / 
 
 def validation_scores(style: str, policy) -> dict[str, float | str]:
     """Gain and style recognition on the 16 validation contents (seed 777; how bundled policies are chosen)."""
-    import numpy as np
 
     from npst3_gym.cloning import Validation
-    from npst3_gym.evaluation import demo_classifier, deviation
+    from npst3_gym.evaluation import demo_classifier, recognition_rate
     from npst3_gym.refine import rollout
     from npst3_gym.styles import load_style
 
@@ -37,10 +36,9 @@ def validation_scores(style: str, policy) -> dict[str, float | str]:
     with torch.no_grad():
         options = {"action_mode": policy.action_mode, "time_feature": policy.time_feature}
         motions = rollout(policy.actor, torch.as_tensor(validation.contents), **options).numpy()
-    value = validation.returns(motions, validation.contents, validation.style_mm)
-    gain = (value - validation.follow) / (validation.optimize - validation.follow)
+    _, gain = validation.rate(motions)
     classifier, _ = demo_classifier()
-    recognised = float(np.mean(classifier.predict(deviation(motions, validation.contents)) == style))
+    recognised = recognition_rate(classifier, motions, validation.contents, style)
     return {"contents": "npst3_gym.cloning.Validation (16, seed 777)", "gain": gain, "recognised": recognised}
 
 

@@ -16,11 +16,10 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from npst3_gym.cloning import Validation, rollout_actor
-from npst3_gym.evaluation import demo_classifier, deviation
+from npst3_gym.evaluation import demo_classifier, recognition_rate
 from npst3_gym.refine import RefineSettings, refine_actor
 from npst3_gym.zoo import STYLES
 
@@ -82,10 +81,9 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
 
     def record(step: int, actor: torch.nn.Module) -> None:
         motions = rollout_actor(actor, validation.contents)
-        value = validation.returns(motions, validation.contents, validation.style_mm)
-        gain = (value - validation.follow) / (validation.optimize - validation.follow)
+        value, gain = validation.rate(motions)
         row = {"step": step, "train_loss": sum(recent) / max(len(recent), 1), "return": value, "gain": gain}
-        row["recognised"] = float(np.mean(classifier.predict(deviation(motions, validation.contents)) == style))
+        row["recognised"] = recognition_rate(classifier, motions, validation.contents, style)
         row["wall_clock_s"] = base_s + time.perf_counter() - started
         progress["curve"].append(row)
         recent.clear()

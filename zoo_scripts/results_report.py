@@ -111,7 +111,7 @@ CANDIDATE_GLOBS: tuple[str, ...] = ("clone/*/actor.pt", "refine/*/actor.pt")
 def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str, Any]) -> pd.DataFrame:
     """Every trained actor file under ``runs`` on the held-out contents (kinematic body): gain, recognition,
     reversal rate and end error, against the same follow and optimize motions as the bundled policies."""
-    from npst3_gym.evaluation import deviation, evaluate_style, gain_table
+    from npst3_gym.evaluation import evaluate_style, gain_table, recognition_rate
     from npst3_gym.style_policy import load_policy
 
     names = list(contents)
@@ -138,7 +138,7 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
                     "signed_share": float(policy.card.get("refine", {}).get("signed_share", 0.0)),
                     "refinement_steps": int(refine.get("steps_done", refine.get("steps", 0))),
                     "gain": gain,
-                    "recognised": float(np.mean(result.classifier.predict(deviation(motions, targets)) == style)),
+                    "recognised": recognition_rate(result.classifier, motions, targets, style),
                     "reversal_rate": reversal_rate(motions, targets),
                     "end_error_mm": float(np.mean([e.end_error_mm for e in mine])),
                 }
