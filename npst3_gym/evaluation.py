@@ -356,3 +356,75 @@ def velocity_variants(
                 }
             )
     return pd.DataFrame(rows)
+
+
+#: The training losses :func:`loss_tradeoff` compares: (signed-velocity share, jerk weight) pairs.
+TRADEOFF_GRID: tuple[tuple[float, float], ...] = (
+    (0.0, 0.0),
+    (0.0, 0.3),
+    (0.0, 1.0),
+    (0.0, 3.0),
+    (0.0, 10.0),
+    (0.25, 0.0),
+    (0.25, 1.0),
+    (0.5, 0.0),
+    (1.0, 0.0),
+)
+
+
+def loss_tradeoff(
+    contents_mm: NDArray[np.float64],
+    styles: Sequence[str],
+    grid: Sequence[tuple[float, float]] = TRADEOFF_GRID,
+    *,
+    iterations: int = 80,
+    encoder: Any = None,
+    classifier: Any = None,
+) -> Any:
+    """What each refinement training loss asks for: direct optimisation of windows (B, 50, 3) mm under the
+    training loss of each (signed share, jerk weight) of ``grid`` (:func:`npst3_gym.refine.training_losses`),
+    judged on the faithful reward. Per style and pair (pandas): the gain over follow relative to the
+    faithful optimum, the recognition rate, the reversal rate and the mean deviation jerk."""
+    import pandas as pd
+    import torch
+
+    from npst3_gym.encoder import load_encoder
+    from npst3_gym.losses import LossOptions, episode_returns
+    from npst3_gym.optimize import optimize_windows
+    from npst3_gym.refine import RefineSettings, deviation_jerk, training_losses
+    from npst3_gym.styles import load_style
+
+    if classifier is None:
+        classifier, _ = demo_classifier()
+    model = load_encoder(encoder)
+    contents = np.asarray(contents_mm, dtype=np.float64)
+    content_tensor = torch.as_tensor(contents, dtype=torch.float32)
+    rows = []
+    for style in styles:
+        style_mm = load_style(style)
+        style_tensor = torch.as_tensor(style_mm, dtype=torch.float32)[None]
+
+        def mean_return(motions: NDArray[np.float64], style_mm: NDArray[np.float64] = style_mm) -> float:
+            return float(episode_returns(motions, contents, style_mm, model.numpy_features, LossOptions()).mean())
+
+        follow = mean_return(contents)
+        optimum = mean_return(optimize_windows(contents, style_mm, encoder=model, iterations=iterations).generated_mm)
+        for signed_share, jerk_weight in grid:
+            settings = RefineSettings(signed_share=signed_share, jerk_weight=jerk_weight)
+            objective = training_losses(model, content_tensor, style_tensor, settings)
+            motions = optimize_windows(
+                contents, style_mm, encoder=model, iterations=iterations, objective=objective
+            ).generated_mm
+            jerk = deviation_jerk(torch.as_tensor(motions), torch.as_tensor(contents))
+            rows.append(
+                {
+                    "style": style,
+                    "signed_share": signed_share,
+                    "jerk_weight": jerk_weight,
+                    "gain": (mean_return(motions) - follow) / (optimum - follow),
+                    "recognised": recognition_rate(classifier, motions, contents, style),
+                    "reversal_rate": reversal_rate(motions, contents),
+                    "deviation_jerk": float(jerk.mean()),
+                }
+            )
+    return pd.DataFrame(rows)

@@ -14,6 +14,7 @@ pooled rows around its end (computed from four masked conv rows) and the bias be
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -245,6 +246,7 @@ def optimize_windows(
     start_mm: ArrayLike | None = None,
     prefix_mm: ArrayLike | None = None,
     prefix_samples: ArrayLike | None = None,
+    objective: Callable[[torch.Tensor], torch.Tensor] | None = None,
 ) -> OptimizeResult:
     """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
 
@@ -262,6 +264,10 @@ def optimize_windows(
         iterations: Adam steps (60 with the default step size reach within 1 % of 150 steps' loss).
         learning_rate: Adam's step size on the pre-tanh actions (0.2 found lowest of 0.05-0.5 on
             linear contents; 0.5 diverges on calm).
+        objective: minimise this instead: a function of the generated motions (B, 50, 3) mm (float32
+            tensor) giving one loss per window (B,), e.g. :func:`npst3_gym.refine.training_losses`
+            (a training loss, to see what its optimum looks like). ``episode_loss`` still reports
+            the episode loss of ``weights`` and ``options``.
 
     Returns:
         An :class:`OptimizeResult`; the optimisation starts from following the content, so the
@@ -299,7 +305,7 @@ def optimize_windows(
         free = (torch.arange(STEPS)[None, :] >= (counts[:, None] - 1))[..., None]  # (B, 49, 1)
     model = load_encoder(encoder)
     loss_weights, loss_options = LossWeights.from_any(weights), options or LossOptions()
-    loss_fn = EpisodeLossTorch(model, content, style, loss_weights, loss_options)  # float32: twice as fast
+    loss_fn = objective or EpisodeLossTorch(model, content, style, loss_weights, loss_options)  # float32: twice as fast
     content32 = content.float()
     follow_steps = torch.clamp(torch.diff(content32, dim=1) / ACTION_BOUND_MM, -0.999, 0.999)
     raw = torch.atanh(follow_steps).clone().requires_grad_(True)

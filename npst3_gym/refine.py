@@ -94,6 +94,12 @@ class RefineSettings:
             alone; a share > 0 breaks the faithful term's sign symmetry towards the demo's own step
             directions, trading some faithful return for motions that keep the demo's shape (less
             back-and-forth). The policy is still judged on the faithful reward.
+        jerk_weight: adds ``jerk_weight`` x :func:`deviation_jerk` (the mean squared third difference
+            of the motion's deviation from its content, in action bounds) to the training loss. The
+            faithful loss is nearly indifferent to step-to-step jitter (its velocity term is sign-free),
+            so its optimum and the policies trained on it shake where the demos glide; a small weight
+            removes the jitter at almost no cost in return (docs/training.md has the measured
+            trade-off). 0 (default) leaves the loss as it is.
         action_mode, time_feature: the env options of the actor.
     """
 
@@ -104,6 +110,7 @@ class RefineSettings:
     max_grad_norm: float = 1.0
     seed: int = 0
     signed_share: float = 0.0
+    jerk_weight: float = 0.0
     action_mode: str = "residual"
     time_feature: bool = True
 
@@ -114,6 +121,8 @@ class RefineSettings:
             raise ValueError("learning_rate and max_grad_norm must be > 0 and final_fraction in (0, 1]")
         if not 0.0 <= self.signed_share <= 1.0:
             raise ValueError(f"signed_share must be in [0, 1]; got {self.signed_share}")
+        if not (self.jerk_weight >= 0 and math.isfinite(self.jerk_weight)):
+            raise ValueError(f"jerk_weight must be a finite number >= 0; got {self.jerk_weight}")
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {self.action_mode!r}")
 
@@ -135,18 +144,40 @@ def training_batch(settings: RefineSettings, step: int) -> NDArray[np.float64]:
     return training_contents(settings.batch, CONTENT_SEED + 1_000_000 * settings.seed + step)
 
 
-def _training_loss(
-    encoder: Any, contents: torch.Tensor, style: torch.Tensor, signed_share: float, generated: torch.Tensor
-) -> torch.Tensor:
+def deviation_jerk(generated_mm: torch.Tensor, content_mm: torch.Tensor) -> torch.Tensor:
+    """Per motion (B,): the mean over the window of |third difference of (generated - content)|^2,
+    the deviation measured in action bounds (:data:`~npst3_gym.motion.ACTION_BOUND_MM`), so dimensionless.
+
+    In residual mode the deviation at step n is the step's action times the bound (when no clip
+    binds), so this is the actions' roughness: 0 for actions that change linearly over time.
+    """
+    deviation = (generated_mm - content_mm) / ACTION_BOUND_MM
+    return (torch.diff(deviation, n=3, dim=-2) ** 2).sum(dim=-1).mean(dim=-1)
+
+
+def training_losses(
+    encoder: Any, contents: torch.Tensor, style: torch.Tensor, settings: RefineSettings
+) -> Callable[[torch.Tensor], torch.Tensor]:
+    """The training loss of ``settings`` as a function of motions (B, 50, 3) mm for ``contents`` (B, 50, 3)
+    mm and a style (1, 50, 3) mm, one value per motion (B,): the episode loss (faithful and
+    signed-velocity mixed by ``settings.signed_share``) plus ``settings.jerk_weight`` x
+    :func:`deviation_jerk`. Also an ``objective`` for :func:`npst3_gym.optimize.optimize_windows`."""
     from npst3_gym.optimize import EpisodeLossTorch
 
-    shares = {"absolute": 1.0 - signed_share, "signed": signed_share}
-    total = generated.new_zeros(())
-    for velocity, share in shares.items():
-        if share > 0:
-            loss_fn = EpisodeLossTorch(encoder, contents, style, LossWeights(), LossOptions(velocity=velocity))  # type: ignore[arg-type]
-            total = total + share * loss_fn(generated).mean()
-    return total
+    shares = {"absolute": 1.0 - settings.signed_share, "signed": settings.signed_share}
+    terms = [
+        (share, EpisodeLossTorch(encoder, contents, style, LossWeights(), LossOptions(velocity=velocity)))  # type: ignore[arg-type]
+        for velocity, share in shares.items()
+        if share > 0
+    ]
+
+    def losses(generated: torch.Tensor) -> torch.Tensor:
+        total = sum((share * loss_fn(generated) for share, loss_fn in terms), generated.new_zeros(generated.shape[0]))
+        if settings.jerk_weight > 0:
+            total = total + settings.jerk_weight * deviation_jerk(generated, contents.to(generated.dtype))
+        return total
+
+    return losses
 
 
 def refine_actor(
@@ -163,8 +194,8 @@ def refine_actor(
     """Refine ``actor`` in place for ``settings.steps`` steps (from ``first_step``, for resuming).
 
     Each step rolls the actor out on fresh training contents (:func:`training_batch`), computes the
-    mean episode loss of ``style_mm`` (50, 3) mm (the paper's weights; the faithful loss mixed with
-    the signed-velocity one by ``settings.signed_share``) and takes one Adam step.
+    mean :func:`training_losses` of ``style_mm`` (50, 3) mm (the paper's weights; the faithful loss mixed
+    with the signed-velocity one by ``settings.signed_share``, plus the jerk penalty) and takes one Adam step.
     ``on_step(step, loss, optimizer)`` is called after each step (validation, checkpoints);
     ``optimizer_state`` restores Adam's moments on resume; ``stop_step`` ends the run early (before that
     step) while keeping the schedule of ``settings.steps``. Returns the optimizer.
@@ -184,7 +215,7 @@ def refine_actor(
             group["lr"] = settings.rate(step)
         contents = torch.as_tensor(training_batch(settings, step), dtype=torch.float32)
         generated = rollout(actor, contents, action_mode=settings.action_mode, time_feature=settings.time_feature)
-        loss = _training_loss(model, contents, style, settings.signed_share, generated)
+        loss = training_losses(model, contents, style, settings)(generated).mean()
         optimizer.zero_grad()
         loss.backward()
         torch.nn.utils.clip_grad_norm_(actor.parameters(), settings.max_grad_norm)

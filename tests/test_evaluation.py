@@ -43,3 +43,15 @@ def test_evaluate_style_scores_all_methods(untrained_policy):
     by = {(e.method, e.content): e for e in episodes}
     assert by[("follow", "line")].end_error_mm == 0.0 and by[("follow", "line")].weighted_terms[0] == 0.0
     assert by[("optimize", "line")].episode_return > by[("follow", "line")].episode_return
+
+
+def test_loss_tradeoff_scores_each_training_loss_on_the_faithful_reward():
+    from npst3_gym.cloning import training_contents
+    from npst3_gym.evaluation import loss_tradeoff
+
+    table = loss_tradeoff(training_contents(3, 777), ["calm"], [(0.0, 0.0), (0.0, 30.0)], iterations=15)
+    assert list(table["jerk_weight"]) == [0.0, 30.0]
+    faithful, smooth = table.iloc[0], table.iloc[1]
+    assert faithful["gain"] == pytest.approx(1.0)  # the faithful loss's own optimum
+    assert smooth["deviation_jerk"] < 0.5 * faithful["deviation_jerk"] and smooth["gain"] < 1.0
+    assert table["recognised"].between(0, 1).all()

@@ -67,3 +67,19 @@ def test_a_fixed_prefix_is_kept_and_only_the_rest_optimised():
     assert np.abs(result.generated_mm[1, 20:] - prefix[1, 20:]).max() > 1.0
     with pytest.raises(ValueError, match="together"):
         optimize_windows(contents, load_style("happy"), iterations=1, prefix_mm=prefix)
+
+
+def test_an_objective_replaces_the_episode_loss_and_the_faithful_loss_is_still_reported():
+    content = linear_content(np.random.default_rng(2))
+    target = torch.as_tensor(content + 10.0 * np.sin(np.linspace(0, 6, 50))[:, None], dtype=torch.float32)
+
+    def distance(generated):
+        return ((generated - target) ** 2).mean(dim=(1, 2))
+
+    result = optimize_windows(content, load_style("sad"), iterations=40, learning_rate=0.02, objective=distance)
+    follow_distance = float(((torch.as_tensor(content, dtype=torch.float32) - target) ** 2).mean())
+    assert float(distance(torch.as_tensor(result.generated_mm, dtype=torch.float32))[0]) < 0.2 * follow_distance
+    recomputed = -reward(
+        episode_terms(result.generated_mm[0], content, load_style("sad"), load_encoder().numpy_features)
+    ).sum()
+    assert recomputed == pytest.approx(result.episode_loss[0], rel=1e-6)

@@ -10,7 +10,7 @@ import torch
 
 import npst3_gym  # noqa: F401
 from npst3_gym.cloning import Validation, training_contents
-from npst3_gym.refine import RefineSettings, refine_actor, rollout, training_batch
+from npst3_gym.refine import RefineSettings, deviation_jerk, refine_actor, rollout, training_batch
 from npst3_gym.style_policy import load_policy
 from npst3_gym.styles import load_style
 
@@ -75,6 +75,30 @@ def test_a_resumed_run_equals_an_uninterrupted_one(untrained_policy):
         torch.testing.assert_close(restarted.state_dict()[key], value)
 
 
+def test_deviation_jerk_is_zero_for_a_quadratic_deviation_and_counts_jitter():
+    content = torch.as_tensor(training_contents(1, seed=5))
+    time = torch.linspace(0.0, 1.0, 50)[None, :, None]
+    smooth = content + 20.0 * time + 15.0 * time**2  # mm: third difference 0
+    torch.testing.assert_close(deviation_jerk(smooth, content), torch.zeros(1, dtype=content.dtype))
+    jitter = content.clone()
+    jitter[:, 1::2, 0] += 3.0  # +-1.5 mm (0.05 action bound) about an offset; its third difference is 8x that
+    assert float(deviation_jerk(jitter, content)) == pytest.approx((8 * 0.05) ** 2)
+
+
+def test_the_jerk_weight_makes_a_refined_actor_smoother(untrained_policy):
+    contents = torch.as_tensor(training_contents(8, seed=777), dtype=torch.float32)
+    jerks = {}
+    for weight in (0.0, 30.0):
+        actor = _actor(untrained_policy)
+        torch.manual_seed(0)
+        refine_actor(
+            actor, load_style("calm"), RefineSettings(steps=12, batch=8, learning_rate=1e-2, jerk_weight=weight)
+        )
+        with torch.no_grad():
+            jerks[weight] = float(deviation_jerk(rollout(actor, contents), contents).mean())
+    assert jerks[30.0] < 0.5 * jerks[0.0]
+
+
 def test_training_batches_are_fixed_per_step_and_apart_from_each_other():
     settings = RefineSettings(batch=3)
     np.testing.assert_array_equal(training_batch(settings, 5), training_batch(settings, 5))
@@ -94,6 +118,8 @@ def test_learning_rate_decays_on_a_cosine():
         ({"batch": 0}, "batch"),
         ({"learning_rate": 0.0}, "learning_rate"),
         ({"signed_share": 1.5}, "signed_share"),
+        ({"jerk_weight": -1.0}, "jerk_weight"),
+        ({"jerk_weight": float("nan")}, "jerk_weight"),
         ({"action_mode": "delta"}, "action_mode"),
     ],
 )

@@ -2,7 +2,8 @@
 
     .venv/bin/python zoo_scripts/refine_styles.py --styles happy calm --init runs/clone/{style}/actor.pt
 
-Each style gets ``<out>/<style>/`` (``<style>_signed<share>/`` with ``--signed-share``): ``checkpoint.pt``
+Each style gets ``<out>/<style>/`` (``<style>_signed<share>``, ``<style>_jerk<weight>`` or
+``<style>_signed<share>_jerk<weight>`` with ``--signed-share`` or ``--jerk-weight``): ``checkpoint.pt``
 (actor weights, Adam's state and the step, every ``--checkpoint-every`` steps; ``--resume`` goes
 on from it, so a crash loses at most one interval), ``progress.json`` (the curve: training loss,
 validation return, gain and style recognition, wall-clock) and, at the end, ``actor.pt``/``actor.json`` (the small actor
@@ -36,6 +37,12 @@ def make_policy(init: str):
     return policy, source
 
 
+def run_name(style: str, signed_share: float, jerk_weight: float) -> str:
+    """The run folder's name: the style, then the non-default loss settings."""
+    name = style + (f"_signed{signed_share:g}" if signed_share else "")
+    return name + (f"_jerk{jerk_weight:g}" if jerk_weight else "")
+
+
 def refine_one(style: str, args: argparse.Namespace) -> None:
     from npst3_gym.style_policy import save_policy, sha256
     from npst3_gym.styles import load_style
@@ -48,10 +55,11 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         learning_rate=args.learning_rate,
         seed=args.seed,
         signed_share=args.signed_share,
+        jerk_weight=args.jerk_weight,
         action_mode=source.action_mode,
         time_feature=source.time_feature,
     )
-    folder = Path(args.out) / (f"{style}_signed{args.signed_share:g}" if args.signed_share else style)
+    folder = Path(args.out) / run_name(style, args.signed_share, args.jerk_weight)
     folder.mkdir(parents=True, exist_ok=True)
     checkpoint_file, progress_file = folder / "checkpoint.pt", folder / "progress.json"
     optimizer_state, first_step = None, 0
@@ -121,6 +129,8 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
     recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.refine)"
     if args.signed_share:
         recipe += f"; training loss {1 - args.signed_share:g} x faithful + {args.signed_share:g} x signed velocity term"
+    if args.jerk_weight:
+        recipe += f"; plus {args.jerk_weight:g} x deviation jerk (npst3_gym.refine.deviation_jerk)"
     save_policy(
         policy,
         folder / "actor",
@@ -147,6 +157,12 @@ def main() -> int:
     parser.add_argument("--learning-rate", type=float, default=5e-4)
     parser.add_argument(
         "--signed-share", type=float, default=0.0, help="share of the signed-velocity loss in the training loss (0..1)"
+    )
+    parser.add_argument(
+        "--jerk-weight",
+        type=float,
+        default=0.0,
+        help="weight of the deviation-jerk penalty in the training loss (>= 0)",
     )
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--checkpoint-every", type=int, default=100)

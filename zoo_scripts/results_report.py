@@ -135,7 +135,8 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
                 {
                     "style": style,
                     "run": str(path.parent.relative_to(runs)),
-                    "signed_share": float(policy.card.get("refine", {}).get("signed_share", 0.0)),
+                    "signed_share": float(refine.get("signed_share", 0.0)),
+                    "jerk_weight": float(refine.get("jerk_weight", 0.0)),
                     "refinement_steps": int(refine.get("steps_done", refine.get("steps", 0))),
                     "gain": gain,
                     "recognised": recognition_rate(result.classifier, motions, targets, style),
@@ -149,6 +150,7 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
             "style",
             "run",
             "signed_share",
+            "jerk_weight",
             "refinement_steps",
             "gain",
             "recognised",
@@ -317,14 +319,16 @@ def main() -> int:
         name: json.loads(Path(str(bundled_policy_path(*name.split("_", 1)))).with_suffix(".json").read_text())
         for name in list_policies()
     }
-    text = _report(result, cards, curves, candidates, movie_files, variants, args)
+    tradeoff_file = data_dir / "loss_tradeoff.csv"
+    tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
+    text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args)
     (docs / "results.md").write_text(text)
     print(text)
     return 0
 
 
 CLONING_FACTS = ("episodes", "dagger_rounds", "dagger_episodes", "epochs_per_round", "samples", "wall_clock_s")
-REFINE_FACTS = ("steps", "steps_done", "batch", "learning_rate", "final_fraction", "signed_share")
+REFINE_FACTS = ("steps", "steps_done", "batch", "learning_rate", "final_fraction", "signed_share", "jerk_weight")
 
 
 def _training_facts(card: dict[str, Any]) -> str:
@@ -342,6 +346,24 @@ def _training_facts(card: dict[str, Any]) -> str:
     return ", ".join(facts)
 
 
+def _tradeoff_section(tradeoff: pd.DataFrame | None) -> list[str]:
+    """The loss trade-off table (zoo_scripts/loss_tradeoff.py's CSV), or how to make it."""
+    if tradeoff is None:
+        return ["Not measured yet: run `.venv/bin/python zoo_scripts/loss_tradeoff.py`.", ""]
+    return [
+        "Refinement trains on (1 − share) × the faithful loss + share × the signed one + jerk weight ×",
+        "`npst3_gym.refine.deviation_jerk` (mean squared third difference of the deviation, in action bounds).",
+        "The direct optimiser under each of these training losses, on validation contents (seed 777, not the",
+        "held-out set), judged on the faithful reward (gain relative to the faithful optimum) and by the",
+        "classifier. Written by `.venv/bin/python zoo_scripts/loss_tradeoff.py`",
+        "(`docs/results_data/loss_tradeoff.csv`); the bundled policies' training losses were picked from it",
+        "(and then on validation, below).",
+        "",
+        _markdown(tradeoff, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"}),
+        "",
+    ]
+
+
 def _report(
     result: EvaluationResult,
     cards: dict[str, Any],
@@ -349,6 +371,7 @@ def _report(
     candidates: pd.DataFrame,
     movies: list[Path],
     variants: pd.DataFrame,
+    tradeoff: pd.DataFrame | None,
     args: argparse.Namespace,
 ) -> str:
     reversals = pd.DataFrame(
@@ -472,6 +495,9 @@ def _report(
         "",
         _markdown(variants, {"recognised": ".0%"}),
         "",
+        "### What each refinement training loss asks for",
+        "",
+        *_tradeoff_section(tradeoff),
         "## Content fidelity and tracking (means over the held-out contents)",
         "",
         _markdown(summary),
@@ -506,11 +532,14 @@ def _report(
         "## Every trained policy, side by side",
         "",
         "Each actor file the runs produced (cloning: `runs/clone/<style>`; refinement: `runs/refine/<style>`,",
-        "with `_signed<share>` when the training loss mixed in the signed velocity term), on the same held-out",
+        "with `_signed<share>` when the training loss mixed in the signed velocity term and `_jerk<weight>` when",
+        "it added the deviation-jerk penalty), on the same held-out",
         "contents, kinematic body, judged on the faithful reward. The bundled policy of each style was chosen",
         "among them on the 16 validation contents (`npst3_gym.cloning.Validation`, seed 777), not on this table.",
         "",
-        _markdown(candidates, {"recognised": ".0%", "signed_share": ".2f"}) if not candidates.empty else "None found.",
+        _markdown(candidates, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"})
+        if not candidates.empty
+        else "None found.",
         "",
         "Not run: TD3 from scratch with absolute actions (the feasibility prototype found it never beat follow in",
         "20 minutes; the recipe stays available as `action_mode: absolute`), a TD3+BC-style regularised",
