@@ -452,13 +452,16 @@ def _report(
         )
         verdict["gain >= 0.5"] = np.where(verdict["gain"] >= 0.5, "met", "missed")
         verdict["recognised >= 60 %"] = np.where(verdict["recognised"] >= 0.6, "met", "missed")
+        verdict["target gain 0.8"] = np.where(verdict["gain"] >= 0.8, "met", "missed")
+        verdict["target 75 %"] = np.where(verdict["recognised"] >= 0.75, "met", "missed")
         lines += [
             "",
             "## Acceptance (kinematic body)",
             "",
             _markdown(verdict, {"recognised": ".0%", "follow recognised": ".0%"}),
             "",
-            "A missed target is missed: the closing notes of the work say what was tried.",
+            "Acceptance: gain ≥ 0.5 and recognised ≥ 60 %; targets: gain ≥ 0.8 and recognised ≥ 75 %. A missed",
+            "target is missed: the closing notes of the work say what was tried.",
             "",
         ]
     else:
