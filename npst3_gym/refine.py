@@ -98,7 +98,7 @@ class RefineSettings:
             of the motion's deviation from its content, in action bounds) to the training loss. The
             faithful loss is nearly indifferent to step-to-step jitter (its velocity term is sign-free),
             so its optimum and the policies trained on it shake where the demos glide; a small weight
-            removes the jitter at almost no cost in return (docs/training.md has the measured
+            removes the jitter at almost no cost in return (docs/results.md has the measured
             trade-off). 0 (default) leaves the loss as it is.
         action_mode, time_feature: the env options of the actor.
     """
