@@ -45,15 +45,30 @@ RUN_GLOBS: tuple[tuple[str, str], ...] = (
     ("TD3 from scratch, absolute actions", "absolute/logs/{style}/td3/NPST3-Point-v0_*/0.monitor.csv"),
     ("cloned from the optimiser (BC + DAgger)", "clone/{style}/progress.json"),
     ("cloned, then TD3 fine-tuned", "finetune/{style}/progress.json"),
-    ("cloned, then refined on the episode loss", "refine/{style}/progress.json"),
-    ("cloned, then refined, signed share {share}", "refine/{style}_signed*/progress.json"),
+    ("cloned, then refined on the episode loss{loss}", "refine/{style}/progress.json"),
+    ("cloned, then refined{loss}", "refine/{style}_*/progress.json"),
+    ("cloned, refined, then refined again{loss}", "refine_more/{style}*/progress.json"),
 )
+
+
+def _card_wall_clock(card: dict[str, Any]) -> float:
+    """The wall-clock of the whole chain of runs behind an actor file's card (cloning, then refinements)."""
+    own = float(card.get("wall_clock_s", 0.0)) + float(card.get("refine_wall_clock_s", 0.0))
+    return own + (_card_wall_clock(card["init"]["card"]) if "init" in card else 0.0)
 
 
 def _init_wall_clock(progress: dict[str, Any]) -> float:
     """The wall-clock of the run a refinement started from (its card's), so that curves add up."""
     card = Path(str(progress.get("init", ""))).with_suffix(".json")
-    return float(json.loads(card.read_text()).get("wall_clock_s", 0.0)) if card.is_file() else 0.0
+    return _card_wall_clock(json.loads(card.read_text())) if card.is_file() else 0.0
+
+
+def _loss_label(path: Path) -> str:
+    """', signed share s, jerk weight w' for a refinement run's non-default training loss (else '')."""
+    settings = json.loads(path.read_text()).get("settings", {})
+    parts = [f"signed share {settings['signed_share']:g}"] if settings.get("signed_share") else []
+    parts += [f"jerk weight {settings['jerk_weight']:g}"] if settings.get("jerk_weight") else []
+    return "".join(f", {part}" for part in parts)
 
 
 def _curve_points(path: Path, window: int) -> tuple[str, list[tuple[float, float, float]], float, float]:
@@ -84,13 +99,11 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
         for recipe, pattern in RUN_GLOBS:
             for path in sorted(runs.glob(pattern.format(style=style))):
                 unit, points, follow, optimize = _curve_points(path, window)
-                share = (
-                    json.loads(path.read_text()).get("settings", {}).get("signed_share") if "{share}" in recipe else 0
-                )
+                loss = _loss_label(path) if "{loss}" in recipe else ""
                 rows += [
                     {
                         "style": style,
-                        "recipe": recipe.format(share=share),
+                        "recipe": recipe.format(loss=loss),
                         "steps": steps,
                         "wall_clock_s": seconds,
                         "return": value,
@@ -105,7 +118,7 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
 
 
 #: Trained actor files compared side by side (bundled or not), under --runs.
-CANDIDATE_GLOBS: tuple[str, ...] = ("clone/*/actor.pt", "refine/*/actor.pt")
+CANDIDATE_GLOBS: tuple[str, ...] = ("clone/*/actor.pt", "refine/*/actor.pt", "refine_more/*/actor.pt")
 
 
 def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str, Any]) -> pd.DataFrame:
@@ -135,6 +148,9 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
                 {
                     "style": style,
                     "run": str(path.parent.relative_to(runs)),
+                    "init": str(policy.card.get("init", {}).get("path", ""))
+                    .removeprefix("runs/")
+                    .removesuffix("/actor.pt"),
                     "signed_share": float(refine.get("signed_share", 0.0)),
                     "jerk_weight": float(refine.get("jerk_weight", 0.0)),
                     "refinement_steps": int(refine.get("steps_done", refine.get("steps", 0))),
@@ -149,6 +165,7 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
         columns=[
             "style",
             "run",
+            "init",
             "signed_share",
             "jerk_weight",
             "refinement_steps",
@@ -536,7 +553,8 @@ def _report(
         "",
         "Each actor file the runs produced (cloning: `runs/clone/<style>`; refinement: `runs/refine/<style>`,",
         "with `_signed<share>` when the training loss mixed in the signed velocity term and `_jerk<weight>` when",
-        "it added the deviation-jerk penalty), on the same held-out",
+        "it added the deviation-jerk penalty; `runs/refine_more/`: refined again from a refined actor; `init`:",
+        "the actor file each started from), on the same held-out",
         "contents, kinematic body, judged on the faithful reward. The bundled policy of each style was chosen",
         "among them on the 16 validation contents (`npst3_gym.cloning.Validation`, seed 777), not on this table.",
         "",
