@@ -127,6 +127,8 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
     steps_done = min(args.stop_at, settings.steps) if args.stop_at is not None else settings.steps
     init_card = {k: v for k, v in source.card.items() if k not in ("format", "sha256", "weights", "evaluation")}
     recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.refine)"
+    if "refine" in source.card:  # started from a refined actor
+        recipe = f"{source.card.get('recipe', 'refined')}; then refined again at learning rate {args.learning_rate:g}"
     if args.signed_share:
         recipe += f"; training loss {1 - args.signed_share:g} x faithful + {args.signed_share:g} x signed velocity term"
     if args.jerk_weight:

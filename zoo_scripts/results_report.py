@@ -349,14 +349,17 @@ REFINE_FACTS = ("steps", "steps_done", "batch", "learning_rate", "final_fraction
 
 
 def _training_facts(card: dict[str, Any]) -> str:
-    """The model card's training facts in one line: cloning's, then the refinement's if any."""
+    """The model card's training facts in one line: cloning's, then each refinement's in order."""
+    chain = [card]
+    while "init" in chain[0]:
+        chain.insert(0, chain[0]["init"]["card"])
     facts = [f"{key} {card[key]}" for key in ("trained_on", "seed") if key in card]
-    cloning = card.get("init", {}).get("card", card)
-    facts += [f"{key} {cloning[key]}" for key in CLONING_FACTS if key in cloning]
-    if "refine" in card:
-        refine = card["refine"]
-        facts += [f"refinement {key} {refine[key]}" for key in REFINE_FACTS if key in refine]
-        facts.append(f"refinement wall_clock_s {card.get('refine_wall_clock_s')}")
+    facts += [f"{key} {chain[0][key]}" for key in CLONING_FACTS if key in chain[0]]
+    refinements = [link for link in chain if "refine" in link]
+    for number, link in enumerate(refinements, start=1):
+        name = "refinement" if len(refinements) == 1 else f"refinement {number}"
+        facts += [f"{name} {key} {link['refine'][key]}" for key in REFINE_FACTS if key in link["refine"]]
+        facts.append(f"{name} wall_clock_s {link.get('refine_wall_clock_s')}")
     if "validation" in card:
         scores = card["validation"]
         facts.append(f"validation gain {scores['gain']:.3f} and recognised {scores['recognised']:.0%}")
