@@ -185,7 +185,8 @@ def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> 
 
     styles = list_styles()
     recipes = list(dict.fromkeys(label for label, _ in RUN_GLOBS)) + sorted(set(curves["recipe"]))
-    colours = {recipe: f"C{index % 10}" for index, recipe in enumerate(dict.fromkeys(recipes))}
+    palette = plt.get_cmap("tab20").colors  # more recipes than the default cycle's ten colours
+    colours = {recipe: palette[index % len(palette)] for index, recipe in enumerate(dict.fromkeys(recipes))}
     figure, axes = plt.subplots(2, len(styles), figsize=(4 * len(styles), 7.2), layout="constrained", squeeze=False)
     for column, style in enumerate(styles):
         ref = reference[reference["style"] == style]
