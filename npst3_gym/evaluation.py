@@ -408,13 +408,17 @@ def loss_tradeoff(
             return float(episode_returns(motions, contents, style_mm, model.numpy_features, LossOptions()).mean())
 
         follow = mean_return(contents)
-        optimum = mean_return(optimize_windows(contents, style_mm, encoder=model, iterations=iterations).generated_mm)
+        best = optimize_windows(contents, style_mm, encoder=model, iterations=iterations).generated_mm
+        optimum = mean_return(best)
         for signed_share, jerk_weight in grid:
             settings = RefineSettings(signed_share=signed_share, jerk_weight=jerk_weight)
-            objective = training_losses(model, content_tensor, style_tensor, settings)
-            motions = optimize_windows(
-                contents, style_mm, encoder=model, iterations=iterations, objective=objective
-            ).generated_mm
+            if (signed_share, jerk_weight) == (0.0, 0.0):  # the faithful loss: its optimum is ``best``
+                motions = best
+            else:
+                objective = training_losses(model, content_tensor, style_tensor, settings)
+                motions = optimize_windows(
+                    contents, style_mm, encoder=model, iterations=iterations, objective=objective
+                ).generated_mm
             jerk = deviation_jerk(torch.as_tensor(motions), torch.as_tensor(contents))
             rows.append(
                 {
