@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/curve_gain.py --eval-csv runs/curve/eval.csv --style happy --episodes 20
 
 Rebuilds the evaluate_styles.py contents (NPST3-Point-v0, linear content, seeds 10_000 + k),
-optimises them all at once with npst3_gym.optimize, and prints
+optimises them all at once with npst3_gym.learn.optimize, and prints
 gain = (R_policy - R_follow) / (R_optimize - R_follow).
 """
 
@@ -21,8 +21,8 @@ import pandas as pd
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import npst3_gym  # noqa: F401
-from npst3_gym.optimize import optimize_windows
-from npst3_gym.styles import load_style
+from npst3_gym.learn.optimize import optimize_windows
+from npst3_gym.motions.styles import load_style
 
 
 def main() -> int:

@@ -1,4 +1,4 @@
-"""Latency of one online-stylization tick (npst3_gym.online.OnlineStylizer.step), p50 and p99.
+"""Latency of one online-stylization tick (npst3_gym.stylize.online.OnlineStylizer.step), p50 and p99.
 
     .venv/bin/python benchmarks/online_latency.py            # prints and updates docs/performance.md
 
@@ -26,8 +26,8 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.env_speed import _write_section  # noqa: E402
-from npst3_gym.online import OnlineStylizer  # noqa: E402
-from npst3_gym.style_policy import StylePolicy, bundled_policy_path, load_policy  # noqa: E402
+from npst3_gym.sb3.style_policy import StylePolicy, bundled_policy_path, load_policy  # noqa: E402
+from npst3_gym.stylize.online import OnlineStylizer  # noqa: E402
 
 
 def _policy(folder: Path) -> tuple[StylePolicy, str]:
@@ -37,8 +37,8 @@ def _policy(folder: Path) -> tuple[StylePolicy, str]:
     from stable_baselines3 import TD3
 
     import npst3_gym  # noqa: F401
-    from npst3_gym.policies import NPST3Policy
-    from npst3_gym.style_policy import save_policy
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import save_policy
 
     env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
     path = save_policy(TD3(NPST3Policy, env, seed=0, device="cpu"), folder / "cpu", action_mode="residual")

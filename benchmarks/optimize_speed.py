@@ -1,4 +1,4 @@
-"""Seconds per window of the direct optimiser (npst3_gym.optimize), alone and batched.
+"""Seconds per window of the direct optimiser (npst3_gym.learn.optimize), alone and batched.
 
     .venv/bin/python benchmarks/optimize_speed.py            # prints and updates docs/performance.md
 
@@ -22,9 +22,9 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.env_speed import _write_section  # noqa: E402
-from npst3_gym.content import linear_content  # noqa: E402
-from npst3_gym.optimize import optimize_windows  # noqa: E402
-from npst3_gym.styles import load_style  # noqa: E402
+from npst3_gym.core.content import linear_content  # noqa: E402
+from npst3_gym.learn.optimize import optimize_windows  # noqa: E402
+from npst3_gym.motions.styles import load_style  # noqa: E402
 
 
 def main() -> int:

@@ -20,9 +20,9 @@ sys.path.insert(0, str(ROOT))
 import gymnasium as gym  # noqa: E402
 
 import npst3_gym  # noqa: E402,F401
+from npst3_gym.core.losses import TERMS, episode_terms, reward  # noqa: E402
+from npst3_gym.core.motion import pad  # noqa: E402
 from npst3_gym.encoder import load_encoder  # noqa: E402
-from npst3_gym.losses import TERMS, episode_terms, reward  # noqa: E402
-from npst3_gym.motion import pad  # noqa: E402
 
 REFERENCE = ROOT.parent / "shared" / "reference" / "npst3"
 STYLES = {"happy": "0_happy", "calm": "1_calm", "sad": "2_sad", "angry": "3_angry"}

@@ -21,11 +21,11 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from benchmarks.env_speed import _write_section  # noqa: E402
-from npst3_gym.content import EXAMPLES, example_content  # noqa: E402
+from npst3_gym.core.content import EXAMPLES, example_content  # noqa: E402
+from npst3_gym.core.losses import TERMS, LossWeights, episode_terms  # noqa: E402
 from npst3_gym.encoder import load_encoder  # noqa: E402
-from npst3_gym.losses import TERMS, LossWeights, episode_terms  # noqa: E402
-from npst3_gym.optimize import optimize_windows  # noqa: E402
-from npst3_gym.styles import list_styles, load_style  # noqa: E402
+from npst3_gym.learn.optimize import optimize_windows  # noqa: E402
+from npst3_gym.motions.styles import list_styles, load_style  # noqa: E402
 
 STRENGTHS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
@@ -86,7 +86,7 @@ def _figure(table: dict[str, np.ndarray], path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from npst3_gym.plots import STYLE_COLOURS
+    from npst3_gym.stylize.plots import STYLE_COLOURS
 
     figure, axes = plt.subplots(1, 2, figsize=(9, 3.6), layout="constrained")
     for style, rows in table.items():

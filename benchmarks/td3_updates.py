@@ -31,7 +31,7 @@ sys.path.insert(0, str(ROOT))
 
 import npst3_gym  # noqa: E402,F401
 from benchmarks.env_speed import _write_section, steps_per_second  # noqa: E402
-from npst3_gym.policies import NPST3Policy  # noqa: E402
+from npst3_gym.sb3.policies import NPST3Policy  # noqa: E402
 
 PAPER_STEPS = 2500 * 49
 

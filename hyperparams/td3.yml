@@ -1,10 +1,10 @@
 # rl_zoo3 TD3 hyperparameters for the npst3-gym envs: the CPU profile (default).
-# Same entries as the Python module npst3_gym.hyperparams.td3 (a test keeps them equal).
+# Same entries as the Python module npst3_gym.sb3.hyperparams.td3 (a test keeps them equal).
 # python -m rl_zoo3.train --algo td3 --env NPST3-Point-v0 --gym-packages npst3_gym --conf-file hyperparams/td3.yml
 # The paper's Table 1 is hyperparams/td3_paper.yml. Actions are in units of AR = 30 mm.
 NPST3-Point-v0: &cpu
   n_timesteps: 100000
-  policy: npst3_gym.policies.NPST3Policy
+  policy: npst3_gym.sb3.policies.NPST3Policy
   policy_kwargs: {preset: cpu}
   learning_rate: 0.001
   buffer_size: 200000
@@ -20,8 +20,8 @@ NPST3-Point-v0: &cpu
   target_policy_noise: 0.2
   target_noise_clip: 0.5
   env_wrapper:  # env options through a wrapper, not env_kwargs: see npst3_gym/wrappers.py
-  - npst3_gym.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
-  callback: npst3_gym.callbacks.LossTermsCallback
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+  callback: npst3_gym.sb3.callbacks.LossTermsCallback
   monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
 NPST3-Panda-v0: *cpu
 NPST3-TEO-v0: *cpu

@@ -58,8 +58,8 @@ def untrained_policy(tmp_path_factory) -> Path:
     import gymnasium as gym
     from stable_baselines3 import TD3
 
-    from npst3_gym.policies import NPST3Policy
-    from npst3_gym.style_policy import save_policy
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import save_policy
 
     env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
     model = TD3(NPST3Policy, env, seed=0, device="cpu", learning_starts=0)

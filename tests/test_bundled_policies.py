@@ -8,8 +8,8 @@ import pytest
 
 import npst3_gym
 from npst3_gym.evaluation import held_out_contents
-from npst3_gym.style_policy import bundled_policy_path, list_policies
-from npst3_gym.styles import list_styles
+from npst3_gym.motions.styles import list_styles
+from npst3_gym.sb3.style_policy import bundled_policy_path, list_policies
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

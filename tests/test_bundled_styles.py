@@ -3,17 +3,18 @@ import json
 import numpy as np
 import pytest
 
-from npst3_gym.kinematics import motion_stats
-from npst3_gym.motion import RT_MM, split_windows
-from npst3_gym.style_generator import STYLE_NAMES, demo_accuracy, generate_style, human_targets, write_demos
-from npst3_gym.styles import _bundled_folder, bundled_demo, list_styles, load_style
+from npst3_gym.core.kinematics import motion_stats
+from npst3_gym.core.motion import RT_MM, split_windows
+from npst3_gym.core.names import STYLES
+from npst3_gym.motions.style_generator import demo_accuracy, generate_style, human_targets, write_demos
+from npst3_gym.motions.styles import _bundled_folder, bundled_demo, list_styles, load_style
 
 
 def test_four_bundled_styles():
     assert list_styles() == ["angry", "calm", "happy", "sad"]
 
 
-@pytest.mark.parametrize("name", STYLE_NAMES)
+@pytest.mark.parametrize("name", STYLES)
 def test_bundled_demo_is_long_documented_and_inside_the_threshold(name):
     motion, metadata = bundled_demo(name)
     assert motion.shape[0] / 10.0 >= 20.0
@@ -47,7 +48,7 @@ def test_load_style_array_as_given_and_from_file(tmp_path):
 
 def test_bundled_files_are_what_the_generator_writes(tmp_path):
     write_demos(tmp_path)
-    for name in STYLE_NAMES:
+    for name in STYLES:
         assert (tmp_path / f"{name}.csv").read_text() == (_bundled_folder() / f"{name}.csv").read_text()
         assert json.loads((tmp_path / f"{name}.json").read_text()) == json.loads(
             (_bundled_folder() / f"{name}.json").read_text()
@@ -62,7 +63,7 @@ def test_generator_is_seeded():
 
 
 def test_styles_follow_the_published_kinematics():
-    stats = {name: motion_stats(bundled_demo(name)[0]) for name in STYLE_NAMES}
+    stats = {name: motion_stats(bundled_demo(name)[0]) for name in STYLES}
     # anger and happiness fast, calm and sadness slow; anger the jerkiest; sadness the smallest
     assert min(stats["angry"].speed_median, stats["happy"].speed_median) > 1.5 * max(
         stats["calm"].speed_median, stats["sad"].speed_median
@@ -80,7 +81,7 @@ def test_a_kinematic_classifier_tells_the_demos_apart():
 
 def test_calibrated_against_the_human_demos(reference):
     targets = human_targets(reference / "styles")
-    ours = {name: motion_stats(bundled_demo(name)[0]) for name in STYLE_NAMES}
+    ours = {name: motion_stats(bundled_demo(name)[0]) for name in STYLES}
     for name, (speed, jerk) in targets.items():
         assert 1 / 1.5 <= ours[name].speed_median / speed <= 1.5, name
         assert 1 / 1.5 <= ours[name].jerk_median / jerk <= 1.5, name
@@ -90,7 +91,7 @@ def test_calibrated_against_the_human_demos(reference):
 
 
 def test_readme_holds_the_current_calibration_table(reference):
-    from npst3_gym.style_generator import calibration_table
+    from npst3_gym.motions.style_generator import calibration_table
 
     readme = (_bundled_folder() / "README.md").read_text()
     assert calibration_table(reference / "styles", _bundled_folder()) in readme

@@ -4,8 +4,8 @@ import sys
 import pandas as pd
 
 from npst3_gym.cli import main
-from npst3_gym.demo import style_overlay
-from npst3_gym.motion import ACTION_BOUND_MM
+from npst3_gym.cli.demo import style_overlay
+from npst3_gym.core.motion import ACTION_BOUND_MM
 
 
 def test_demo_writes_terms_for_every_bundled_style(tmp_path):

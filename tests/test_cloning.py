@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from npst3_gym.cloning import Dataset, episode_observations, fit_actor, residual_actions, training_contents
-from npst3_gym.stepping import commanded_point, observation
+from npst3_gym.core.stepping import commanded_point, observation
+from npst3_gym.learn.cloning import Dataset, episode_observations, fit_actor, residual_actions, training_contents
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -38,7 +38,7 @@ def test_fit_actor_lowers_the_regression_loss():
     import gymnasium as gym
     from stable_baselines3 import TD3
 
-    from npst3_gym.policies import NPST3Policy
+    from npst3_gym.sb3.policies import NPST3Policy
 
     env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
     model = TD3(NPST3Policy, env, seed=0, device="cpu")

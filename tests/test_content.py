@@ -1,7 +1,7 @@
 import numpy as np
 
-from npst3_gym.content import linear_content, smooth_content
-from npst3_gym.motion import ACTION_BOUND_MM, RT_MM
+from npst3_gym.core.content import linear_content, smooth_content
+from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM
 
 
 def _check(window):

@@ -2,8 +2,8 @@ import numpy as np
 import pytest
 import torch
 
+from npst3_gym.core.motion import pad
 from npst3_gym.encoder import Encoder, MotionAutoencoder, load_encoder, save_weights
-from npst3_gym.motion import pad
 
 
 def test_architecture_is_the_originals():
@@ -119,13 +119,13 @@ def test_not_a_keras_file(tmp_path):
 def test_bundled_encoder_loads_and_its_card_matches_the_weights():
     import json
 
+    from npst3_gym.core.files import sha256
     from npst3_gym.encoder import bundled_weights_path
-    from npst3_gym.encoder_training import sha256_of
 
     encoder = load_encoder()
     assert encoder.features(np.zeros((50, 3))).shape == (25, 256)
     card = json.loads((bundled_weights_path().parent / "encoder_model_card.json").read_text())
-    assert card["weights_sha256"] == sha256_of(bundled_weights_path())
+    assert card["weights_sha256"] == sha256(bundled_weights_path())
     assert card["epochs_trained"] == 1000 and card["validation_mse_mm2"] < card["windows"]["validation"]
     assert {f["split"] for f in card["files"]} == {"train", "validation"}
     assert all("shared" not in lic for lic in card["licences"]) and len(card["licences"]) == 2

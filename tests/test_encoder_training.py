@@ -3,8 +3,9 @@ import json
 import numpy as np
 import pytest
 
+from npst3_gym.core.files import sha256
 from npst3_gym.encoder import load_encoder
-from npst3_gym.encoder_training import TrainingConfig, expand_inputs, main, sha256_of, train_encoder
+from npst3_gym.encoder.training import TrainingConfig, expand_inputs, main, train_encoder
 
 
 def _write_recordings(folder, count=3, seconds=8.0, rate=100.0):
@@ -34,7 +35,7 @@ def test_training_writes_weights_card_and_checkpoint(tmp_path, recordings):
     out = tmp_path / "out"
     assert (out / "encoder.pt").is_file() and (out / "checkpoint.pt").is_file() and any((out / "tb").iterdir())
     saved = json.loads((out / "model_card.json").read_text())
-    assert saved["weights_sha256"] == sha256_of(out / "encoder.pt") == card["weights_sha256"]
+    assert saved["weights_sha256"] == sha256(out / "encoder.pt") == card["weights_sha256"]
     splits = {entry["path"].split("/")[-1]: entry["split"] for entry in saved["files"]}
     assert splits == {"take_0.csv": "train", "take_1.csv": "train", "take_2.csv": "validation"}
     assert all(len(entry["sha256"]) == 64 for entry in saved["files"])
@@ -81,7 +82,7 @@ def test_feature_scale_matches_a_reference_encoder(tmp_path, recordings):
     import torch
 
     from npst3_gym.encoder import Encoder, MotionAutoencoder
-    from npst3_gym.encoder_training import feature_rms, load_windows
+    from npst3_gym.encoder.training import feature_rms, load_windows
 
     torch.manual_seed(5)
     reference = Encoder(MotionAutoencoder()).save(tmp_path / "ref.pt")
@@ -93,4 +94,4 @@ def test_feature_scale_matches_a_reference_encoder(tmp_path, recordings):
     train = windows[: card["windows"]["train"]]  # take_0 and take_1 come first
     ours = load_encoder(tmp_path / "out" / "encoder.pt").module
     assert feature_rms(ours, train) == pytest.approx(card["feature_scale"]["feature_rms_target"], rel=1e-4)
-    assert card["feature_scale"]["reference_sha256"] == sha256_of(reference)
+    assert card["feature_scale"]["reference_sha256"] == sha256(reference)

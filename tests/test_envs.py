@@ -9,9 +9,9 @@ from gymnasium.utils.env_checker import check_env
 
 import npst3_gym
 from conftest import STYLE_FILES, reference_style
+from npst3_gym.core.losses import TERMS
+from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM
 from npst3_gym.envs import NPST3Env
-from npst3_gym.losses import TERMS
-from npst3_gym.motion import ACTION_BOUND_MM, RT_MM
 
 ROBOT_IDS = ["NPST3-Panda-v0", "NPST3-TEO-v0"]
 # SB3 recommends flat observations; the (50, 3) motions are meant for the twin-conv extractor.

@@ -2,8 +2,8 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM
 from npst3_gym.evaluation import demo_classifier, deviation, evaluate_style, gain_table, held_out_contents
-from npst3_gym.motion import ACTION_BOUND_MM, RT_MM
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -46,8 +46,8 @@ def test_evaluate_style_scores_all_methods(untrained_policy):
 
 
 def test_loss_tradeoff_scores_each_training_loss_on_the_faithful_reward():
-    from npst3_gym.cloning import training_contents
     from npst3_gym.evaluation import loss_tradeoff
+    from npst3_gym.learn.cloning import training_contents
 
     table = loss_tradeoff(training_contents(3, 777), ["calm"], [(0.0, 0.0), (0.0, 30.0)], iterations=15)
     assert list(table["jerk_weight"]) == [0.0, 30.0]

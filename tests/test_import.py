@@ -12,7 +12,8 @@ def test_import_is_cheap():
 
 def test_pure_math_modules_load_no_torch():
     code = (
-        "import sys, npst3_gym.losses, npst3_gym.motion, npst3_gym.styles, npst3_gym.readers; "
+        "import sys, npst3_gym.core.losses, npst3_gym.core.motion, npst3_gym.motions.styles, "
+        "npst3_gym.motions.readers; "
         "heavy = {'torch', 'pybullet', 'scipy', 'pandas', 'ezc3d', 'bvhio'} & set(sys.modules); assert not heavy, heavy"
     )
     subprocess.run([sys.executable, "-c", code], check=True)

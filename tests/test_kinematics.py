@@ -1,7 +1,13 @@
 import numpy as np
 import pytest
 
-from npst3_gym.kinematics import FEATURE_NAMES, StyleClassifier, cross_validated_accuracy, motion_stats, window_features
+from npst3_gym.core.kinematics import (
+    FEATURE_NAMES,
+    StyleClassifier,
+    cross_validated_accuracy,
+    motion_stats,
+    window_features,
+)
 
 
 def test_stats_of_a_circle():

@@ -3,8 +3,8 @@ import pytest
 
 from conftest import STYLE_FILES, reference_style
 from npst3_gym import losses
-from npst3_gym.losses import TERMS, LossOptions, LossWeights, episode_terms, prefix_windows, reward, step_terms
-from npst3_gym.motion import pad
+from npst3_gym.core.losses import TERMS, LossOptions, LossWeights, episode_terms, prefix_windows, reward, step_terms
+from npst3_gym.core.motion import pad
 
 STYLES = list(STYLE_FILES)
 EPISODE_SUMS = {"happy": -5.36156485, "calm": -0.681561357, "sad": -0.606950879, "angry": -5.54107904}

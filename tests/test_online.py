@@ -5,8 +5,8 @@ import sys
 import numpy as np
 import pytest
 
-from npst3_gym.online import OnlineStylizer, filter_stream
 from npst3_gym.stylize import stylize
+from npst3_gym.stylize.online import OnlineStylizer, filter_stream
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

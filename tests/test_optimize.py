@@ -2,11 +2,11 @@ import numpy as np
 import pytest
 import torch
 
-from npst3_gym.content import linear_content
+from npst3_gym.core.content import linear_content
+from npst3_gym.core.losses import LossOptions, LossWeights, episode_terms, reward
 from npst3_gym.encoder import load_encoder
-from npst3_gym.losses import LossOptions, LossWeights, episode_terms, reward
-from npst3_gym.optimize import EpisodeLossTorch, optimize_windows, rollout
-from npst3_gym.styles import list_styles, load_style
+from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows, rollout
+from npst3_gym.motions.styles import list_styles, load_style
 
 
 @pytest.mark.parametrize(
@@ -56,8 +56,8 @@ def test_optimize_is_batched_and_checks_its_input():
 
 
 def test_a_fixed_prefix_is_kept_and_only_the_rest_optimised():
-    from npst3_gym.content import linear_content
-    from npst3_gym.styles import load_style
+    from npst3_gym.core.content import linear_content
+    from npst3_gym.motions.styles import load_style
 
     contents = np.stack([linear_content(np.random.default_rng(k)) for k in range(2)])
     prefix = contents + np.linspace(0, 20, 50)[None, :, None]

@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from npst3_gym.content import example_content
-from npst3_gym.playback import interpolate, playback, write_video
+from npst3_gym.core.content import example_content
+from npst3_gym.stylize.playback import interpolate, playback, write_video
 
 
 def test_a_50_point_motion_becomes_500_commands_every_20_ms_and_a_video(tmp_path):

@@ -7,8 +7,8 @@ from stable_baselines3 import TD3
 
 import npst3_gym
 from conftest import PROJECT
-from npst3_gym.hyperparams import td3, td3_paper
-from npst3_gym.policies import NPST3Policy, ScaledAdam, TwinConvExtractor
+from npst3_gym.sb3.hyperparams import td3, td3_paper
+from npst3_gym.sb3.policies import NPST3Policy, ScaledAdam, TwinConvExtractor
 
 
 def _model(preset, learning_rate, **env_kwargs):
@@ -112,5 +112,5 @@ def test_paper_profile_is_table_1_in_sb3_terms():
         0.002 * 300 / 30
     )
     assert td3.CPU["env_wrapper"] == [
-        {"npst3_gym.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}
+        {"npst3_gym.envs.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}
     ]

@@ -3,7 +3,7 @@ import gzip
 import numpy as np
 import pytest
 
-from npst3_gym.readers import c3d_labels, read_bvh, read_c3d, read_csv, read_motion, read_vicon_log
+from npst3_gym.motions.readers import c3d_labels, read_bvh, read_c3d, read_csv, read_motion, read_vicon_log
 
 
 def test_c3d_marker_of_a_cmu_trial(human_motion):

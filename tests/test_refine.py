@@ -9,10 +9,10 @@ import pytest
 import torch
 
 import npst3_gym  # noqa: F401
-from npst3_gym.cloning import Validation, training_contents
-from npst3_gym.refine import RefineSettings, deviation_jerk, refine_actor, rollout, training_batch
-from npst3_gym.style_policy import load_policy
-from npst3_gym.styles import load_style
+from npst3_gym.learn.cloning import Validation, training_contents
+from npst3_gym.learn.refine import RefineSettings, deviation_jerk, refine_actor, rollout, training_batch
+from npst3_gym.motions.styles import load_style
+from npst3_gym.sb3.style_policy import load_policy
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

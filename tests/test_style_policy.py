@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import npst3_gym
-from npst3_gym.style_policy import StylePolicy, load_policy, save_policy
+from npst3_gym.sb3.style_policy import StylePolicy, load_policy, save_policy
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
@@ -27,7 +27,7 @@ def test_actor_file_round_trips_and_predicts_like_sb3(untrained_policy):
 def test_sb3_zip_with_zoo_options_or_given_action_mode(tmp_path, untrained_policy):
     from stable_baselines3 import TD3
 
-    from npst3_gym.policies import NPST3Policy
+    from npst3_gym.sb3.policies import NPST3Policy
 
     env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
     model = TD3(NPST3Policy, env, seed=1, device="cpu")

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from conftest import reference_style
-from npst3_gym.styles import PAPER_STYLES, demo_motion, load_demo, paper_styles
+from npst3_gym.motions.styles import PAPER_STYLES, demo_motion, load_demo, paper_styles
 
 
 def test_paper_styles_equal_the_originals(reference):

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from npst3_gym.motion import ACTION_BOUND_MM
+from npst3_gym.core.motion import ACTION_BOUND_MM
 from npst3_gym.stylize import stylize
 
 

@@ -9,7 +9,7 @@ from pathlib import Path
 from conftest import PROJECT
 
 CHECK = """
-import numpy as np, npst3_gym, npst3_gym.encoder as e, npst3_gym.styles as s
+import numpy as np, npst3_gym, npst3_gym.encoder as e, npst3_gym.motions.styles as s
 assert "site-packages" in npst3_gym.__file__ and "{project}" not in npst3_gym.__file__, npst3_gym.__file__
 encoder = e.load_encoder()
 assert s.list_styles() == ["angry", "calm", "happy", "sad"], s.list_styles()

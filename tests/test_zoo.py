@@ -39,7 +39,7 @@ def _run(args, cwd):
 def _check_run(folder, env_id, robot=False):
     import gymnasium as gym
 
-    from npst3_gym.zoo import find_model, saved_env_kwargs
+    from npst3_gym.sb3.zoo import find_model, saved_env_kwargs
 
     model_path = find_model(folder / "logs", env_id)
     model = TD3.load(model_path, device="cpu")
@@ -89,7 +89,7 @@ def test_rl_zoo3_train_teo_with_the_module_config(tmp_path):
             "--gym-packages",
             "npst3_gym",
             "--conf-file",
-            "npst3_gym.hyperparams.td3",
+            "npst3_gym.sb3.hyperparams.td3",
             "-n",
             "300",
             "-tb",
@@ -106,7 +106,7 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
     _run(
         [
             "-m",
-            "npst3_gym.zoo",
+            "npst3_gym.sb3.zoo",
             "train",
             "--algo",
             "td3",
@@ -129,7 +129,7 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
     enjoy = _run(
         [
             "-m",
-            "npst3_gym.zoo",
+            "npst3_gym.sb3.zoo",
             "enjoy",
             "--algo",
             "td3",
@@ -147,7 +147,7 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
     _run(
         [
             "-m",
-            "npst3_gym.zoo",
+            "npst3_gym.sb3.zoo",
             "record_video",
             "--algo",
             "td3",
@@ -166,7 +166,7 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
 
 
 def test_wrapper_rejects_unknown_commands():
-    result = subprocess.run([sys.executable, "-m", "npst3_gym.zoo", "fly"], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-m", "npst3_gym.sb3.zoo", "fly"], capture_output=True, text=True)
     assert result.returncode == 2 and "train" in result.stderr
 
 
@@ -239,7 +239,7 @@ def test_zoo_scripts_end_to_end(tmp_path):
 
 
 def test_wrapper_help_lists_the_commands():
-    result = subprocess.run([sys.executable, "-m", "npst3_gym.zoo", "--help"], capture_output=True, text=True)
+    result = subprocess.run([sys.executable, "-m", "npst3_gym.sb3.zoo", "--help"], capture_output=True, text=True)
     assert all(command in result.stdout for command in ("train", "enjoy", "record_video", "plot_train"))
 
 

@@ -19,7 +19,7 @@ import pandas as pd
 import torch
 
 from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
-from npst3_gym.style_policy import load_policy, save_policy, sha256
+from npst3_gym.sb3.style_policy import load_policy, save_policy, sha256
 
 PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / "policies"
 
@@ -27,10 +27,10 @@ PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / 
 def validation_scores(style: str, policy) -> dict[str, float | str]:
     """Gain and style recognition on the 16 validation contents (seed 777; how bundled policies are chosen)."""
 
-    from npst3_gym.cloning import Validation
     from npst3_gym.evaluation import demo_classifier, recognition_rate
-    from npst3_gym.refine import rollout
-    from npst3_gym.styles import load_style
+    from npst3_gym.learn.cloning import Validation
+    from npst3_gym.learn.refine import rollout
+    from npst3_gym.motions.styles import load_style
 
     validation = Validation.prepare(load_style(style))
     with torch.no_grad():
@@ -39,7 +39,7 @@ def validation_scores(style: str, policy) -> dict[str, float | str]:
     _, gain = validation.rate(motions)
     classifier, _ = demo_classifier()
     recognised = recognition_rate(classifier, motions, validation.contents, style)
-    return {"contents": "npst3_gym.cloning.Validation (16, seed 777)", "gain": gain, "recognised": recognised}
+    return {"contents": "npst3_gym.learn.cloning.Validation (16, seed 777)", "gain": gain, "recognised": recognised}
 
 
 def main() -> int:

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from npst3_gym.cloning import Dataset, Validation, clone_style
-from npst3_gym.zoo import STYLES
+from npst3_gym.core.names import STYLES
+from npst3_gym.learn.cloning import Dataset, Validation, clone_style
 
 
 def make_model(seed: int):
@@ -28,7 +28,7 @@ def make_model(seed: int):
     from stable_baselines3 import TD3
 
     import npst3_gym  # noqa: F401
-    from npst3_gym.policies import NPST3Policy
+    from npst3_gym.sb3.policies import NPST3Policy
 
     env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
     return TD3(NPST3Policy, env, seed=seed, device="cpu", policy_kwargs={"preset": "cpu"})
@@ -37,8 +37,8 @@ def make_model(seed: int):
 def clone_one(style: str, args: argparse.Namespace) -> None:
     from stable_baselines3 import TD3
 
-    from npst3_gym.style_policy import save_policy
-    from npst3_gym.styles import load_style
+    from npst3_gym.motions.styles import load_style
+    from npst3_gym.sb3.style_policy import save_policy
 
     folder = Path(args.out) / style
     folder.mkdir(parents=True, exist_ok=True)
@@ -99,7 +99,7 @@ def clone_one(style: str, args: argparse.Namespace) -> None:
         folder / "actor",
         action_mode="residual",
         style=style,
-        recipe="behaviour cloning of the direct optimiser with DAgger relabelling (npst3_gym.cloning)",
+        recipe="behaviour cloning of the direct optimiser with DAgger relabelling (npst3_gym.learn.cloning)",
         trained_on="point",
         seed=args.seed,
         episodes=args.episodes,

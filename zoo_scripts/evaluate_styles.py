@@ -16,12 +16,12 @@ from pathlib import Path
 
 import numpy as np
 
-from npst3_gym.zoo import ENV_BY_ROBOT as ENVS
-from npst3_gym.zoo import STYLES
+from npst3_gym.core.names import ENV_BY_ROBOT as ENVS
+from npst3_gym.core.names import STYLES
 
 
 def run_episodes(env, act, episodes: int) -> dict[str, float]:
-    from npst3_gym.losses import TERMS
+    from npst3_gym.core.losses import TERMS
 
     weights = env.unwrapped.weights.as_array()
     returns, weighted, end_errors, mean_errors = [], [], [], []
@@ -56,7 +56,7 @@ def main() -> int:
     import pandas as pd
     from stable_baselines3 import TD3
 
-    from npst3_gym.zoo import find_model, saved_env_kwargs
+    from npst3_gym.sb3.zoo import find_model, saved_env_kwargs
 
     env_id = ENVS[args.robot]
     rows = []

@@ -7,7 +7,7 @@ The cloned model (``<clone>/<style>/model.zip`` from zoo_scripts/clone_styles.py
 (CPU profile's hyperparameters) on NPST3-Point-v0 with residual actions and the time feature. The
 replay buffer first receives ``--prefill`` optimiser episodes (their real env transitions and rewards).
 For the first ``--critic-warmup`` gradient updates the actor's Adam step is scaled by 0 (a callback
-swaps in npst3_gym.policies.ScaledAdam), then by ``--actor-scale``. Every ``--eval-every`` env steps the
+swaps in npst3_gym.sb3.policies.ScaledAdam), then by ``--actor-scale``. Every ``--eval-every`` env steps the
 actor is scored on the cloning validation contents (gain against follow and optimize); results and a
 checkpoint go to ``<out>/<style>/`` (progress.json, model.zip).
 """
@@ -23,8 +23,8 @@ import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
-from npst3_gym.cloning import Validation, teacher_labels, training_contents
-from npst3_gym.policies import ScaledAdam
+from npst3_gym.learn.cloning import Validation, teacher_labels, training_contents
+from npst3_gym.sb3.policies import ScaledAdam
 
 
 class Schedule(BaseCallback):
@@ -106,8 +106,8 @@ def main() -> int:
     from stable_baselines3.common.noise import NormalActionNoise
 
     import npst3_gym  # noqa: F401
-    from npst3_gym.hyperparams.td3 import hyperparams
-    from npst3_gym.styles import load_style
+    from npst3_gym.motions.styles import load_style
+    from npst3_gym.sb3.hyperparams.td3 import hyperparams
 
     config = hyperparams["NPST3-Point-v0"]
     env = gym.make("NPST3-Point-v0", style=args.style, action_mode="residual", time_feature=True)

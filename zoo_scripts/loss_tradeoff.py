@@ -17,9 +17,9 @@ from pathlib import Path
 
 import torch
 
-from npst3_gym.cloning import training_contents
+from npst3_gym.core.names import STYLES
 from npst3_gym.evaluation import loss_tradeoff
-from npst3_gym.zoo import STYLES
+from npst3_gym.learn.cloning import training_contents
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "results_data" / "loss_tradeoff.csv"
 

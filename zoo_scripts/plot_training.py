@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from npst3_gym.zoo import ENV_BY_ROBOT as ENVS
-from npst3_gym.zoo import STYLES
+from npst3_gym.core.names import ENV_BY_ROBOT as ENVS
+from npst3_gym.core.names import STYLES
 
 
 def main() -> int:

@@ -1,4 +1,4 @@
-"""Record a video of each trained style policy (rl_zoo3's record_video through npst3_gym.zoo).
+"""Record a video of each trained style policy (rl_zoo3's record_video through npst3_gym.sb3.zoo).
 
     .venv/bin/python zoo_scripts/record_videos.py --robot panda --steps 98 --out videos
 
@@ -13,8 +13,8 @@ import subprocess
 import sys
 from pathlib import Path
 
-from npst3_gym.zoo import ENV_BY_ROBOT as ENVS
-from npst3_gym.zoo import STYLES
+from npst3_gym.core.names import ENV_BY_ROBOT as ENVS
+from npst3_gym.core.names import STYLES
 
 
 def main() -> int:
@@ -30,7 +30,7 @@ def main() -> int:
         cmd = [
             sys.executable,
             "-m",
-            "npst3_gym.zoo",
+            "npst3_gym.sb3.zoo",
             "record_video",
             "--algo",
             "td3",

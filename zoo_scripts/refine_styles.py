@@ -1,4 +1,4 @@
-"""Refine style policies by gradient descent on the episode loss through the kinematic body (npst3_gym.refine).
+"""Refine style policies by gradient descent on the episode loss through the kinematic body (npst3_gym.learn.refine).
 
     .venv/bin/python zoo_scripts/refine_styles.py --styles happy calm --init runs/clone/{style}/actor.pt
 
@@ -19,16 +19,16 @@ from pathlib import Path
 
 import torch
 
-from npst3_gym.cloning import Validation, rollout_actor
+from npst3_gym.core.names import STYLES
 from npst3_gym.evaluation import demo_classifier, recognition_rate
-from npst3_gym.refine import RefineSettings, refine_actor
-from npst3_gym.zoo import STYLES
+from npst3_gym.learn.cloning import Validation, rollout_actor
+from npst3_gym.learn.refine import RefineSettings, refine_actor
 
 
 def make_policy(init: str):
     """An NPST3Policy holding the actor of ``init`` (an actor file), and that file's card."""
-    from npst3_gym.policies import NPST3Policy
-    from npst3_gym.style_policy import load_policy, policy_spaces
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import load_policy, policy_spaces
 
     source = load_policy(init)
     observation_space, action_space = policy_spaces(source.time_feature)
@@ -44,8 +44,8 @@ def run_name(style: str, signed_share: float, jerk_weight: float) -> str:
 
 
 def refine_one(style: str, args: argparse.Namespace) -> None:
-    from npst3_gym.style_policy import save_policy, sha256
-    from npst3_gym.styles import load_style
+    from npst3_gym.motions.styles import load_style
+    from npst3_gym.sb3.style_policy import save_policy, sha256
 
     init = args.init.format(style=style)
     policy, source = make_policy(init)
@@ -126,13 +126,13 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
     )
     steps_done = min(args.stop_at, settings.steps) if args.stop_at is not None else settings.steps
     init_card = {k: v for k, v in source.card.items() if k not in ("format", "sha256", "weights", "evaluation")}
-    recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.refine)"
+    recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.learn.refine)"
     if "refine" in source.card:  # started from a refined actor
         recipe = f"{source.card.get('recipe', 'refined')}; then refined again at learning rate {args.learning_rate:g}"
     if args.signed_share:
         recipe += f"; training loss {1 - args.signed_share:g} x faithful + {args.signed_share:g} x signed velocity term"
     if args.jerk_weight:
-        recipe += f"; plus {args.jerk_weight:g} x deviation jerk (npst3_gym.refine.deviation_jerk)"
+        recipe += f"; plus {args.jerk_weight:g} x deviation jerk (npst3_gym.learn.refine.deviation_jerk)"
     save_policy(
         policy,
         folder / "actor",

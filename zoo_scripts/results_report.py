@@ -32,9 +32,9 @@ from npst3_gym.evaluation import (
     velocity_variants,
     write_evaluation,
 )
-from npst3_gym.plots import plot_stylized, save
-from npst3_gym.style_policy import bundled_policy_path, list_policies
-from npst3_gym.styles import list_styles
+from npst3_gym.motions.styles import list_styles
+from npst3_gym.sb3.style_policy import bundled_policy_path, list_policies
+from npst3_gym.stylize.plots import plot_stylized, save
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
@@ -125,7 +125,7 @@ def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str,
     """Every trained actor file under ``runs`` on the held-out contents (kinematic body): gain, recognition,
     reversal rate and end error, against the same follow and optimize motions as the bundled policies."""
     from npst3_gym.evaluation import evaluate_style, gain_table, recognition_rate
-    from npst3_gym.style_policy import load_policy
+    from npst3_gym.sb3.style_policy import load_policy
 
     names = list(contents)
     rows = []
@@ -280,7 +280,7 @@ def _last_points(curves: pd.DataFrame) -> pd.DataFrame:
 
 
 def _videos(result: EvaluationResult, robots: list[str], folder: Path) -> list[Path]:
-    from npst3_gym.playback import playback
+    from npst3_gym.stylize.playback import playback
 
     written = []
     for episode in result.episodes:
@@ -373,7 +373,7 @@ def _tradeoff_section(tradeoff: pd.DataFrame | None) -> list[str]:
         return ["Not measured yet: run `.venv/bin/python zoo_scripts/loss_tradeoff.py`.", ""]
     return [
         "Refinement trains on (1 − share) × the faithful loss + share × the signed one + jerk weight ×",
-        "`npst3_gym.refine.deviation_jerk` (mean squared third difference of the deviation, in action bounds).",
+        "`npst3_gym.learn.refine.deviation_jerk` (mean squared third difference of the deviation, in action bounds).",
         "The direct optimiser under each of these training losses, on validation contents (seed 777, not the",
         "held-out set), judged on the faithful reward (gain relative to the faithful optimum) and by the",
         "classifier. Written by `.venv/bin/python zoo_scripts/loss_tradeoff.py`",
@@ -491,7 +491,7 @@ def _report(
     lines += [
         "## Style recognition",
         "",
-        "A nearest-centroid classifier on kinematic features (`npst3_gym.kinematics`: speed, acceleration, jerk,",
+        "A nearest-centroid classifier on kinematic features (`npst3_gym.core.kinematics`: speed, acceleration, jerk,",
         "curvature, extent, vertical share) of the motion's **deviation from its content** (for the demos: from their",
         "straight start-to-end line), trained only on 5-s windows of the four bundled demonstrations; its 5-fold",
         f"cross-validated accuracy on those windows is {result.classifier_accuracy:.1%}.",
@@ -560,7 +560,7 @@ def _report(
         "it added the deviation-jerk penalty; `runs/refine_more/`: refined again from a refined actor; `init`:",
         "the actor file each started from), on the same held-out",
         "contents, kinematic body, judged on the faithful reward. The bundled policy of each style was chosen",
-        "among them on the 16 validation contents (`npst3_gym.cloning.Validation`, seed 777), not on this table.",
+        "among them on the 16 validation contents (`npst3_gym.learn.cloning.Validation`, seed 777), not on this table.",
         "",
         _markdown(candidates, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"})
         if not candidates.empty

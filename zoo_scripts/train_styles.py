@@ -1,4 +1,4 @@
-"""Train a TD3 style policy for each style on one body, through the zoo wrapper (npst3_gym.zoo).
+"""Train a TD3 style policy for each style on one body, through the zoo wrapper (npst3_gym.sb3.zoo).
 
     .venv/bin/python zoo_scripts/train_styles.py --robot point --steps 100000 --workers 2 --save-freq 10000
 
@@ -16,8 +16,8 @@ import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
-from npst3_gym.zoo import ENV_BY_ROBOT as ENVS
-from npst3_gym.zoo import STYLES
+from npst3_gym.core.names import ENV_BY_ROBOT as ENVS
+from npst3_gym.core.names import STYLES
 
 
 def newest_checkpoint(folder: Path, env_id: str) -> Path | None:
@@ -34,7 +34,7 @@ def command(style: str, args: argparse.Namespace, extra: list[str]) -> list[str]
     cmd = [
         sys.executable,
         "-m",
-        "npst3_gym.zoo",
+        "npst3_gym.sb3.zoo",
         "train",
         "--algo",
         "td3",
@@ -74,7 +74,7 @@ def main() -> int:
     parser.add_argument("--log-folder", default="logs")
     parser.add_argument("--tb", default="runs", help="TensorBoard folder")
     parser.add_argument("--save-freq", type=int, default=0, help="checkpoint every N steps (0: none)")
-    parser.add_argument("--conf-file", default=None, help="zoo config (default: npst3_gym.hyperparams.td3)")
+    parser.add_argument("--conf-file", default=None, help="zoo config (default: npst3_gym.sb3.hyperparams.td3)")
     parser.add_argument("--resume", action="store_true", help="continue from each style's newest checkpoint")
     args, extra = parser.parse_known_args()
     extra = [a for a in extra if a != "--"]

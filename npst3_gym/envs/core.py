@@ -17,7 +17,7 @@ Observation (float32, in units of RT, zero-padded beyond what is known): ``conte
 one sample ahead of the generated motion (as in the original training loop), and ``generated``
 (50, 3); with ``time_feature=True`` also ``step`` (1,) = steps taken / 49.
 
-Reward: the faithful NPST3 reward of :mod:`npst3_gym.losses` for the step; ``info["loss_terms"]``
+Reward: the faithful NPST3 reward of :mod:`npst3_gym.core.losses` for the step; ``info["loss_terms"]``
 holds the five unweighted terms, ``info["generated_mm"]`` the motion so far,
 ``info["position_error_mm"]`` / ``info["mean_position_error_mm"]`` the distance of the newest /
 of every generated sample from the content's, ``info["end_error_mm"]`` (last step only) the
@@ -32,18 +32,19 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
-from gymnasium import spaces
 from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
-from npst3_gym.content import linear_content, smooth_content
+from npst3_gym.core.content import linear_content, smooth_content
+from npst3_gym.core.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, prefix_windows
+from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, validate_motion
+from npst3_gym.core.names import ROBOTS
+from npst3_gym.core.stepping import ACTION_MODES, commanded_point, observation
 from npst3_gym.envs.bodies.base import Body
-from npst3_gym.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, prefix_windows
-from npst3_gym.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES, pad, validate_motion
-from npst3_gym.stepping import ACTION_MODES, commanded_point, observation
+from npst3_gym.envs.spaces import action_space, observation_space
+from npst3_gym.motions.styles import load_style
 
 CONTENT_GENERATORS: tuple[str, ...] = ("linear", "smooth")
-BODIES: tuple[str, ...] = ("point", "panda", "teo")
 #: A window coordinate may exceed RT by this much (mm) before it is rejected (rounding in files).
 _RT_TOLERANCE_MM = 1e-6
 
@@ -54,7 +55,7 @@ def _check_window(array: Any, name: str) -> NDArray[np.float64]:
     if largest > RT_MM + _RT_TOLERANCE_MM:
         raise ValueError(
             f"{name} leaves the +-{RT_MM:g} mm motion frame (largest |value| {largest:.1f} mm); "
-            "scale it down (npst3_gym.motion.fit_in_threshold) or move it to start nearer the origin"
+            "scale it down (npst3_gym.core.motion.fit_in_threshold) or move it to start nearer the origin"
         )
     return window
 
@@ -89,21 +90,21 @@ def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **b
         from npst3_gym.envs.bodies.robot import teo_body
 
         return teo_body(gui=gui, **body_kwargs)
-    raise ValueError(f"unknown body {body!r}; choose one of {list(BODIES)}, a dict of RobotBody arguments, or a Body")
+    raise ValueError(f"unknown body {body!r}; choose one of {list(ROBOTS)}, a dict of RobotBody arguments, or a Body")
 
 
 class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzPickle):
     """Neural Policy Style Transfer: follow a content motion in the style of a demonstration.
 
     Args:
-        style: a bundled style name (``npst3_gym.styles.list_styles()``), a path to a demo file, or
+        style: a bundled style name (``npst3_gym.motions.styles.list_styles()``), a path to a demo file, or
             a (50, 3) array in mm used as given.
         encoder: None (bundled), a weight-file path, or an :class:`npst3_gym.encoder.Encoder`.
         content: ``"linear"`` (the original's random piecewise-constant velocity), ``"smooth"``
             (a random spline), a fixed (50, 3) array in mm, or a sequence of such arrays cycled
             per episode. ``reset(options={"content": array})`` overrides it for one episode.
-        weights: loss weights (a dict of term names, or :class:`~npst3_gym.losses.LossWeights`).
-        loss_options: :class:`~npst3_gym.losses.LossOptions` or a dict (the paper-text variants).
+        weights: loss weights (a dict of term names, or :class:`~npst3_gym.core.losses.LossWeights`).
+        loss_options: :class:`~npst3_gym.core.losses.LossOptions` or a dict (the paper-text variants).
         body: ``"point"``, ``"panda"``, ``"teo"``, a dict of RobotBody arguments, or a Body;
             default: the class's ``default_body``.
         body_kwargs: options of the robot body (``scale``, ``home``, ``ik_iterations``, ...).
@@ -113,7 +114,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         render_width, render_height: size of rgb_array frames (px).
     """
 
-    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 10}  # noqa: RUF012 - Gymnasium convention
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": int(RATE_HZ)}  # noqa: RUF012 - Gymnasium convention
     #: The body used when ``body`` is not given.
     default_body: str = "point"
     #: Whether ``body`` may name a robot (the robot-free env says no).
@@ -150,7 +151,6 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             render_height,
         )
         from npst3_gym.encoder import load_encoder
-        from npst3_gym.styles import load_style
 
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None; got {render_mode!r}")
@@ -177,8 +177,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         # Style prefix features and Grams do not change: prepared once, for n = 2..50.
         self._loss = EpisodeLoss(self._prefix_features(self.style_mm), self.style_mm, self.loss_options)
 
-        self.observation_space = self._observation_space()  # type: ignore[assignment]
-        self.action_space = spaces.Box(-1.0, 1.0, (3,), np.float32)
+        self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
+        self.action_space = action_space()  # type: ignore[assignment]
 
         if not self.allows_robots and body not in (None, "point"):
             raise ValueError("NPST3-Point-v0 has no robot; use NPST3-Panda-v0, NPST3-TEO-v0 or NPST3Env(body=...)")
@@ -188,13 +188,6 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self._n = 0
         self._closed = False
 
-    def _observation_space(self) -> spaces.Dict:
-        box = spaces.Box(-1.0, 1.0, (WINDOW_SAMPLES, 3), np.float32)
-        keys: dict[str, spaces.Space[Any]] = {"content": box, "generated": box}
-        if self.time_feature:
-            keys["step"] = spaces.Box(0.0, 1.0, (1,), np.float32)
-        return spaces.Dict(keys)
-
     def set_options(self, action_mode: str | None = None, time_feature: bool | None = None) -> None:
         """Change ``action_mode`` and/or ``time_feature`` (None keeps the current one); call reset() next."""
         if action_mode is not None:
@@ -203,7 +196,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             self.action_mode = action_mode
         if time_feature is not None:
             self.time_feature = bool(time_feature)
-            self.observation_space = self._observation_space()  # type: ignore[assignment]
+            self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
         self._n = 0  # the running episode's observations no longer fit: a reset is needed
 
     # ----------------------------------------------------------------------------- content
@@ -347,7 +340,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
 class NPST3PointEnv(NPST3Env):
     """``NPST3-Point-v0``: no robot; the generated point is ``clip(previous + step, +-RT)`` (the original's env)."""
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}  # noqa: RUF012 - Gymnasium convention
+    metadata = {"render_modes": ["rgb_array"], "render_fps": int(RATE_HZ)}  # noqa: RUF012 - Gymnasium convention
     default_body = "point"
     allows_robots = False
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.motion import RT_MM
+from npst3_gym.core.motion import RT_MM
 
 CONTENT_RGB = (40, 160, 60)
 GENERATED_RGB = (220, 60, 40)

@@ -7,6 +7,8 @@ from abc import ABC, abstractmethod
 import numpy as np
 from numpy.typing import NDArray
 
+from npst3_gym.envs.drawing import draw_paths
+
 
 class Body(ABC):
     """Executes commanded points of the motion frame (mm, +-RT) and reports the executed ones.
@@ -32,8 +34,6 @@ class Body(ABC):
         self, width: int, height: int, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]
     ) -> NDArray[np.uint8]:
         """An RGB frame (height, width, 3) of the body with the content path (and the motion so far)."""
-        from npst3_gym.envs.drawing import draw_paths
-
         return draw_paths(width, height, content_mm, generated_mm)
 
     def close(self) -> None:  # noqa: B027 - most bodies hold nothing to release

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from npst3_gym.core.motion import RT_MM
 from npst3_gym.envs.bodies.base import Body
-from npst3_gym.motion import RT_MM
 
 
 class PointBody(Body):

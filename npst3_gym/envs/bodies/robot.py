@@ -23,8 +23,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from npst3_gym.core.motion import RATE_HZ
 from npst3_gym.envs.bodies.base import Body
-from npst3_gym.motion import RATE_HZ
 
 #: PyBullet's default simulation rate (Hz); 24 substeps make one 0.1-s control step.
 SIM_HZ: float = 240.0

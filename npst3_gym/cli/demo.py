@@ -1,0 +1,90 @@
+"""The main job on bundled defaults (``npst3-gym demo``): the NPST3 loss on a generated example.
+
+For a seeded smooth content motion and each bundled style, with the bundled encoder, it scores
+two motions with the faithful NPST3 reward: *follow* (the generated motion is the content) and
+*overlay* (the content plus the style window's deviation from its own straight start-to-end
+line, each step clipped to the action bound). It writes ``terms.csv`` (one row per style and
+motion: the episode sums of the weighted terms and the return) and ``motions.csv`` (every
+motion, sample by sample, in mm) to the output folder, and prints the table.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.core.content import smooth_content
+from npst3_gym.core.losses import TERMS, LossWeights, episode_terms, reward
+from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+
+
+def style_overlay(content_mm: NDArray[np.float64], style_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Content plus the style's deviation from its start-to-end line, each step clipped to +-AR (mm)."""
+    ramp = np.linspace(0.0, 1.0, WINDOW_SAMPLES)[:, None]
+    deviation = style_mm - ramp * style_mm[-1]
+    wanted = content_mm + deviation
+    out = np.empty_like(wanted)
+    out[0] = content_mm[0]
+    for index in range(1, WINDOW_SAMPLES):
+        step = np.clip(wanted[index] - out[index - 1], -ACTION_BOUND_MM, ACTION_BOUND_MM)
+        out[index] = np.clip(out[index - 1] + step, -RT_MM, RT_MM)
+    return out
+
+
+def run_demo(
+    out_dir: Path, encoder: str | None = None, seed: int = 0, robot: str = "panda", stylize: bool = True
+) -> list[dict[str, float | str]]:
+    """Score follow and overlay motions for every bundled style; write CSVs to ``out_dir``; then (``stylize``)
+    stylize the line in every style on ``robot`` into ``out_dir/stylized``; return the score rows."""
+    import pandas as pd
+
+    from npst3_gym.encoder import load_encoder
+    from npst3_gym.motions.styles import list_styles, load_style
+
+    model = load_encoder(encoder)
+    content = smooth_content(np.random.default_rng(seed))
+    weights = LossWeights().as_array()
+    rows: list[dict[str, float | str]] = []
+    motions = {"content": content}
+    for name in list_styles():
+        style = load_style(name)
+        motions[f"style_{name}"] = style
+        for label, generated in (("follow", content), ("overlay", style_overlay(content, style))):
+            terms = episode_terms(generated, content, style, model.features)
+            row: dict[str, float | str] = {"style": name, "motion": label}
+            row.update({f"{term}_weighted": float(weights[i] * terms[:, i].sum()) for i, term in enumerate(TERMS)})
+            row["return"] = float(reward(terms).sum())
+            row["end_error_mm"] = float(np.linalg.norm(generated[-1] - content[-1]))
+            rows.append(row)
+            motions[f"{label}_{name}"] = generated
+    out_dir.mkdir(parents=True, exist_ok=True)
+    table = pd.DataFrame(rows)
+    table.to_csv(out_dir / "terms.csv", index=False)
+    columns = {f"{key}_{axis}": value[:, i] for key, value in motions.items() for i, axis in enumerate("xyz")}
+    pd.DataFrame({"t_s": np.arange(WINDOW_SAMPLES) / 10.0, **columns}).to_csv(out_dir / "motions.csv", index=False)
+    print(f"encoder: {model.source}")
+    print(table.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print(f"wrote {out_dir / 'terms.csv'} and {out_dir / 'motions.csv'}")
+    if stylize:
+        _stylize_all(out_dir / "stylized", robot, encoder)
+    return rows
+
+
+def _stylize_all(out_dir: Path, robot: str, encoder: str | None) -> None:
+    import torch
+
+    from npst3_gym.cli.stylize_job import run_stylize
+    from npst3_gym.motions.styles import list_styles
+    from npst3_gym.sb3.style_policy import bundled_policy_path
+
+    torch.set_num_threads(1)  # single-sample policy inference (see npst3_gym.stylize.online)
+    styles = list_styles()
+    with_policy = [s for s in styles if bundled_policy_path(s, robot) is not None]
+    print(f"\nstylizing the line on {robot}: bundled policies for {', '.join(with_policy) or 'no style'}")
+    if with_policy:
+        run_stylize("line", with_policy, out=out_dir, method="policy", robot=robot, encoder=encoder)
+    others = [s for s in styles if s not in with_policy]
+    if others:
+        run_stylize("line", others, out=out_dir / "optimize", method="optimize", robot=robot, encoder=encoder)

@@ -1,0 +1,220 @@
+"""The ``npst3-gym`` command line (also ``python -m npst3_gym``).
+
+Commands import what they need when they run, so ``--help`` is instant. Errors in the input
+(a missing file, a bad array, an unknown name) print one line on stderr and exit with code 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from npst3_gym.core.motion import RATE_HZ
+from npst3_gym.core.names import ROBOTS
+from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
+
+
+def _demo(args: argparse.Namespace) -> int:
+    from npst3_gym.cli.demo import run_demo
+
+    run_demo(
+        out_dir=Path(args.out), encoder=args.encoder, seed=args.seed, robot=args.robot, stylize=not args.no_stylize
+    )
+    return 0
+
+
+def _train_encoder(args: argparse.Namespace) -> int:
+    from npst3_gym.encoder.training import main as train_main
+
+    return train_main(args.rest)
+
+
+def _style_names(requested: Sequence[str]) -> list[str]:
+    from npst3_gym.motions.styles import list_styles
+
+    return list_styles() if list(requested) == ["all"] else list(requested)
+
+
+def _stylize(args: argparse.Namespace) -> int:
+    from npst3_gym.cli.stylize_job import run_stylize
+
+    run_stylize(
+        args.content,
+        _style_names(args.style),
+        out=Path(args.out),
+        method=args.method,
+        policy=args.policy,
+        robot=args.robot,
+        strength=args.strength,
+        iterations=args.iterations,
+        video=not args.no_video,
+        rate_hz=args.rate_hz,
+        encoder=args.encoder,
+    )
+    return 0
+
+
+def _online(args: argparse.Namespace) -> int:
+    import torch
+
+    from npst3_gym.stylize.online import OnlineStylizer, filter_stream
+
+    torch.set_num_threads(1)  # one sample per tick: extra threads only add latency (npst3_gym.stylize.online)
+    stylizer = OnlineStylizer(args.policy or args.style, strength=args.strength, robot=args.robot)
+    print(
+        f"npst3-gym online: {args.style if args.policy is None else args.policy}, reading x,y,z lines", file=sys.stderr
+    )
+
+    def write(line: str) -> None:
+        sys.stdout.write(line)
+        sys.stdout.flush()
+
+    try:
+        filter_stream(stylizer, sys.stdin, write)
+    except BrokenPipeError:  # the reader went away: stop quietly, as Unix filters do
+        sys.stderr.close()
+    return 0
+
+
+def _styles(args: argparse.Namespace) -> int:
+    from npst3_gym.motions.styles import bundled_demo, list_styles
+    from npst3_gym.sb3.style_policy import list_policies
+
+    policies = list_policies()
+    for name in list_styles():
+        motion, metadata = bundled_demo(name)
+        robots = [p.split("_", 1)[1] for p in policies if p.startswith(name + "_")]
+        print(
+            f"{name:6s} {len(motion) / RATE_HZ:.0f} s demo, default window {metadata.get('default_window', 0)}; "
+            f"policies: {', '.join(robots) or 'none'}"
+        )
+    return 0
+
+
+def _evaluate(args: argparse.Namespace) -> int:
+    import torch
+
+    from npst3_gym.evaluation import held_out_contents, run_evaluation, write_evaluation
+
+    torch.set_num_threads(1)
+    styles = _style_names(args.style)
+    if args.policy_dir is None:
+        policies: dict[str, str | None] = {s: (None if args.no_policy else s) for s in styles}
+    else:
+        folder = Path(args.policy_dir)
+        policies = {s: str(folder / f"{s}_point.pt") for s in styles}
+        missing = [p for p in policies.values() if p is not None and not Path(p).is_file()]
+        if missing:
+            raise FileNotFoundError(f"no policy file {missing[0]} (the folder must hold <style>_point.pt actor files)")
+    contents = held_out_contents(random=args.random)
+    result = run_evaluation(policies, robots=args.robots, contents=contents, iterations=args.iterations)
+    write_evaluation(result, Path(args.out))
+    print(result.gains.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
+    recognition = result.diagonals().pivot_table(index=["robot", "style"], columns="method", values="recognised")
+    print(f"style recognition (classifier cross-validated accuracy on the demos {result.classifier_accuracy:.1%}):")
+    print(recognition.to_string(float_format=lambda v: f"{v:.0%}"))
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _positive_fraction(text: str) -> float:
+    value = float(text)
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"must be in [0, 1]; got {text}")
+    return value
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools."
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+
+    demo = commands.add_parser(
+        "demo",
+        help="score a generated content motion against each bundled style with the bundled encoder",
+        description="The main job on bundled defaults: generate a content motion, compute the NPST3 loss terms "
+        "and reward of following it exactly and of a naive stylization for every bundled style, and write a "
+        "CSV table and the motions to --out; then stylize the line in all four styles on a robot with the bundled "
+        "policies (plots and videos in --out/stylized).",
+    )
+    demo.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
+    demo.add_argument("--encoder", default=None, help="encoder weights (.pt of ours or Keras .h5); default: bundled")
+    demo.add_argument("--seed", type=int, default=0, help="seed of the generated content motion")
+    demo.add_argument("--robot", choices=ROBOTS, default="panda", help="robot of the stylization")
+    demo.add_argument("--no-stylize", action="store_true", help="only the scores, no stylization")
+    demo.set_defaults(handler=_demo)
+
+    stylize = commands.add_parser(
+        "stylize",
+        help="stylize a content motion (example or file) in one or more styles; write CSV, PNG and videos",
+        description="Stylize a content motion with direct optimisation or a trained policy, on the kinematic "
+        "point or a simulated robot, and write stylized.csv, summary.csv, stylized.png and (robots) videos.",
+    )
+    stylize.add_argument(
+        "--content", default="line", help="example (line, sine, circle) or motion file (default: line)"
+    )
+    stylize.add_argument(
+        "--style", nargs="+", default=["happy"], help="style names or files, or 'all' (default: happy)"
+    )
+    stylize.add_argument("--method", choices=METHODS, default="optimize")
+    stylize.add_argument("--policy", default=None, help="policy file (.pt actor or SB3 .zip); default: bundled")
+    stylize.add_argument("--robot", choices=ROBOTS, default="point")
+    stylize.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
+    stylize.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
+    stylize.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
+    stylize.add_argument("--rate-hz", type=float, default=None, help="a CSV content's rate when it has no t column")
+    stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
+    stylize.set_defaults(handler=_stylize)
+
+    online = commands.add_parser(
+        "online",
+        help="stdin/stdout filter: x,y,z content lines at 10 Hz in, stylized x,y,z lines out",
+        description="Read content points (mm) as CSV lines on stdin, one per 10-Hz tick, and write the stylized "
+        "point for each on stdout as it comes (flushed), for a pipe between a teleoperation device and a robot.",
+    )
+    online.add_argument("--style", default="happy", help="bundled style whose policy to use (default: happy)")
+    online.add_argument("--policy", default=None, help="policy file (.pt actor or SB3 .zip) instead of the bundled one")
+    online.add_argument("--robot", choices=ROBOTS, default="point", help="which bundled policy")
+    online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
+    online.set_defaults(handler=_online)
+
+    evaluate = commands.add_parser(
+        "evaluate",
+        help="evaluate style policies against follow-the-content and direct optimisation on held-out contents",
+        description="Returns, loss terms, gain, content fidelity and kinematic style recognition (confusion matrices) "
+        "of follow, policy and optimize on the seeded held-out contents (line, sine, circle, random linear, smooth).",
+    )
+    evaluate.add_argument("--style", nargs="+", default=["all"], help="style names or 'all' (default: all)")
+    evaluate.add_argument("--policy-dir", default=None, help="folder of <style>_point.pt actor files; default: bundled")
+    evaluate.add_argument("--no-policy", action="store_true", help="only follow and optimize (no trained policy)")
+    evaluate.add_argument("--robots", nargs="+", choices=ROBOTS, default=["point"])
+    evaluate.add_argument("--random", type=int, default=20, help="random linear and smooth contents each (default 20)")
+    evaluate.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    evaluate.add_argument("--out", default="npst3_out/evaluation", help="output folder")
+    evaluate.set_defaults(handler=_evaluate)
+
+    styles = commands.add_parser("styles", help="list the bundled styles and policies")
+    styles.set_defaults(handler=_styles)
+
+    train = commands.add_parser("train-encoder", help="train the motion autoencoder (see --help of it)", add_help=False)
+    train.add_argument("rest", nargs=argparse.REMAINDER)
+    train.set_defaults(handler=_train_encoder)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.handler(args))
+    except (ValueError, FileNotFoundError) as error:
+        print(f"npst3-gym {args.command}: error: {error}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,103 @@
+"""The ``npst3-gym stylize`` job: stylize one content in one or more styles, write CSVs, a plot and videos.
+
+Output folder contents:
+
+- ``stylized.csv``: ``t_s``, the content and each style's motion (``<name>_x_mm`` ...), 10 Hz;
+- ``summary.csv``: per style the episode loss against following the content, the end-point and
+  mean position errors (mm), and for robots the playback's mean tracking error (mm);
+- ``stylized.png``: the content against every stylized motion (like the paper's Fig. 4);
+- for ``--robot panda|teo``: ``<style>_<robot>.mp4`` (or ``.gif``), the motion played the paper's
+  way (stretched to twice its duration, commanded every 20 ms), and ``<style>_<robot>_playback.csv``
+  with the commanded and executed points.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from npst3_gym.core.motion import RATE_HZ
+
+
+def run_stylize(
+    content: str,
+    styles: Sequence[str],
+    *,
+    out: Path,
+    method: str = "optimize",
+    policy: str | None = None,
+    robot: str = "point",
+    strength: float = 1.0,
+    iterations: int = 60,
+    video: bool = True,
+    rate_hz: float | None = None,
+    encoder: Any = None,
+) -> list[dict[str, Any]]:
+    """Run the job (see the module docstring); returns the summary rows."""
+    import pandas as pd
+    from tqdm.auto import tqdm
+
+    from npst3_gym.motions.contents import load_content
+    from npst3_gym.stylize import score as score_motion
+    from npst3_gym.stylize import stylize
+    from npst3_gym.stylize.playback import playback
+    from npst3_gym.stylize.plots import plot_stylized, save
+
+    if not styles:
+        raise ValueError("give at least one style")
+    if policy is not None and len(styles) > 1:
+        raise ValueError("--policy names one policy file: give one --style with it")
+    from npst3_gym.motions.styles import load_style
+
+    for style in styles:  # every name checked before any work is done
+        load_style(style)
+    motion = load_content(content, rate_hz=rate_hz)
+    label = Path(content).stem if Path(content).suffix else content
+    out.mkdir(parents=True, exist_ok=True)
+    stylized: dict[str, np.ndarray] = {}
+    rows: list[dict[str, Any]] = []
+    for style in tqdm(styles, desc=f"stylizing {label}", unit="style", disable=len(styles) == 1):
+        result = stylize(
+            motion,
+            style,
+            method=method,
+            policy=policy,
+            robot=robot,
+            strength=strength,
+            iterations=iterations,
+            encoder=encoder,
+            progress=True,
+        )
+        name = Path(style).stem if Path(style).suffix else style
+        stylized[name] = result
+        row: dict[str, Any] = {"style": name, "method": method, "robot": robot, "strength": strength}
+        row.update(score_motion(result, motion, style, encoder))
+        if robot != "point":
+            played = playback(
+                result, robot, points=10 * len(result), video=out / f"{name}_{robot}.mp4" if video else None
+            )
+            pd.DataFrame(
+                {
+                    "t_s": played.times_s,
+                    **{f"commanded_{a}_mm": played.commanded_mm[:, i] for i, a in enumerate("xyz")},
+                    **{f"executed_{a}_mm": played.executed_mm[:, i] for i, a in enumerate("xyz")},
+                    "tracking_error_mm": played.tracking_error_mm,
+                }
+            ).to_csv(out / f"{name}_{robot}_playback.csv", index=False)
+            row["playback_tracking_error_mm"] = float(played.tracking_error_mm.mean())
+            row["video"] = played.video.name if played.video is not None else ""
+        rows.append(row)
+    columns = {"t_s": np.arange(len(motion)) / RATE_HZ}
+    for name, array in {"content": motion, **stylized}.items():
+        columns.update({f"{name}_{axis}_mm": array[:, i] for i, axis in enumerate("xyz")})
+    pd.DataFrame(columns).to_csv(out / "stylized.csv", index=False)
+    summary = pd.DataFrame(rows)
+    summary.to_csv(out / "summary.csv", index=False)
+    title = f"{label}: {method}" + (f" on {robot}" if robot != "point" else "") + f", strength {strength:g}"
+    save(plot_stylized(motion, stylized, title), out / "stylized.png")
+    print(summary.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
+    print(f"wrote {', '.join(sorted(p.name for p in out.iterdir()))} to {out}")
+    return rows

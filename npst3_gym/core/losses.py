@@ -1,0 +1,392 @@
+"""The NPST3 style-transfer loss and reward, exactly as the original code computes them.
+
+Pure numpy: no simulator, no RL library, no torch. Encoder features come in as arrays (or
+through a ``features`` callable that maps (M, 50, 3) mm to (M, 25, 256)).
+
+At step ``n`` of an episode (``n`` = number of generated samples so far, 2..50) the five
+unweighted terms are, with G, C, S the encoder features of the generated motion, of
+``content[0:n]`` and of ``style[0:n]``, each padded to 50 samples, divided by RT:
+
+- content      = mean((G - C)^2)                                  over 25 x 256 entries
+- style        = mean((G G^T - S S^T)^2)                          time x time (25 x 25) Gram
+- velocity     = mean_axes((|g[n-1] - g[n-2]| - |s[n-1] - s[n-2]|)^2) / RT^2
+- position     = mean_axes((g[n-1] - c[n-1])^2) / RT^2
+- end_position = mean_axes((g[49] - c[49])^2) / RT^2              only at n = 50, else 0
+
+and the reward is ``-(w . terms)`` with weights (content 100, style 1, velocity 20,
+position 0.1, end position 1). Terms are ordered as :data:`TERMS` everywhere.
+
+Variants the paper's text implies are options (:class:`LossOptions`), off by default:
+``padding="last"`` (pad prefixes with their last sample instead of zeros),
+``gram="channel"`` (the 256 x 256 channel Gram of Gatys et al., unnormalised like the time Gram),
+``velocity="signed"`` (compare signed per-axis steps, the paper's Eq. 6; the code compares
+absolute steps, which leaves the direction free and rewards back-and-forth jitter).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, fields
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from npst3_gym.core.motion import PADDINGS, RT_MM, WINDOW_SAMPLES, Padding
+
+#: Names of the five loss terms, in the order used by every array of terms.
+TERMS: tuple[str, ...] = ("content", "style", "velocity", "position", "end_position")
+
+GramKind = Literal["time", "channel"]
+VelocityKind = Literal["absolute", "signed"]
+GRAM_KINDS: tuple[str, ...] = ("time", "channel")
+VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
+
+FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
+
+
+@dataclass(frozen=True)
+class LossWeights:
+    """Weights of the five terms; the defaults are the paper's (100, 1, 0.1, 1, 20)."""
+
+    content: float = 100.0
+    style: float = 1.0
+    velocity: float = 20.0
+    position: float = 0.1
+    end_position: float = 1.0
+
+    def __post_init__(self) -> None:
+        for field in fields(self):
+            value = getattr(self, field.name)
+            if not isinstance(value, (int, float)) or not np.isfinite(value) or value < 0:
+                raise ValueError(f"loss weight {field.name} must be a finite number >= 0; got {value!r}")
+
+    @classmethod
+    def from_any(cls, weights: LossWeights | Mapping[str, float] | None) -> LossWeights:
+        """Build weights from None (defaults), a LossWeights, or a dict of some of the term names."""
+        if weights is None:
+            return cls()
+        if isinstance(weights, cls):
+            return weights
+        if isinstance(weights, Mapping):
+            unknown = sorted(set(weights) - set(TERMS))
+            if unknown:
+                raise ValueError(f"unknown loss weight(s) {unknown}; valid names are {list(TERMS)}")
+            return cls(**{k: float(v) for k, v in weights.items()})
+        raise ValueError(f"weights must be None, a LossWeights or a dict with keys from {list(TERMS)}; got {weights!r}")
+
+    def as_array(self) -> NDArray[np.float64]:
+        """The weights as a (5,) array in :data:`TERMS` order."""
+        values = asdict(self)
+        return np.array([values[name] for name in TERMS], dtype=np.float64)
+
+
+@dataclass(frozen=True)
+class LossOptions:
+    """Choices between the original code (defaults) and the paper's text."""
+
+    padding: Padding = "zeros"
+    gram: GramKind = "time"
+    velocity: VelocityKind = "absolute"
+
+    def __post_init__(self) -> None:
+        for name, valid in (("padding", PADDINGS), ("gram", GRAM_KINDS), ("velocity", VELOCITY_KINDS)):
+            if getattr(self, name) not in valid:
+                raise ValueError(f"loss option {name} must be one of {valid}; got {getattr(self, name)!r}")
+
+
+def prefix_windows(
+    motion_mm: ArrayLike, lengths: ArrayLike, padding: Padding = "zeros", window: int = WINDOW_SAMPLES
+) -> NDArray[np.float64]:
+    """The prefixes ``motion[0:n]`` for each ``n`` in ``lengths``, padded at the end to ``window`` samples.
+
+    Args:
+        motion_mm: (..., T, 3) motions in mm with T >= max(lengths).
+        lengths: (L,) prefix lengths, each 1..T.
+        padding: ``"zeros"`` (the original code) or ``"last"`` (repeat the last sample).
+        window: padded length.
+
+    Returns:
+        (..., L, window, 3) padded prefixes.
+    """
+    motion = np.asarray(motion_mm, dtype=np.float64)
+    n = np.asarray(lengths, dtype=np.int64).reshape(-1)
+    if padding not in PADDINGS:
+        raise ValueError(f"padding must be one of {PADDINGS}; got {padding!r}")
+    if n.size and (n.min() < 1 or n.max() > min(motion.shape[-2], window)):
+        raise ValueError(f"prefix lengths must be within 1..{min(motion.shape[-2], window)}; got {n.min()}..{n.max()}")
+    time = np.arange(window)
+    body = motion[..., :window, :] if motion.shape[-2] >= window else _pad_time(motion, window)
+    keep = time[None, :] < n[:, None]  # (L, window)
+    if padding == "zeros":
+        return np.where(keep[..., None], body[..., None, :, :], 0.0)
+    source = np.minimum(time[None, :], n[:, None] - 1)  # (L, window): index of the sample shown
+    return body[..., source, :]
+
+
+def _pad_time(motion: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    out = np.zeros((*motion.shape[:-2], window, 3))
+    out[..., : motion.shape[-2], :] = motion
+    return out
+
+
+def _features(features: ArrayLike, rt_mm: float) -> NDArray[np.float64]:
+    return np.asarray(features, dtype=np.float64) / rt_mm
+
+
+def gram_matrix(features: ArrayLike, kind: GramKind = "time", rt_mm: float = RT_MM) -> NDArray[np.float64]:
+    """Gram matrix of features (..., 25, 256) divided by RT: time x time (default) or channel x channel."""
+    f = _features(features, rt_mm)
+    if kind == "time":
+        return f @ np.swapaxes(f, -1, -2)
+    if kind == "channel":
+        return np.swapaxes(f, -1, -2) @ f
+    raise ValueError(f"gram must be one of {GRAM_KINDS}; got {kind!r}")
+
+
+def content_loss(
+    generated_features: ArrayLike, content_features: ArrayLike, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
+    """mean(((G - C) / RT)^2) over the last two axes (the feature map)."""
+    diff = _features(generated_features, rt_mm) - _features(content_features, rt_mm)
+    return np.mean(diff**2, axis=(-2, -1))
+
+
+def style_loss(
+    generated_features: ArrayLike,
+    style_features: ArrayLike,
+    gram: GramKind = "time",
+    rt_mm: float = RT_MM,
+    style_gram: ArrayLike | None = None,
+) -> NDArray[np.float64]:
+    """mean((Gram(G) - Gram(S))^2) of features divided by RT.
+
+    ``style_gram`` may carry a precomputed Gram of the style features (then ``style_features``
+    is ignored), so that it is computed once per episode.
+    """
+    target = gram_matrix(style_features, gram, rt_mm) if style_gram is None else np.asarray(style_gram)
+    return np.mean((gram_matrix(generated_features, gram, rt_mm) - target) ** 2, axis=(-2, -1))
+
+
+def _sample(motion: NDArray[np.float64], index: NDArray[np.int64]) -> NDArray[np.float64]:
+    """motion[..., index, :] with one index per leading element (broadcast)."""
+    if index.ndim == 0:  # one step of one episode: the environments' hot path
+        return motion[..., int(index), :]
+    shape = np.broadcast_shapes(motion.shape[:-2], index.shape)
+    motion = np.broadcast_to(motion, shape + motion.shape[-2:])
+    index = np.broadcast_to(index, shape)
+    return np.take_along_axis(motion, index[..., None, None], axis=-2)[..., 0, :]
+
+
+def _lengths(n: ArrayLike) -> NDArray[np.int64]:
+    lengths = np.asarray(n, dtype=np.int64)
+    if np.any(lengths < 2):
+        raise ValueError("the velocity and position terms need n >= 2 generated samples")
+    return lengths
+
+
+def velocity_loss(
+    generated_mm: ArrayLike, style_mm: ArrayLike, n: ArrayLike, kind: VelocityKind = "absolute", rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
+    """Velocity term at ``n`` samples: the last step of the generated motion against the style's.
+
+    ``kind="absolute"`` (the code) compares |step| per axis; ``"signed"`` (the paper's Eq. 6)
+    compares the signed steps. Motions are (..., T, 3) in mm with T >= n.
+    """
+    lengths = _lengths(n)
+    generated = np.asarray(generated_mm, dtype=np.float64)
+    style = np.asarray(style_mm, dtype=np.float64)
+    gen_step = (_sample(generated, lengths - 1) - _sample(generated, lengths - 2)) / rt_mm
+    style_step = (_sample(style, lengths - 1) - _sample(style, lengths - 2)) / rt_mm
+    if kind == "absolute":
+        gen_step, style_step = np.abs(gen_step), np.abs(style_step)
+    elif kind != "signed":
+        raise ValueError(f"velocity must be one of {VELOCITY_KINDS}; got {kind!r}")
+    return np.mean((gen_step - style_step) ** 2, axis=-1)
+
+
+def position_loss(
+    generated_mm: ArrayLike, content_mm: ArrayLike, n: ArrayLike, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
+    """mean over axes of ((g[n-1] - c[n-1]) / RT)^2: how far the newest sample is from the content's."""
+    lengths = np.asarray(n, dtype=np.int64)
+    diff = _sample(np.asarray(generated_mm, dtype=np.float64), lengths - 1) - _sample(
+        np.asarray(content_mm, dtype=np.float64), lengths - 1
+    )
+    return np.mean((diff / rt_mm) ** 2, axis=-1)
+
+
+def end_position_loss(
+    generated_mm: ArrayLike, content_mm: ArrayLike, n: ArrayLike, window: int = WINDOW_SAMPLES, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
+    """The end-position constraint: the position term at the window's last sample, 0 before it."""
+    lengths = np.asarray(n, dtype=np.int64)
+    last = np.minimum(lengths, window)
+    value = position_loss(generated_mm, content_mm, last, rt_mm)
+    return np.where(lengths == window, value, 0.0)
+
+
+def step_terms(
+    generated_features: ArrayLike,
+    content_features: ArrayLike,
+    style_features: ArrayLike,
+    generated_mm: ArrayLike,
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    n: ArrayLike,
+    options: LossOptions | None = None,
+    *,
+    style_gram: ArrayLike | None = None,
+    rt_mm: float = RT_MM,
+) -> NDArray[np.float64]:
+    """The five unweighted terms at ``n`` generated samples, batched over leading axes.
+
+    Args:
+        generated_features, content_features, style_features: (..., 25, 256) encoder
+            features (raw, as the encoder returns them) of the padded prefixes of length ``n``.
+        generated_mm, content_mm, style_mm: (..., T, 3) motions in mm with T >= n (the
+            generated one may be only ``n`` long).
+        n: generated samples so far (2..50), an int or an array broadcast with the batch.
+        options: the variants; the original code's by default.
+        style_gram: optional precomputed Gram of ``style_features``.
+
+    Returns:
+        (..., 5) terms in :data:`TERMS` order.
+    """
+    opts = options or LossOptions()
+    lengths = _lengths(n)
+    terms = [
+        content_loss(generated_features, content_features, rt_mm),
+        style_loss(generated_features, style_features, opts.gram, rt_mm, style_gram),
+        velocity_loss(generated_mm, style_mm, lengths, opts.velocity, rt_mm),
+        position_loss(generated_mm, content_mm, lengths, rt_mm),
+        end_position_loss(generated_mm, content_mm, lengths, rt_mm=rt_mm),
+    ]
+    return np.stack(np.broadcast_arrays(*terms), axis=-1)
+
+
+class EpisodeLoss:
+    """The five terms step by step, with everything that is constant computed once.
+
+    The environments call it at every step, so it trades generality for speed: a scalar ``n``,
+    style prefix features and Grams prepared once per style, content prefix features once per
+    episode (:meth:`start`). It computes exactly what :func:`step_terms` computes (a test checks
+    every option).
+
+    Args:
+        style_features: (49, 25, 256) raw encoder features of the padded prefixes ``style[0:n]``,
+            n = 2..50.
+        style_mm: (50, 3) style window in mm.
+        options: the variants; the original code's by default.
+    """
+
+    def __init__(
+        self, style_features: ArrayLike, style_mm: ArrayLike, options: LossOptions | None = None, rt_mm: float = RT_MM
+    ) -> None:
+        self.options = options or LossOptions()
+        self.rt_mm = rt_mm
+        self._style_grams = gram_matrix(style_features, self.options.gram, rt_mm)
+        style_steps = np.diff(np.asarray(style_mm, dtype=np.float64), axis=0) / rt_mm
+        self._style_steps = np.abs(style_steps) if self.options.velocity == "absolute" else style_steps
+        self._content_features = np.zeros((WINDOW_SAMPLES - 1, 25, 256))
+        self._content_mm = np.zeros((WINDOW_SAMPLES, 3))
+
+    def start(self, content_features: ArrayLike, content_mm: ArrayLike) -> None:
+        """A new episode: (49, 25, 256) raw features of the padded prefixes ``content[0:n]`` and the content (50, 3)."""
+        self._content_features = np.asarray(content_features, dtype=np.float64)
+        self._content_mm = np.asarray(content_mm, dtype=np.float64)
+
+    def __call__(
+        self, generated_features: NDArray[np.float64], generated_mm: NDArray[np.float64], n: int
+    ) -> NDArray[np.float64]:
+        """Terms (5,) at ``n`` generated samples, from the raw features of the padded generated window."""
+        k = n - 2
+        rt = self.rt_mm
+        diff = ((generated_features - self._content_features[k]) / rt).ravel()
+        content = float(diff @ diff) / diff.size
+        g = generated_features / rt
+        gram = g @ g.T if self.options.gram == "time" else g.T @ g
+        error = (gram - self._style_grams[k]).ravel()
+        style = float(error @ error) / error.size
+        step = (generated_mm[n - 1] - generated_mm[n - 2]) / rt
+        if self.options.velocity == "absolute":
+            step = np.abs(step)
+        miss = step - self._style_steps[n - 2]
+        velocity = float(miss @ miss) / 3.0
+        offset = (generated_mm[n - 1] - self._content_mm[n - 1]) / rt
+        position = float(offset @ offset) / 3.0
+        end_position = position if n == WINDOW_SAMPLES else 0.0
+        return np.array([content, style, velocity, position, end_position])
+
+
+def reward(terms: ArrayLike, weights: LossWeights | Mapping[str, float] | None = None) -> NDArray[np.float64]:
+    """The reward: minus the weighted sum of terms (..., 5) → (...)."""
+    return -(np.asarray(terms, dtype=np.float64) @ LossWeights.from_any(weights).as_array())
+
+
+def episode_terms(
+    generated_mm: ArrayLike,
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    features: FeaturesFn,
+    options: LossOptions | None = None,
+    *,
+    rt_mm: float = RT_MM,
+) -> NDArray[np.float64]:
+    """The terms of every step of whole episodes, in a few batched encoder calls.
+
+    Args:
+        generated_mm: (50, 3) or (B, 50, 3) generated motions in mm.
+        content_mm: (50, 3) or (B, 50, 3) content motions (broadcast against the batch).
+        style_mm: (50, 3) or (B, 50, 3) style windows.
+        features: maps (M, 50, 3) mm to (M, 25, 256) encoder features, e.g. ``encoder.features``.
+        options: the variants; the original code's by default.
+
+    Returns:
+        (49, 5) or (B, 49, 5) terms: row k is step k + 1, when n = k + 2 samples are generated.
+    """
+    opts = options or LossOptions()
+    generated = np.asarray(generated_mm, dtype=np.float64)
+    content = np.asarray(content_mm, dtype=np.float64)
+    style = np.asarray(style_mm, dtype=np.float64)
+    for name, array in (("generated_mm", generated), ("content_mm", content), ("style_mm", style)):
+        if array.shape[-2:] != (WINDOW_SAMPLES, 3) or array.ndim not in (2, 3):
+            raise ValueError(f"{name} must have shape (50, 3) or (B, 50, 3); got {array.shape}")
+    lengths = np.arange(2, WINDOW_SAMPLES + 1)
+
+    def prefix_features(motion: NDArray[np.float64]) -> NDArray[np.float64]:
+        prefixes = prefix_windows(motion, lengths, opts.padding)  # (..., 49, 50, 3)
+        flat = prefixes.reshape(-1, WINDOW_SAMPLES, 3)
+        out = np.asarray(features(flat), dtype=np.float64)
+        return out.reshape(prefixes.shape[:-2] + out.shape[-2:])
+
+    style_features = prefix_features(style)
+    terms = step_terms(
+        prefix_features(generated),
+        prefix_features(content),
+        style_features,
+        generated[..., None, :, :],
+        content[..., None, :, :],
+        style[..., None, :, :],
+        lengths,
+        opts,
+        style_gram=gram_matrix(style_features, opts.gram, rt_mm),
+        rt_mm=rt_mm,
+    )
+    return terms
+
+
+def episode_returns(
+    generated_mm: ArrayLike,
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    features: FeaturesFn,
+    options: LossOptions | None = None,
+    weights: LossWeights | Mapping[str, float] | None = None,
+) -> NDArray[np.float64]:
+    """The NPST3 return (sum of the 49 step rewards) of whole episodes: () or (B,) from (50, 3) or (B, 50, 3).
+
+    Arguments as :func:`episode_terms`; ``weights`` as :func:`reward`. Minus it is the episode loss.
+    """
+    terms = episode_terms(generated_mm, content_mm, style_mm, features, options)
+    return np.asarray(reward(terms, weights).sum(axis=-1))

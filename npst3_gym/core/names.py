@@ -1,0 +1,22 @@
+"""The project's names, one place each: bodies (robots), their env ids, and the bundled styles."""
+
+from __future__ import annotations
+
+#: The bodies an NPST3 env can drive: the kinematic ``point`` and the simulated arms.
+ROBOTS: tuple[str, ...] = ("point", "panda", "teo")
+
+#: The env id of each body.
+ENV_BY_ROBOT: dict[str, str] = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}
+
+#: The registered environment ids; ``gymnasium.make`` them after ``import npst3_gym``.
+ENV_IDS: tuple[str, ...] = tuple(ENV_BY_ROBOT[robot] for robot in ROBOTS)
+
+#: The bundled styles (emotions), in the order scripts and reports list them.
+STYLES: tuple[str, ...] = ("angry", "happy", "calm", "sad")
+
+
+def check_robot(robot: str) -> str:
+    """``robot`` if it is one of :data:`ROBOTS`; else a ValueError that lists them."""
+    if robot not in ROBOTS:
+        raise ValueError(f"robot must be one of {list(ROBOTS)}; got {robot!r}")
+    return robot

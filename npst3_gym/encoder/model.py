@@ -1,0 +1,357 @@
+"""The motion autoencoder whose features define the style-transfer loss.
+
+Architecture (the original's): Conv1d 3→256, kernel 5, 'same' padding, ReLU, MaxPool 2 →
+features 25×256 (time × channels); Dropout 0.2; decoder Upsample 2 (nearest) + Conv1d 256→3,
+kernel 5, linear. The encoder is fed raw millimetres.
+
+Weights load from three kinds of source (:func:`load_encoder`): the bundled file, a weight file
+of ours (``torch.save`` of tensors and strings only, read with ``weights_only=True``), or a
+Keras 2 ``.h5`` of the original layout (read with h5py; TensorFlow is not needed).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import ArrayLike, NDArray
+from torch import nn
+
+from npst3_gym.core.files import PathLike
+from npst3_gym.core.motion import WINDOW_SAMPLES
+
+#: Channels of the feature map.
+FEATURE_CHANNELS: int = 256
+#: Time steps of the feature map (50 samples max-pooled by 2).
+FEATURE_STEPS: int = WINDOW_SAMPLES // 2
+KERNEL_SIZE: int = 5
+#: Marks our weight files, so that a foreign torch file is refused with a clear message.
+WEIGHTS_FORMAT: str = "npst3-gym-encoder/1"
+#: File name of the bundled weights inside the package.
+BUNDLED_WEIGHTS: str = "encoder.pt"
+
+
+class MotionAutoencoder(nn.Module):
+    """The original NPST3 1-D conv autoencoder (torch). Input (B, 50, 3) in mm."""
+
+    def __init__(self, channels: int = FEATURE_CHANNELS, kernel_size: int = KERNEL_SIZE, dropout: float = 0.2) -> None:
+        super().__init__()
+        padding = kernel_size // 2
+        self.encode_conv = nn.Conv1d(3, channels, kernel_size, padding=padding)
+        self.pool = nn.MaxPool1d(2)
+        self.dropout = nn.Dropout(dropout)
+        self.upsample = nn.Upsample(scale_factor=2, mode="nearest")
+        self.decode_conv = nn.Conv1d(channels, 3, kernel_size, padding=padding)
+
+    def features(self, motion_mm: torch.Tensor) -> torch.Tensor:
+        """Feature map (B, 25, 256) of motions (B, 50, 3) in mm: the pooled conv output, before dropout."""
+        hidden = torch.relu(self.encode_conv(motion_mm.transpose(1, 2)))
+        return self.pool(hidden).transpose(1, 2)
+
+    @torch.no_grad()
+    def rescale_features(self, factor: float) -> None:
+        """Multiply the features by ``factor`` > 0 while leaving the reconstruction unchanged.
+
+        ReLU and max-pooling commute with a positive scale, so scaling the encoder conv by
+        ``factor`` and the decoder kernel by 1 / ``factor`` changes only the feature scale, which
+        the autoencoder's training leaves arbitrary but the style-transfer loss weights depend on.
+        """
+        if not factor > 0:
+            raise ValueError(f"factor must be > 0; got {factor}")
+        self.encode_conv.weight.mul_(factor)
+        assert self.encode_conv.bias is not None  # built with a bias, like Keras' Conv1D
+        self.encode_conv.bias.mul_(factor)
+        self.decode_conv.weight.div_(factor)
+
+    def forward(self, motion_mm: torch.Tensor) -> torch.Tensor:
+        """Reconstruction (B, 50, 3) in mm."""
+        code = self.dropout(self.features(motion_mm)).transpose(1, 2)
+        return self.decode_conv(self.upsample(code)).transpose(1, 2)
+
+
+class Encoder:
+    """A loaded autoencoder with a numpy interface in mm.
+
+    ``features`` and ``reconstruct`` take one window (50, 3) or a batch (B, 50, 3) in mm and
+    return float32 arrays of shape (25, 256) / (B, 25, 256) and (50, 3) / (B, 50, 3).
+    The torch module is in ``.module`` (evaluation mode) for differentiable use.
+    """
+
+    def __init__(self, module: MotionAutoencoder, source: str = "", has_decoder: bool = True) -> None:
+        self.module = module.eval()
+        self.source = source
+        self.has_decoder = has_decoder
+        self._numpy_cache: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+
+    def __repr__(self) -> str:
+        return f"Encoder(source={self.source!r})"
+
+    def _as_batch(self, motion_mm: ArrayLike) -> tuple[torch.Tensor, bool]:
+        array = np.asarray(motion_mm, dtype=np.float32)
+        single = array.ndim == 2
+        if single:
+            array = array[None]
+        if array.ndim != 3 or array.shape[1:] != (WINDOW_SAMPLES, 3):
+            raise ValueError(
+                f"motion_mm must have shape ({WINDOW_SAMPLES}, 3) or (B, {WINDOW_SAMPLES}, 3) in mm; "
+                f"got {np.shape(motion_mm)}. "
+                "Pad shorter motions with npst3_gym.core.motion.pad"
+            )
+        if not np.all(np.isfinite(array)):
+            raise ValueError("motion_mm contains NaN or infinite values")
+        return torch.from_numpy(np.ascontiguousarray(array)), single
+
+    def features(self, motion_mm: ArrayLike) -> NDArray[np.float32]:
+        """Encoder features (25, 256) or (B, 25, 256), float32, of motions in mm."""
+        batch, single = self._as_batch(motion_mm)
+        with torch.inference_mode():
+            out = self.module.features(batch).numpy()
+        return out[0] if single else out
+
+    def numpy_features(self, motion_mm: ArrayLike) -> NDArray[np.float64]:
+        """The same features computed in float64 numpy, without a torch call (fast for one window).
+
+        The environments use it at every step: a torch call on one small window costs far more
+        in dispatch than the arithmetic. Agrees with :meth:`features` to float32 precision.
+        """
+        array = np.asarray(motion_mm, dtype=np.float64)
+        single = array.ndim == 2
+        batch = array[None] if single else array
+        if batch.ndim != 3 or batch.shape[1:] != (WINDOW_SAMPLES, 3):
+            raise ValueError(f"motion_mm must have shape (50, 3) or (B, 50, 3) in mm; got {np.shape(motion_mm)}")
+        kernel, bias = self._numpy_weights()
+        half = KERNEL_SIZE // 2
+        padded = np.zeros((batch.shape[0], WINDOW_SAMPLES + 2 * half, 3))
+        padded[:, half : half + WINDOW_SAMPLES] = batch
+        # im2col: row t holds samples t-2..t+2 ('same' padding), ordered [tap, channel] like the kernel
+        columns = np.concatenate([padded[:, k : k + WINDOW_SAMPLES] for k in range(KERNEL_SIZE)], axis=2)
+        hidden = np.maximum(columns @ kernel + bias, 0.0)
+        out = hidden.reshape(batch.shape[0], FEATURE_STEPS, 2, -1).max(axis=2)
+        return out[0] if single else out
+
+    def streaming(self) -> StreamingFeatures:
+        """A :class:`StreamingFeatures` on these weights, for motions that grow sample by sample."""
+        kernel, bias = self._numpy_weights()
+        return StreamingFeatures(kernel, bias)
+
+    def _numpy_weights(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        if self._numpy_cache is None:
+            weight = self.module.encode_conv.weight.detach().cpu().double().numpy()  # (out, in, k)
+            bias = self.module.encode_conv.bias
+            assert bias is not None
+            kernel = weight.transpose(2, 1, 0).reshape(KERNEL_SIZE * weight.shape[1], weight.shape[0])
+            self._numpy_cache = (np.ascontiguousarray(kernel), bias.detach().cpu().double().numpy())
+        return self._numpy_cache
+
+    def reconstruct(self, motion_mm: ArrayLike) -> NDArray[np.float32]:
+        """Autoencoder reconstruction, in mm, with the input's shape (dropout off)."""
+        if not self.has_decoder:
+            raise ValueError(f"{self.source} holds only the encoder half; load an autoencoder file to reconstruct")
+        batch, single = self._as_batch(motion_mm)
+        with torch.inference_mode():
+            out = self.module(batch).numpy()
+        return out[0] if single else out
+
+    def save(self, path: PathLike, metadata: dict[str, Any] | None = None) -> Path:
+        """Save the weights to ``path`` in our format (loadable without pickle), with JSON metadata."""
+        return save_weights(self.module, path, metadata)
+
+
+class StreamingFeatures:
+    """Encoder features of a zero-padded 50-sample window that grows one sample at a time.
+
+    Appending sample ``i`` changes only the conv rows ``i-2..i+2`` (kernel 5), so each update
+    costs a few hundred multiply-adds per channel instead of a whole window; the result equals
+    :meth:`Encoder.numpy_features` of the zero-padded prefix (to float64 rounding). This is what
+    makes the environments' reward cheap: one small update per step.
+    """
+
+    def __init__(self, kernel: NDArray[np.float64], bias: NDArray[np.float64]) -> None:
+        channels = kernel.shape[1]
+        taps = kernel.reshape(KERNEL_SIZE, 3, channels)  # [tap, input channel, output channel]
+        self._reversed_taps = np.ascontiguousarray(taps[::-1])
+        self._bias = bias
+        self._hidden = np.empty((WINDOW_SAMPLES, channels))
+        self._features = np.empty((FEATURE_STEPS, channels))
+        self.length = 0
+        self.reset()
+
+    def reset(self) -> None:
+        """Back to the all-zero window (no samples)."""
+        self._hidden[:] = self._bias
+        relu = np.maximum(self._bias, 0.0)
+        self._features[:] = relu
+        self.length = 0
+
+    @property
+    def features(self) -> NDArray[np.float64]:
+        """The current features (25, 256) of the padded window (a view; copy to keep)."""
+        return self._features
+
+    def append(self, point_mm: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Add the next sample (3,) in mm; returns the features (25, 256) of the padded window (a view)."""
+        index = self.length
+        if index >= WINDOW_SAMPLES:
+            raise ValueError(f"the window already holds {WINDOW_SAMPLES} samples; call reset()")
+        half = KERNEL_SIZE // 2
+        first_row, last_row = max(0, index - half), min(WINDOW_SAMPLES - 1, index + half)
+        # conv row t sees the new sample through tap index + half - t: a reversed, contiguous run of taps
+        taps = self._reversed_taps[first_row - index + half : last_row - index + half + 1]
+        self._hidden[first_row : last_row + 1] += np.asarray(point_mm, dtype=np.float64) @ taps
+        first, last = first_row // 2, last_row // 2
+        pairs = self._hidden[2 * first : 2 * last + 2].reshape(last - first + 1, 2, -1)
+        self._features[first : last + 1] = np.maximum(pairs.max(axis=1), 0.0)
+        self.length = index + 1
+        return self._features
+
+    def prefix_features(self, motion_mm: NDArray[np.float64], lengths: range) -> NDArray[np.float64]:
+        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths`` (increasing), (L, 25, 256)."""
+        self.reset()
+        wanted = set(lengths)
+        out = []
+        for index in range(max(lengths)):
+            features = self.append(motion_mm[index])
+            if index + 1 in wanted:
+                out.append(features.copy())
+        self.reset()
+        return np.stack(out)
+
+
+def save_weights(module: MotionAutoencoder, path: PathLike, metadata: dict[str, Any] | None = None) -> Path:
+    """Write ``module``'s weights to ``path`` as a torch file of tensors and strings only."""
+    file = Path(path)
+    file.parent.mkdir(parents=True, exist_ok=True)
+    payload = {
+        "format": WEIGHTS_FORMAT,
+        "metadata": json.dumps(metadata or {}, sort_keys=True),
+        "state_dict": {name: tensor.detach().cpu().contiguous() for name, tensor in module.state_dict().items()},
+    }
+    temporary = file.with_name(file.name + ".tmp")
+    torch.save(payload, temporary)
+    os.replace(temporary, file)  # never leave a half-written weight file behind
+    return file
+
+
+def bundled_weights_path() -> Path:
+    """Path of the encoder weights shipped inside the package."""
+    return Path(str(resources.files("npst3_gym") / "data" / BUNDLED_WEIGHTS))
+
+
+def load_encoder(source: PathLike | Encoder | None = None) -> Encoder:
+    """Load an encoder.
+
+    Args:
+        source: None for the bundled pretrained weights; a path to a weight file of ours
+            (``.pt``, as written by :meth:`Encoder.save`); a path to a Keras ``.h5`` of the
+            original layout (the authors' ``autoencoder.h5`` or ``encoder.h5``); or an
+            :class:`Encoder`, returned as it is.
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+        ValueError: the file is corrupt, of another format, or holds tensors of the wrong shapes.
+    """
+    if isinstance(source, Encoder):
+        return source
+    if source is None:
+        path = bundled_weights_path()
+        if not path.is_file():
+            raise FileNotFoundError(
+                f"the bundled encoder weights are missing from the installation ({path}); reinstall npst3-gym "
+                "or pass the path of a weight file: load_encoder('path/to/encoder.pt')"
+            )
+        return _load_ours(path)
+    path = Path(source)
+    if not path.is_file():
+        raise FileNotFoundError(f"encoder weight file not found: {path}")
+    if path.suffix.lower() in (".h5", ".hdf5", ".keras"):
+        return _load_keras_h5(path)
+    return _load_ours(path)
+
+
+def _load_ours(path: Path) -> Encoder:
+    try:
+        payload = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as error:  # torch raises several types for truncated or foreign files
+        raise ValueError(
+            f"{path} is not a readable npst3-gym encoder weight file ({type(error).__name__}: {error}); "
+            "it may be truncated or of another format. Keras files need the .h5 suffix"
+        ) from error
+    if not isinstance(payload, dict) or payload.get("format") != WEIGHTS_FORMAT:
+        raise ValueError(f"{path} is a torch file but not an npst3-gym encoder (expected format {WEIGHTS_FORMAT!r})")
+    module = MotionAutoencoder()
+    _load_state(module, payload.get("state_dict", {}), path)
+    return Encoder(module, source=str(path))
+
+
+def _load_state(module: MotionAutoencoder, state: dict[str, torch.Tensor], path: Path) -> None:
+    expected = module.state_dict()
+    missing = sorted(set(expected) - set(state))
+    unexpected = sorted(set(state) - set(expected))
+    if missing or unexpected:
+        raise ValueError(
+            f"{path}: weight names do not match the autoencoder (missing {missing}, unexpected {unexpected})"
+        )
+    for name, tensor in state.items():
+        if tuple(tensor.shape) != tuple(expected[name].shape):
+            raise ValueError(
+                f"{path}: tensor {name} has shape {tuple(tensor.shape)}, "
+                f"the autoencoder needs {tuple(expected[name].shape)}"
+            )
+        if not torch.isfinite(tensor).all():
+            raise ValueError(f"{path}: tensor {name} contains NaN or infinite values")
+    module.load_state_dict(state)
+
+
+def _load_keras_h5(path: Path) -> Encoder:
+    import h5py
+
+    try:
+        with h5py.File(path, "r") as h5:
+            group = h5["model_weights"] if "model_weights" in h5 else h5
+            config = h5.attrs.get("model_config")
+            order = _keras_conv_layers(config, group)
+            kernels = []
+            for name in order:
+                layer = group[name]
+                weight_names = [n.decode() if isinstance(n, bytes) else str(n) for n in layer.attrs["weight_names"]]
+                arrays = {n.split("/")[-1].split(":")[0]: np.asarray(layer[n]) for n in weight_names}
+                kernels.append((arrays["kernel"], arrays["bias"]))
+    except (OSError, KeyError) as error:
+        raise ValueError(f"{path}: not a Keras HDF5 model of the NPST3 autoencoder layout ({error})") from error
+
+    module = MotionAutoencoder()
+    encoder_kernels = [k for k in kernels if k[0].shape == (KERNEL_SIZE, 3, FEATURE_CHANNELS)]
+    decoder_kernels = [k for k in kernels if k[0].shape == (KERNEL_SIZE, FEATURE_CHANNELS, 3)]
+    if (
+        len(encoder_kernels) != 1
+        or len(decoder_kernels) > 1
+        or len(kernels) != len(encoder_kernels) + len(decoder_kernels)
+    ):
+        shapes = [k[0].shape for k in kernels]
+        raise ValueError(
+            f"{path}: expected Conv1D kernels of shape (5, 3, 256) and optionally (5, 256, 3); found {shapes}"
+        )
+    state = module.state_dict()
+    # Keras stores kernels as [k, in, out]; torch Conv1d wants [out, in, k].
+    state["encode_conv.weight"] = torch.from_numpy(np.ascontiguousarray(encoder_kernels[0][0].transpose(2, 1, 0)))
+    state["encode_conv.bias"] = torch.from_numpy(encoder_kernels[0][1].copy())
+    has_decoder = bool(decoder_kernels)
+    if has_decoder:
+        state["decode_conv.weight"] = torch.from_numpy(np.ascontiguousarray(decoder_kernels[0][0].transpose(2, 1, 0)))
+        state["decode_conv.bias"] = torch.from_numpy(decoder_kernels[0][1].copy())
+    _load_state(module, {k: v.float() for k, v in state.items()}, path)
+    return Encoder(module, source=str(path), has_decoder=has_decoder)
+
+
+def _keras_conv_layers(config: Any, group: Any) -> list[str]:
+    """Names of the Conv1D layers in model order (from the model config when present)."""
+    if config is not None:
+        text = config.decode() if isinstance(config, bytes) else str(config)
+        layers = json.loads(text)["config"]["layers"]
+        return [layer["config"]["name"] for layer in layers if layer["class_name"] == "Conv1D"]
+    return [name for name in group if len(group[name].attrs.get("weight_names", [])) == 2]

@@ -1,0 +1,276 @@
+"""Objective evaluation of style policies against following the content and direct optimisation.
+
+For a fixed, seeded set of held-out contents (:func:`held_out_contents`) and each style, three
+methods generate a 5-s motion through the environment (the robot in the loop on Panda/TEO):
+
+- ``follow``: the content itself (every step commands the content's next point);
+- ``policy``: a trained style policy in closed loop;
+- ``optimize``: the direct optimiser's motion (planned on the kinematic body; on a robot each
+  step commands the planned point, so the executed path is what is scored).
+
+Per episode: the return, each weighted loss term (episode sums), the end-point and mean position
+errors (mm) and, on robots, the mean tracking error (mm). Per style: **gain** =
+(R_policy - R_follow) / (R_optimize - R_follow) on the mean returns. **Style recognition**: a
+kinematic classifier (:class:`npst3_gym.core.kinematics.StyleClassifier`) that never sees the encoder
+or the loss, trained on windows of the four bundled demonstrations, labels every motion; features
+are computed on the motion's *deviation* from its content (for a demo window: from its straight
+start-to-end line), because a stylized motion still carries its content's own speed and extent.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.core.content import EXAMPLES, HELD_OUT_SEED, example_content, linear_content, smooth_content
+from npst3_gym.core.kinematics import StyleClassifier, cross_validated_accuracy
+from npst3_gym.core.losses import TERMS
+from npst3_gym.core.motion import WINDOW_SAMPLES
+from npst3_gym.core.names import ENV_BY_ROBOT
+from npst3_gym.envs.episode import policy_act, run_episode, track
+from npst3_gym.motions.styles import bundled_demo, list_styles, load_style
+from npst3_gym.sb3.style_policy import load_policy
+
+METHODS: tuple[str, ...] = ("follow", "policy", "optimize")
+
+
+def held_out_contents(random: int = 20, seed: int = HELD_OUT_SEED) -> dict[str, NDArray[np.float64]]:
+    """The evaluation contents, (50, 3) mm each: line, sine, circle, ``random`` random linear and
+    ``random`` smooth random motions from ``seed``."""
+    rng = np.random.default_rng(seed)
+    contents = {name: example_content(name) for name in EXAMPLES}
+    contents.update({f"linear_{k:02d}": linear_content(rng) for k in range(random)})
+    contents.update({f"smooth_{k:02d}": smooth_content(rng) for k in range(random)})
+    return contents
+
+
+def deviation(motion_mm: NDArray[np.float64], content_mm: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
+    """The motion's deviation from its content, or (no content) from its straight start-to-end line (mm)."""
+    if content_mm is None:
+        ramp = np.linspace(0.0, 1.0, motion_mm.shape[-2])[:, None]
+        start, end = motion_mm[..., :1, :], motion_mm[..., -1:, :]
+        content_mm = start + ramp * (end - start)
+    return motion_mm - content_mm
+
+
+def recognition_rate(
+    classifier: Any, motions_mm: NDArray[np.float64], contents_mm: NDArray[np.float64], style: str
+) -> float:
+    """The fraction of motions (B, 50, 3) mm whose deviation from their contents the classifier labels ``style``."""
+    return float(np.mean(classifier.predict(deviation(motions_mm, contents_mm)) == style))
+
+
+def demo_windows(style: str, stride: int = 10) -> NDArray[np.float64]:
+    """The bundled demo's 5-s windows starting every ``stride`` samples, (K, 50, 3) mm."""
+    motion, _ = bundled_demo(style)
+    return np.stack([motion[s : s + WINDOW_SAMPLES] for s in range(0, len(motion) - WINDOW_SAMPLES + 1, stride)])
+
+
+def demo_classifier(stride: int = 10) -> tuple[Any, float]:
+    """The style classifier on deviations of the bundled demos' 5-s windows (every ``stride`` samples),
+    and its 5-fold cross-validated accuracy on them."""
+    per_style = {style: demo_windows(style, stride) for style in list_styles()}
+    labels = [style for style, windows in per_style.items() for _ in windows]
+    deviations = deviation(np.concatenate(list(per_style.values())))
+    accuracy = cross_validated_accuracy(deviations, labels, folds=5)
+    return StyleClassifier().fit(deviations, labels), accuracy
+
+
+@dataclass
+class Episode:
+    """One evaluated motion."""
+
+    style: str
+    method: str
+    content: str
+    robot: str
+    content_mm: NDArray[np.float64]
+    generated_mm: NDArray[np.float64]
+    weighted_terms: NDArray[np.float64]
+    episode_return: float
+    end_error_mm: float
+    mean_position_error_mm: float
+    tracking_error_mm: float
+
+    def row(self) -> dict[str, Any]:
+        """A flat table row (no motion)."""
+        row: dict[str, Any] = {
+            "style": self.style,
+            "method": self.method,
+            "content": self.content,
+            "robot": self.robot,
+            "return": self.episode_return,
+        }
+        row.update({f"weighted_{t}": float(v) for t, v in zip(TERMS, self.weighted_terms, strict=True)})
+        row.update(
+            end_error_mm=self.end_error_mm,
+            mean_position_error_mm=self.mean_position_error_mm,
+            tracking_error_mm=self.tracking_error_mm,
+        )
+        return row
+
+
+def evaluate_style(
+    style: str,
+    policy: Any,
+    contents: Mapping[str, NDArray[np.float64]],
+    *,
+    robots: Sequence[str] = ("point",),
+    iterations: int = 60,
+    planned: NDArray[np.float64] | None = None,
+    encoder: Any = None,
+) -> list[Episode]:
+    """Evaluate follow, policy (skipped when None) and optimize for one style on each robot.
+
+    ``planned``: optimiser motions (C, 50, 3) for ``contents`` if already computed.
+    """
+    import gymnasium as gym
+
+    from npst3_gym.learn.optimize import optimize_windows
+
+    names = list(contents)
+    stacked = np.stack([contents[n] for n in names])
+    if planned is None:
+        planned = optimize_windows(stacked, load_style(style), encoder=encoder, iterations=iterations).generated_mm
+    episodes: list[Episode] = []
+    for robot in robots:
+        tracker = gym.make(ENV_BY_ROBOT[robot], style=style, encoder=encoder)  # absolute actions: command a point
+        runs: list[tuple[str, Any, Any]] = [("follow", tracker, None), ("optimize", tracker, planned)]
+        loaded = None
+        if policy is not None:
+            loaded = load_policy(policy, robot)
+            runs.insert(
+                1, ("policy", gym.make(ENV_BY_ROBOT[robot], style=style, encoder=encoder, **loaded.env_options), None)
+            )
+        for method, env, plans in runs:
+            for index, name in enumerate(names):
+                content = contents[name]
+                act = policy_act(loaded) if method == "policy" else track(content if plans is None else plans[index])
+                record = run_episode(env, act, content=content)
+                episodes.append(
+                    Episode(
+                        style,
+                        method,
+                        name,
+                        robot,
+                        content,
+                        record.generated_mm,
+                        record.weighted_terms,
+                        record.episode_return,
+                        record.end_error_mm,
+                        record.mean_position_error_mm,
+                        record.mean_tracking_error_mm,
+                    )
+                )
+        for _, env, _ in runs:
+            env.close()
+    return episodes
+
+
+def gain_table(table: Any) -> Any:
+    """Per style and robot: mean returns of the three methods and the policy's gain (pandas)."""
+    means = table.pivot_table(index=["robot", "style"], columns="method", values="return", aggfunc="mean")
+    if "policy" in means:
+        means["gain"] = (means["policy"] - means["follow"]) / (means["optimize"] - means["follow"])
+    return means.reset_index()
+
+
+def confusion(episodes: Sequence[Episode], classifier: Any, method: str, robot: str = "point") -> Any:
+    """The 4x4 confusion matrix (rows: intended style, columns: recognised, fractions) of one method (pandas)."""
+    import pandas as pd
+
+    chosen = [e for e in episodes if e.method == method and e.robot == robot]
+    contents = np.stack([e.content_mm for e in chosen])
+    motions = np.stack([e.generated_mm for e in chosen])
+    predicted = classifier.predict(deviation(motions, contents))
+    labels = list(classifier.labels)
+    matrix = pd.crosstab(
+        pd.Categorical([e.style for e in chosen], categories=labels),
+        pd.Categorical(predicted, categories=labels),
+        normalize="index",
+        dropna=False,
+    )
+    matrix = matrix.loc[[label for label in labels if label in {e.style for e in chosen}]]
+    matrix.index.name, matrix.columns.name = "intended", "recognised"
+    return matrix
+
+
+@dataclass
+class EvaluationResult:
+    """Everything :func:`run_evaluation` measured (pandas tables)."""
+
+    table: Any
+    gains: Any
+    confusions: dict[tuple[str, str], Any]
+    classifier_accuracy: float
+    episodes: list[Episode]
+    classifier: Any = None
+
+    def diagonals(self) -> Any:
+        """Per method and robot, the fraction of each style's motions recognised as that style (pandas)."""
+        import pandas as pd
+
+        rows = []
+        for (method, robot), matrix in self.confusions.items():
+            for style in matrix.index:
+                rows.append(
+                    {"method": method, "robot": robot, "style": style, "recognised": float(matrix.loc[style, style])}
+                )
+        return pd.DataFrame(rows)
+
+
+def run_evaluation(
+    policies: Mapping[str, Any],
+    *,
+    robots: Sequence[str] = ("point",),
+    contents: Mapping[str, NDArray[np.float64]] | None = None,
+    iterations: int = 60,
+    encoder: Any = None,
+    progress: bool = True,
+) -> EvaluationResult:
+    """Evaluate each style's policy (style -> anything load_policy takes, or None) on ``robots``."""
+    import pandas as pd
+    from tqdm.auto import tqdm
+
+    chosen = dict(contents) if contents is not None else held_out_contents()
+    classifier, accuracy = demo_classifier()
+    episodes: list[Episode] = []
+    for style, policy in tqdm(policies.items(), desc="evaluating styles", unit="style", disable=not progress):
+        episodes += evaluate_style(style, policy, chosen, robots=robots, iterations=iterations, encoder=encoder)
+    table = pd.DataFrame([e.row() for e in episodes])
+    methods = [m for m in METHODS if m in set(table["method"])]
+    confusions = {(m, r): confusion(episodes, classifier, m, r) for m in methods for r in robots}
+    return EvaluationResult(table, gain_table(table), confusions, accuracy, episodes, classifier)
+
+
+def write_evaluation(result: EvaluationResult, out: Any) -> list[Any]:
+    """Write episodes.csv, summary.csv (means per style, method, robot), gains.csv, confusion_<method>_<robot>.csv
+    and recognition.csv to the folder ``out``; returns the paths."""
+    from pathlib import Path
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = [folder / "episodes.csv", folder / "summary.csv", folder / "gains.csv", folder / "recognition.csv"]
+    result.table.to_csv(written[0], index=False)
+    numeric = [c for c in result.table.columns if c not in ("style", "method", "content", "robot")]
+    result.table.groupby(["robot", "style", "method"])[numeric].mean().reset_index().to_csv(written[1], index=False)
+    result.gains.to_csv(written[2], index=False)
+    result.diagonals().to_csv(written[3], index=False)
+    for (method, robot), matrix in result.confusions.items():
+        path = folder / f"confusion_{method}_{robot}.csv"
+        matrix.to_csv(path)
+        written.append(path)
+    return written
+
+
+def reversal_rate(motions_mm: NDArray[np.float64], contents_mm: NDArray[np.float64]) -> float:
+    """How often the deviation from the content turns back: the fraction of consecutive step pairs, per
+    axis, whose deviation steps point opposite ways (0 smooth, about 0.5 noise, 1 pure back-and-forth)."""
+    steps = np.diff(motions_mm - contents_mm, axis=-2)
+    moving = (np.abs(steps[..., 1:, :]) > 0.5) & (np.abs(steps[..., :-1, :]) > 0.5)  # mm: ignore standstill
+    reversed_ = (np.sign(steps[..., 1:, :]) != np.sign(steps[..., :-1, :])) & moving
+    return float(reversed_.sum() / max(int(moving.sum()), 1))

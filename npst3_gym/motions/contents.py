@@ -1,0 +1,33 @@
+"""Content motions from a name or a file: the bundled examples (:mod:`npst3_gym.core.content`) or any
+recording the readers accept."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.core.content import EXAMPLES, example_content
+from npst3_gym.core.motion import RATE_HZ
+from npst3_gym.motions.readers import read_motion
+
+
+def load_content(
+    source: str, *, rate_hz: float | None = None, marker: str = "RFIN", joint: str = "Hand_R"
+) -> NDArray[np.float64]:
+    """A content motion (N, 3) in mm at 10 Hz starting at the origin, from an example name or a file.
+
+    Args:
+        source: a bundled example (:data:`EXAMPLES`) or a motion file (CSV with x, y, z columns in mm
+            and a time column ``t`` in s, Vicon ``.log``, ``.c3d``, ``.bvh``).
+        rate_hz: a CSV's sampling rate (Hz) when it has no time column.
+        marker: the C3D marker; joint: the BVH joint.
+    """
+    if source in EXAMPLES:
+        return example_content(source)
+    if not Path(source).is_file():
+        raise FileNotFoundError(f"content {source!r} is neither a bundled example {list(EXAMPLES)} nor a file")
+    recording = read_motion(source, marker=marker, joint=joint, rate_hz=rate_hz)
+    motion = recording.resampled(RATE_HZ)
+    return motion - motion[0]

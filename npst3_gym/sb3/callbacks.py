@@ -1,0 +1,74 @@
+"""TensorBoard logging of the NPST3 loss terms during SB3 training.
+
+``LossTermsCallback`` (name it in a zoo config: ``callback: npst3_gym.sb3.callbacks.LossTermsCallback``)
+accumulates each env's ``info`` over an episode and, when it ends, records:
+
+- ``npst3/<term>``: the episode's mean of each unweighted loss term (content, style, velocity,
+  position, end_position; end_position is nonzero only at the last step, so its mean is 1/49 of it),
+- ``npst3/weighted_<term>``: the episode sum of each weighted term (what the return is made of),
+- ``npst3/episode_return``: the undiscounted return,
+- ``npst3/end_error_mm`` and ``npst3/mean_position_error_mm``: content fidelity,
+- ``npst3/tracking_error_mm``: the robots' mean tracking error.
+
+SB3 averages the recorded values over the episodes between two log dumps.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+
+from npst3_gym.core.losses import TERMS, LossWeights
+
+
+class LossTermsCallback(BaseCallback):
+    """Per-episode means of the NPST3 loss terms, the return and the errors, for TensorBoard."""
+
+    def __init__(self, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        self._terms: list[list[np.ndarray]] = []
+        self._returns: list[float] = []
+        self._tracking: list[list[float]] = []
+        self.episodes = 0
+
+    def _on_training_start(self) -> None:
+        count = self.training_env.num_envs
+        self._terms = [[] for _ in range(count)]
+        self._returns = [0.0] * count
+        self._tracking = [[] for _ in range(count)]
+        try:
+            weights = self.training_env.get_attr("weights")[0]
+        except (AttributeError, IndexError):  # not an NPST3 env underneath: the paper's weights
+            weights = LossWeights()
+        self._weights = (weights if isinstance(weights, LossWeights) else LossWeights()).as_array()
+
+    def _on_step(self) -> bool:
+        infos: list[dict[str, Any]] = self.locals.get("infos", [])
+        dones = self.locals.get("dones", np.zeros(len(infos), dtype=bool))
+        rewards = self.locals.get("rewards", np.zeros(len(infos)))
+        for index, info in enumerate(infos):
+            if "loss_terms" not in info:
+                continue
+            self._terms[index].append(np.array([info["loss_terms"][t] for t in TERMS]))
+            self._returns[index] += float(rewards[index])
+            if "tracking_error_mm" in info:
+                self._tracking[index].append(float(info["tracking_error_mm"]))
+            if dones[index]:
+                self._record(index, info)
+        return True
+
+    def _record(self, index: int, info: dict[str, Any]) -> None:
+        terms = np.stack(self._terms[index])
+        for i, name in enumerate(TERMS):
+            self.logger.record_mean(f"npst3/{name}", float(terms[:, i].mean()))
+            self.logger.record_mean(f"npst3/weighted_{name}", float(self._weights[i] * terms[:, i].sum()))
+        self.logger.record_mean("npst3/episode_return", self._returns[index])
+        for key in ("end_error_mm", "mean_position_error_mm"):
+            if key in info:
+                self.logger.record_mean(f"npst3/{key}", float(info[key]))
+        if self._tracking[index]:
+            self.logger.record_mean("npst3/tracking_error_mm", float(np.mean(self._tracking[index])))
+        self._terms[index], self._returns[index], self._tracking[index] = [], 0.0, []
+        self.episodes += 1

@@ -1,0 +1,68 @@
+"""TD3 hyperparameters for rl_zoo3, one entry per env id (``--conf-file npst3_gym.sb3.hyperparams.td3``).
+
+The same entries are in the top-level ``hyperparams/td3.yml`` (a test keeps them equal).
+
+``PAPER`` is the paper's Table 1 in SB3 terms (the paper network; ~4 updates/s on a 2-core CPU,
+so for a GPU). ``CPU`` is the default: the small ``cpu`` network with SB3-default-like settings
+and the env's residual actions and time feature, which learn on a 2-core CPU (docs/training.md).
+Actions are in units of AR = 30 mm, so the paper's action noise N(0, 0.02 RT = 6 mm) is 0.2 and
+its target policy noise 0.002 RT = 0.6 mm is 0.02.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from npst3_gym.core.motion import EPISODE_STEPS
+from npst3_gym.core.names import ENV_IDS
+
+#: Logged each episode by the callback and written by the Monitor at episode end. SB3's Monitor
+#: wants a tuple, which YAML cannot write: rl_zoo3 evaluates this string.
+_LOGGING: dict[str, Any] = {
+    "callback": "npst3_gym.sb3.callbacks.LossTermsCallback",
+    "monitor_kwargs": "dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))",
+}
+
+PAPER: dict[str, Any] = {
+    "n_timesteps": 2500 * EPISODE_STEPS,  # 2500 episodes
+    "policy": "npst3_gym.sb3.policies.NPST3Policy",
+    "policy_kwargs": {"preset": "paper"},
+    "learning_rate": 1.0e-5,  # the critic's; the preset gives the actor 0.1 x (1e-6)
+    "buffer_size": 10_000,
+    "batch_size": 64,
+    "gamma": 0.99,
+    "tau": 0.001,
+    "policy_delay": 2,
+    "learning_starts": 50 * EPISODE_STEPS,  # 50 random episodes
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "noise_type": "normal",
+    "noise_std": 0.2,
+    "target_policy_noise": 0.02,
+    "target_noise_clip": 0.5,
+    **_LOGGING,
+}
+
+CPU: dict[str, Any] = {
+    "n_timesteps": 100_000,
+    "policy": "npst3_gym.sb3.policies.NPST3Policy",
+    "policy_kwargs": {"preset": "cpu"},
+    "learning_rate": 1.0e-3,
+    "buffer_size": 200_000,
+    "batch_size": 256,
+    "gamma": 0.99,
+    "tau": 0.005,
+    "policy_delay": 2,
+    "learning_starts": 20 * EPISODE_STEPS,
+    "train_freq": 1,
+    "gradient_steps": 1,
+    "noise_type": "normal",
+    "noise_std": 0.1,
+    "target_policy_noise": 0.2,
+    "target_noise_clip": 0.5,
+    # env options through a wrapper, not env_kwargs: see npst3_gym.envs.wrappers
+    "env_wrapper": [{"npst3_gym.envs.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}],
+    **_LOGGING,
+}
+
+hyperparams: dict[str, dict[str, Any]] = {env_id: dict(CPU) for env_id in ENV_IDS}

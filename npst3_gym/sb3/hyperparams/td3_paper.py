@@ -1,0 +1,10 @@
+"""The paper's TD3 settings for every env id (``--conf-file npst3_gym.sb3.hyperparams.td3_paper``); see td3.py."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from npst3_gym.core.names import ENV_IDS
+from npst3_gym.sb3.hyperparams.td3 import PAPER
+
+hyperparams: dict[str, dict[str, Any]] = {env_id: dict(PAPER) for env_id in ENV_IDS}

@@ -1,0 +1,226 @@
+"""Stable-Baselines3 pieces for NPST3: a twin-conv features extractor and a TD3 policy with presets.
+
+``TwinConvExtractor`` reads the env's Dict observation: one 1-D conv branch for ``content`` and one
+for ``generated`` (each (50, 3), channels first inside), flattened, concatenated (with the
+optional ``step`` time feature) and passed through one fully connected layer.
+
+``NPST3Policy`` is SB3's TD3 ``MultiInputPolicy`` with that extractor and two presets
+(``policy_kwargs={"preset": ...}``; every other policy keyword still overrides):
+
+- ``"paper"``: the paper's execution network. Per branch Conv1d 256, 128, 128 (kernel 5, 'same',
+  ReLU, BatchNorm with Keras' defaults); FC 512; actor head 512-400-300 with tanh; critic with the
+  action joined after the FC 512, then 512-512-400-300; last layers initialised uniform in
+  +-3e-3; the actor's learning rate 0.1 x the critic's (1e-6 and 1e-5 with
+  ``learning_rate=1e-5``). What SB3's stock critic cannot match is listed in docs/training.md.
+- ``"cpu"`` (default): a network chosen for a 2-core CPU. Per branch Conv1d(3→32, k5, stride 5)
+  and Conv1d(32→32, k3); FC 256; heads [256, 256]; no normalisation. A stride-1 first conv is what
+  makes small networks slow on a CPU; this one runs over 10x more TD3 updates/s than ``paper``
+  (docs/performance.md).
+
+Normalisation is an option (``normalization="batch" | "layer" | "none"``). The CPU default is
+``none``: BatchNorm in off-policy SB3 is fragile — the actor collects with single observations in
+eval mode (running statistics) but is trained on replay batches in train mode (batch statistics),
+the target networks need their statistics copied separately, and a replay buffer's batches are
+not the state distribution of the current policy. The paper preset keeps BatchNorm for fidelity.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import torch
+from gymnasium import spaces
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.td3.policies import MultiInputPolicy
+from torch import nn
+
+NORMALIZATIONS: tuple[str, ...] = ("batch", "layer", "none")
+MOTION_KEYS: tuple[str, ...] = ("content", "generated")
+
+#: Keyword arguments of each preset (extractor settings, heads, initialisation, learning rates).
+PRESETS: dict[str, dict[str, Any]] = {
+    "paper": {
+        "features_extractor_kwargs": {
+            "channels": (256, 128, 128),
+            "kernel_sizes": (5, 5, 5),
+            "strides": (1, 1, 1),
+            "features_dim": 512,
+            "normalization": "batch",
+        },
+        "net_arch": {"pi": [512, 400, 300], "qf": [512, 512, 400, 300]},
+        "final_layer_init": 3e-3,
+        "actor_lr_scale": 0.1,
+    },
+    "cpu": {
+        "features_extractor_kwargs": {
+            "channels": (32, 32),
+            "kernel_sizes": (5, 3),
+            "strides": (5, 1),
+            "features_dim": 256,
+            "normalization": "none",
+        },
+        "net_arch": [256, 256],
+        "final_layer_init": None,
+        "actor_lr_scale": 1.0,
+    },
+}
+
+
+def _norm(kind: str, channels: int) -> nn.Module:
+    if kind == "batch":
+        return nn.BatchNorm1d(channels, eps=1e-3, momentum=0.01)  # Keras' defaults (momentum 0.99 there)
+    if kind == "layer":
+        return nn.GroupNorm(1, channels)  # normalises each sample over channels and time
+    if kind == "none":
+        return nn.Identity()
+    raise ValueError(f"normalization must be one of {list(NORMALIZATIONS)}; got {kind!r}")
+
+
+class TwinConvExtractor(BaseFeaturesExtractor):
+    """Twin 1-D conv branches for the ``content`` and ``generated`` motions, then one FC layer.
+
+    Args:
+        observation_space: the env's Dict space with ``content`` and ``generated`` (50, 3) boxes
+            and optionally ``step`` (1,).
+        channels, kernel_sizes, strides: per conv layer of each branch. A stride-1 layer pads
+            'same' (kernel // 2); a strided one pads nothing (it cuts the motion into patches).
+        features_dim: size of the FC layer (the extractor's output).
+        normalization: after each conv's ReLU: ``"batch"``, ``"layer"`` or ``"none"``.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        channels: Sequence[int] = (32, 32),
+        kernel_sizes: Sequence[int] = (5, 3),
+        strides: Sequence[int] = (5, 1),
+        features_dim: int = 256,
+        normalization: str = "none",
+    ) -> None:
+        super().__init__(observation_space, features_dim)
+        if not isinstance(observation_space, spaces.Dict) or any(
+            key not in observation_space.spaces for key in MOTION_KEYS
+        ):
+            raise ValueError(f"TwinConvExtractor needs a Dict observation with keys {list(MOTION_KEYS)}")
+        if not len(channels) == len(kernel_sizes) == len(strides) >= 1:
+            raise ValueError("channels, kernel_sizes and strides must have the same, non-zero length")
+        if normalization not in NORMALIZATIONS:
+            raise ValueError(f"normalization must be one of {list(NORMALIZATIONS)}; got {normalization!r}")
+        samples, axes = observation_space.spaces["content"].shape  # type: ignore[misc]
+        self.has_step = "step" in observation_space.spaces
+        self.branches = nn.ModuleDict(
+            {key: self._branch(axes, channels, kernel_sizes, strides, normalization) for key in MOTION_KEYS}
+        )
+        with torch.no_grad():
+            flat = self.branches["content"](torch.zeros(1, axes, samples)).shape[1]
+        self.linear = nn.Sequential(nn.Linear(2 * flat + int(self.has_step), features_dim), nn.ReLU())
+
+    @staticmethod
+    def _branch(
+        axes: int, channels: Sequence[int], kernel_sizes: Sequence[int], strides: Sequence[int], normalization: str
+    ) -> nn.Sequential:
+        layers: list[nn.Module] = []
+        previous = axes
+        for width, kernel, stride in zip(channels, kernel_sizes, strides, strict=True):
+            padding = kernel // 2 if stride == 1 else 0
+            layers += [
+                nn.Conv1d(previous, width, kernel, stride=stride, padding=padding),
+                nn.ReLU(),
+                _norm(normalization, width),
+            ]
+            previous = width
+        layers.append(nn.Flatten())
+        return nn.Sequential(*layers)
+
+    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+        parts = [self.branches[key](observations[key].transpose(1, 2)) for key in MOTION_KEYS]
+        if self.has_step:
+            parts.append(observations["step"].reshape(-1, 1))
+        return self.linear(torch.cat(parts, dim=1))
+
+
+class ScaledAdam(torch.optim.Adam):
+    """Adam whose step uses ``lr_scale`` x the learning rate that SB3 sets.
+
+    SB3's TD3 writes one learning rate into both the actor's and the critic's optimizer before
+    every update; this is how the actor keeps its own (smaller) rate without changing the algorithm.
+    """
+
+    def __init__(self, params: Any, lr_scale: float = 1.0, **kwargs: Any) -> None:
+        if not lr_scale >= 0:
+            raise ValueError(f"lr_scale must be >= 0 (0 freezes the parameters); got {lr_scale}")
+        super().__init__(params, **kwargs)
+        self.lr_scale = float(lr_scale)
+
+    def step(self, closure: Any = None) -> Any:
+        rates = [group["lr"] for group in self.param_groups]
+        for group in self.param_groups:
+            group["lr"] *= self.lr_scale
+        try:
+            return super().step(closure)
+        finally:
+            for group, rate in zip(self.param_groups, rates, strict=True):
+                group["lr"] = rate
+
+
+class NPST3Policy(MultiInputPolicy):
+    """SB3 TD3 policy for the NPST3 envs: :class:`TwinConvExtractor` and a preset (``"cpu"`` or ``"paper"``).
+
+    Name it in a zoo config as ``policy: npst3_gym.sb3.policies.NPST3Policy`` with
+    ``policy_kwargs: {preset: paper}``. Extra keywords: ``normalization`` (overrides the
+    preset's), ``final_layer_init`` (uniform +-value for the last actor and critic layers, or
+    None), ``actor_lr_scale`` (the actor's learning rate / the critic's).
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Dict,
+        action_space: spaces.Box,
+        lr_schedule: Any,
+        preset: str = "cpu",
+        normalization: str | None = None,
+        final_layer_init: float | str | None = "preset",
+        actor_lr_scale: float | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if preset not in PRESETS:
+            raise ValueError(f"unknown preset {preset!r}; choose one of {list(PRESETS)}")
+        settings = PRESETS[preset]
+        extractor_kwargs = dict(settings["features_extractor_kwargs"])
+        extractor_kwargs.update(kwargs.pop("features_extractor_kwargs", None) or {})
+        if normalization is not None:
+            extractor_kwargs["normalization"] = normalization
+        kwargs.setdefault("net_arch", settings["net_arch"])
+        kwargs.setdefault("features_extractor_class", TwinConvExtractor)
+        self.preset = preset
+        self.final_layer_init = settings["final_layer_init"] if final_layer_init == "preset" else final_layer_init
+        self.actor_lr_scale = float(settings["actor_lr_scale"] if actor_lr_scale is None else actor_lr_scale)
+        super().__init__(
+            observation_space, action_space, lr_schedule, features_extractor_kwargs=extractor_kwargs, **kwargs
+        )
+
+    def _build(self, lr_schedule: Any) -> None:
+        super()._build(lr_schedule)
+        if self.final_layer_init is not None:
+            bound = float(self.final_layer_init)
+            last_layers = [_last_linear(self.actor.mu)] + [_last_linear(q) for q in self.critic.q_networks]
+            for layer in last_layers:
+                nn.init.uniform_(layer.weight, -bound, bound)
+                nn.init.uniform_(layer.bias, -bound, bound)
+            self.actor_target.load_state_dict(self.actor.state_dict())
+            self.critic_target.load_state_dict(self.critic.state_dict())
+        if self.actor_lr_scale != 1.0:
+            self.actor.optimizer = ScaledAdam(
+                self.actor.parameters(), lr_scale=self.actor_lr_scale, lr=lr_schedule(1), **self.optimizer_kwargs
+            )
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(preset=self.preset, final_layer_init=self.final_layer_init, actor_lr_scale=self.actor_lr_scale)
+        return data
+
+
+def _last_linear(module: nn.Module) -> nn.Linear:
+    layers = [m for m in module.modules() if isinstance(m, nn.Linear)]
+    return layers[-1]

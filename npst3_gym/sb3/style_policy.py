@@ -1,0 +1,251 @@
+"""Trained style policies: load one (bundled by style name, our actor file, or an SB3 zip), save one small.
+
+A :class:`StylePolicy` is the actor of a TD3 model plus the env options it was trained with
+(``action_mode``, ``time_feature``): what is needed to run it on any body, offline
+(:func:`npst3_gym.stylize.stylize`) or online (:class:`npst3_gym.stylize.online.OnlineStylizer`).
+
+Formats:
+
+- **Actor file** (what the package bundles, written by :func:`save_policy`): ``NAME.pt`` holds the
+  actor's tensors (``torch.save`` of a state dict, read with ``weights_only=True``: no code is run),
+  ``NAME.json`` the model card (env options, network keywords, training facts, the ``.pt``'s sha256,
+  checked on load). A few hundred kB instead of the 12-MB SB3 zip (which also holds the critics and
+  the optimisers' states).
+- **SB3 zip** (``TD3.save``, rl_zoo3 runs): read with ``TD3.load``, which unpickles parts of the
+  file with cloudpickle — that runs code, so load zips only from sources you trust. The env
+  options come from the rl_zoo3 run's config beside the zip (``npst3_gym.sb3.zoo.saved_env_kwargs``);
+  without one, ``time_feature`` is read from the observation space and ``action_mode`` defaults
+  to the env's ``absolute`` unless given.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.core.files import sha256
+from npst3_gym.core.motion import WINDOW_SAMPLES
+from npst3_gym.core.names import check_robot
+from npst3_gym.core.stepping import ACTION_MODES
+from npst3_gym.envs.spaces import action_space, observation_space
+from npst3_gym.motions.styles import list_styles
+from npst3_gym.sb3.zoo import saved_env_kwargs
+
+FORMAT = "npst3-gym actor v1"
+
+
+@dataclass
+class StylePolicy:
+    """A style policy: ``predict(obs, deterministic=True)`` as in SB3, and the env options it needs.
+
+    Attributes:
+        actor: the SB3 TD3 actor (torch module) mapping observations to actions in [-1, 1]^3.
+        action_mode: ``"absolute"`` or ``"residual"`` (see npst3_gym.envs.core).
+        time_feature: whether observations carry the ``step`` key.
+        style: the style it was trained for, if known.
+        card: the model card (training facts), if any.
+    """
+
+    actor: Any
+    action_mode: str = "absolute"
+    time_feature: bool = False
+    style: str | None = None
+    card: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if self.action_mode not in ACTION_MODES:
+            raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {self.action_mode!r}")
+        self.actor.eval()
+
+    @property
+    def env_options(self) -> dict[str, Any]:
+        """The env keyword arguments this policy needs (pass them to ``gymnasium.make``)."""
+        return {"action_mode": self.action_mode, "time_feature": self.time_feature}
+
+    @property
+    def observation_keys(self) -> tuple[str, ...]:
+        """The observation keys the actor reads."""
+        return ("content", "generated", "step") if self.time_feature else ("content", "generated")
+
+    def act(self, observation: dict[str, NDArray[np.float32]]) -> NDArray[np.float32]:
+        """The deterministic action (3,) for one observation; the fast path of :meth:`predict`."""
+        import torch
+
+        keys = self.observation_keys
+        missing = [key for key in keys if key not in observation]
+        if missing:
+            raise ValueError(f"the observation lacks {missing}; run the policy in an env made with {self.env_options}")
+        with torch.no_grad():
+            batch = {key: torch.as_tensor(observation[key], dtype=torch.float32)[None] for key in keys}
+            return self.actor(batch)[0].numpy()
+
+    def predict(
+        self,
+        observation: dict[str, NDArray[np.float32]],
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[NDArray[np.float32], None]:
+        """SB3's ``predict``: actions for one observation (3,) or a batch of them (B, 3); TD3's actor is
+        deterministic, so ``deterministic`` is accepted for compatibility only."""
+        import torch
+
+        content = np.asarray(observation["content"], dtype=np.float32)
+        if content.shape == (WINDOW_SAMPLES, 3):
+            return self.act(observation), None
+        with torch.no_grad():
+            batch = {k: torch.as_tensor(np.asarray(observation[k], dtype=np.float32)) for k in self.observation_keys}
+            return self.actor(batch).numpy(), None
+
+
+def policy_spaces(time_feature: bool) -> tuple[Any, Any]:
+    """The observation and action spaces of the NPST3 envs (with or without the time feature)."""
+    return observation_space(time_feature), action_space()
+
+
+def _network_kwargs(policy: Any) -> dict[str, Any]:
+    kwargs = {
+        "preset": getattr(policy, "preset", "cpu"),
+        "net_arch": policy.net_arch,
+        "features_extractor_kwargs": dict(policy.features_extractor_kwargs),
+    }
+    return json.loads(json.dumps(kwargs))  # tuples → lists; fails loudly on anything not JSON
+
+
+def save_policy(
+    model: Any, path: str | Path, *, action_mode: str, time_feature: bool | None = None, **card: Any
+) -> Path:
+    """Write a TD3 model's actor as ``path.pt`` + model card ``path.json``; returns the ``.pt`` path.
+
+    Args:
+        model: an SB3 TD3 model with an :class:`~npst3_gym.sb3.policies.NPST3Policy` (or its policy).
+        path: where to write, with or without the ``.pt`` suffix.
+        action_mode: the env action mode it was trained with.
+        time_feature: whether it observes ``step`` (default: read from its observation space).
+        card: more facts for the model card (style, steps, seed, wall-clock, evaluation numbers).
+    """
+    import torch
+
+    policy = getattr(model, "policy", model)
+    if action_mode not in ACTION_MODES:
+        raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
+    if time_feature is None:
+        time_feature = "step" in policy.observation_space.spaces
+    weights = Path(path).with_suffix(".pt")
+    weights.parent.mkdir(parents=True, exist_ok=True)
+    state = {key: value.detach().cpu().clone() for key, value in policy.actor.state_dict().items()}
+    torch.save(state, weights)
+    payload = {
+        "format": FORMAT,
+        **card,
+        "action_mode": action_mode,
+        "time_feature": bool(time_feature),
+        "policy_kwargs": _network_kwargs(policy),
+        "weights": weights.name,
+        "sha256": sha256(weights),
+    }
+    weights.with_suffix(".json").write_text(json.dumps(payload, indent=2, default=float) + "\n")
+    return weights
+
+
+def policy_from_card(card: dict[str, Any]) -> Any:
+    """A fresh :class:`~npst3_gym.sb3.policies.NPST3Policy` with the network and spaces an actor card
+    describes (its weights untrained: load the actor's state dict into ``.actor``)."""
+    from npst3_gym.sb3.policies import NPST3Policy
+
+    return NPST3Policy(*policy_spaces(bool(card["time_feature"])), lambda _: 0.0, **card["policy_kwargs"])
+
+
+def _load_actor_file(weights: Path) -> StylePolicy:
+    import torch
+
+    card_path = weights.with_suffix(".json")
+    if not card_path.is_file():
+        raise FileNotFoundError(f"{weights}: its model card {card_path.name} is missing (save_policy writes both)")
+    card = json.loads(card_path.read_text())
+    if card.get("format") != FORMAT:
+        raise ValueError(
+            f"{card_path}: not an npst3-gym actor card (format {card.get('format')!r}, expected {FORMAT!r})"
+        )
+    digest = sha256(weights)
+    if digest != card.get("sha256"):
+        raise ValueError(f"{weights}: sha256 {digest[:12]}… does not match its card's {str(card.get('sha256'))[:12]}…")
+    policy = policy_from_card(card)
+    try:
+        state = torch.load(weights, map_location="cpu", weights_only=True)
+        policy.actor.load_state_dict(state)
+    except Exception as error:  # a corrupt or foreign file: say which, not torch's internals
+        raise ValueError(f"{weights}: cannot load the actor weights ({type(error).__name__}: {error})") from error
+    return StylePolicy(policy.actor, card["action_mode"], bool(card["time_feature"]), card.get("style"), card)
+
+
+def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
+    from stable_baselines3 import TD3
+
+    try:
+        model = TD3.load(path, device="cpu")
+    except Exception as error:
+        raise ValueError(f"{path}: not a loadable SB3 TD3 zip ({type(error).__name__}: {error})") from error
+    saved = saved_env_kwargs(path)
+    mode = action_mode or saved.get("action_mode", "absolute")
+    time_feature = "step" in getattr(model.observation_space, "spaces", {})
+    return StylePolicy(model.policy.actor, mode, time_feature, saved.get("style"), {"source": str(path)})
+
+
+def _bundled_folder() -> Path:
+    return Path(str(resources.files("npst3_gym") / "data" / "policies"))
+
+
+def bundled_policy_path(style: str, robot: str = "point") -> Path | None:
+    """The bundled actor file for a style (the robot's own if one was trained, else the point body's)."""
+    folder = _bundled_folder()
+    for name in (f"{style}_{robot}", f"{style}_point"):
+        candidate = folder / f"{name}.pt"
+        if candidate.is_file():
+            return candidate
+    return None
+
+
+def list_policies() -> list[str]:
+    """Names (``style_robot``) of the bundled policies."""
+    folder = _bundled_folder()
+    return sorted(p.stem for p in folder.glob("*.pt")) if folder.is_dir() else []
+
+
+def load_policy(source: Any, robot: str = "point", *, action_mode: str | None = None) -> StylePolicy:
+    """Load a style policy.
+
+    Args:
+        source: a bundled style name (``"happy"``), an actor file (``.pt`` with its ``.json``), an SB3
+            TD3 ``.zip`` (unpickles: trusted files only), or a StylePolicy (returned as is).
+        robot: the body it will run on (``point``, ``panda``, ``teo``): picks that robot's bundled
+            policy where one exists, else the point body's.
+        action_mode: for a zip without an rl_zoo3 config, the action mode it was trained with.
+    """
+    if isinstance(source, StylePolicy):
+        return source
+    check_robot(robot)
+    if isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source:
+        if source not in list_styles():
+            raise ValueError(f"unknown style {source!r}; bundled styles are {list_styles()} (or give a .pt/.zip file)")
+        bundled = bundled_policy_path(source, robot)
+        if bundled is None:
+            raise FileNotFoundError(
+                f"no bundled policy for style {source!r} (bundled: {list_policies() or 'none'}); train one with "
+                "zoo_scripts/train_styles.py and pass its .zip, or use method='optimize'"
+            )
+        return _load_actor_file(bundled)
+    path = Path(source)
+    if not path.is_file():
+        raise FileNotFoundError(f"policy file not found: {path}")
+    if path.suffix == ".zip":
+        return _load_zip(path, action_mode)
+    if path.suffix == ".pt":
+        return _load_actor_file(path)
+    raise ValueError(f"{path}: a policy is a bundled style name, an actor .pt file or an SB3 .zip")

@@ -1,0 +1,146 @@
+"""rl_zoo3 for the NPST3 envs without the flags (``python -m npst3_gym.sb3.zoo train|enjoy|record_video|plot_train``).
+
+rl_zoo3 finds a custom env id only if its package is imported (``--gym-packages npst3_gym``, since
+Gymnasium 1.x has no plugin auto-registration), reads its own ``td3.yml`` unless ``--conf-file``
+is given, and its ``record_video`` script cannot import a custom package at all. This wrapper
+supplies the package and the config, so that the short forms work::
+
+    python -m npst3_gym.sb3.zoo train --algo td3 --env NPST3-Panda-v0 -tb runs/ -P
+    python -m npst3_gym.sb3.zoo enjoy --algo td3 --env NPST3-Panda-v0 -f logs/ --no-render -n 490
+    python -m npst3_gym.sb3.zoo record_video --algo td3 --env NPST3-Panda-v0 -f logs/ -n 490
+    python -m npst3_gym.sb3.zoo plot_train --algo td3 --env NPST3-Panda-v0 -f logs/
+
+Every other argument goes to rl_zoo3 unchanged. The default config is the Python module
+``npst3_gym.sb3.hyperparams.td3`` (the CPU profile; ``--conf-file npst3_gym.sb3.hyperparams.td3_paper``
+for the paper's settings, or any YAML file).
+"""
+
+from __future__ import annotations
+
+import importlib
+import runpy
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+DEFAULT_CONFIG = "npst3_gym.sb3.hyperparams.td3"
+COMMANDS = ("train", "enjoy", "record_video", "plot_train")
+#: How zoo configs name :class:`npst3_gym.envs.wrappers.EnvOptions` (runs saved before the layered layout: the first).
+ENV_OPTIONS_WRAPPERS = frozenset({"npst3_gym.wrappers.EnvOptions", "npst3_gym.envs.wrappers.EnvOptions"})
+
+
+def _option(args: list[str], *names: str) -> str | None:
+    for index, arg in enumerate(args[:-1]):
+        if arg in names:
+            return args[index + 1]
+    return None
+
+
+def config_env_kwargs(config: str, env_id: str) -> dict[str, Any]:
+    """The ``env_kwargs`` of ``env_id``'s entry in a zoo config (a YAML/.py path or a module name)."""
+    if config.endswith((".yml", ".yaml")):
+        import yaml
+
+        entries = yaml.safe_load(Path(config).read_text())
+    elif config.endswith(".py"):
+        scope: dict[str, Any] = {}
+        exec(Path(config).read_text(), scope)
+        entries = scope["hyperparams"]
+    else:
+        entries = importlib.import_module(config).hyperparams
+    entry = entries.get(env_id, entries.get("default", {}))
+    return dict(entry.get("env_kwargs") or {})
+
+
+def _with_defaults(args: list[str], command: str) -> list[str]:
+    out = list(args)
+    if command in ("train", "enjoy") and "--gym-packages" not in out:
+        out += ["--gym-packages", "npst3_gym"]
+    if command == "train":
+        if _option(out, "--conf-file", "-conf") is None:
+            out += ["--conf-file", DEFAULT_CONFIG]
+        env_id = _option(out, "--env")
+        if env_id:
+            # rl_zoo3 gives a config's env_kwargs to the training env but not to its evaluation env,
+            # whose observation space then differs; on the command line they reach both (and are
+            # saved in args.yml, where enjoy and record_video find them). Given ones win.
+            kwargs = config_env_kwargs(str(_option(out, "--conf-file", "-conf")), env_id)
+            out = _merge_env_kwargs(out, kwargs)
+    return out
+
+
+def _merge_env_kwargs(args: list[str], defaults: dict[str, Any]) -> list[str]:
+    if "--env-kwargs" not in args:
+        extra = [f"{key}:{value!r}" for key, value in defaults.items()]
+        return [*args, "--env-kwargs", *extra] if extra else args
+    start = args.index("--env-kwargs") + 1
+    end = start
+    while end < len(args) and not args[end].startswith("-"):
+        end += 1
+    given = {token.split(":", 1)[0] for token in args[start:end]}
+    extra = [f"{key}:{value!r}" for key, value in defaults.items() if key not in given]
+    return args[:end] + extra + args[end:]
+
+
+def find_model(log_folder: str | Path, env_id: str, algo: str = "td3") -> Path:
+    """The final model of the newest run of ``env_id`` under an rl_zoo3 log folder."""
+    runs = sorted(Path(log_folder, algo).glob(f"{env_id}_*"), key=lambda p: int(p.name.rsplit("_", 1)[1]))
+    for run in reversed(runs):
+        model = run / f"{env_id}.zip"
+        if model.is_file():
+            return model
+    raise FileNotFoundError(f"no trained {algo} model for {env_id} under {log_folder} (train one first)")
+
+
+def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
+    """The env keyword arguments a zoo run was trained with: its config's env_kwargs and EnvOptions
+    wrapper, then its command line's env_kwargs (args.yml)."""
+    import yaml
+
+    run = Path(model_path).parent
+    env_id = Path(model_path).stem
+    kwargs: dict[str, Any] = {}
+    entries: dict[str, Any] = {}
+    config = run / env_id / "config.yml"
+    if config.is_file():
+        entries = dict(yaml.load(config.read_text(), Loader=yaml.UnsafeLoader))  # written by rl_zoo3 itself
+        kwargs.update(entries.get("env_kwargs") or {})
+    for wrapper in entries.get("env_wrapper") or []:
+        for name in ENV_OPTIONS_WRAPPERS & set(wrapper if isinstance(wrapper, dict) else ()):
+            kwargs.update({k: v for k, v in (wrapper[name] or {}).items() if v is not None})
+    args = run / env_id / "args.yml"
+    if args.is_file():
+        kwargs.update(dict(yaml.load(args.read_text(), Loader=yaml.UnsafeLoader)).get("env_kwargs") or {})
+    return kwargs
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = list(sys.argv[1:] if argv is None else argv)
+    if not args or args[0] in ("-h", "--help"):
+        print(__doc__)
+        return 0
+    command, rest = args[0], args[1:]
+    if command not in COMMANDS:
+        print(f"npst3_gym.sb3.zoo: unknown command {command!r}; choose one of {', '.join(COMMANDS)}", file=sys.stderr)
+        return 2
+    sys.argv = [f"rl_zoo3.{command}", *_with_defaults(rest, command)]
+    if command == "train":
+        from rl_zoo3.train import train
+
+        train()
+    elif command == "enjoy":
+        from rl_zoo3.enjoy import enjoy
+
+        enjoy()
+    elif command == "plot_train":
+        from rl_zoo3.plots.plot_train import plot_train
+
+        plot_train()
+    else:  # record_video is a script: run it here, where npst3_gym is already imported
+        runpy.run_module("rl_zoo3.record_video", run_name="__main__", alter_sys=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
