@@ -1,6 +1,6 @@
 """Gain of a trained policy over follow-the-content, against the direct optimiser, on the evaluation contents.
 
-    .venv/bin/python benchmarks/curve_gain.py --eval-csv runs/curve/eval.csv --style happy --episodes 20
+    .venv/bin/python -m benchmarks.curve_gain --eval-csv runs/curve/eval.csv --style happy --episodes 20
 
 Rebuilds the evaluate_styles.py contents (NPST3-Point-v0, linear content, seeds 10_000 + k),
 optimises them all at once with npst3_gym.learn.optimize, and prints
@@ -10,15 +10,11 @@ gain = (R_policy - R_follow) / (R_optimize - R_follow).
 from __future__ import annotations
 
 import argparse
-import sys
 import time
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pandas as pd
-
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import npst3_gym  # noqa: F401
 from npst3_gym.learn.optimize import optimize_windows

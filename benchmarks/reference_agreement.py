@@ -1,6 +1,6 @@
 """How closely the port reproduces the original NPST3 code's numbers (needs ../shared/reference/npst3).
 
-    .venv/bin/python benchmarks/reference_agreement.py
+    .venv/bin/python -m benchmarks.reference_agreement
 
 Prints the largest deviation of the encoder features from expected/feat_*.npy, and of the per-step
 terms and rewards of the four follow episodes (through the losses module and through NPST3-Point-v0)
@@ -12,17 +12,14 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
+import gymnasium as gym
 import numpy as np
 
+from npst3_gym.core.losses import TERMS, episode_terms, reward
+from npst3_gym.core.motion import pad
+from npst3_gym.encoder import load_encoder
+
 ROOT = Path(__file__).resolve().parents[1]
-sys.path.insert(0, str(ROOT))
-
-import gymnasium as gym  # noqa: E402
-
-import npst3_gym  # noqa: E402,F401
-from npst3_gym.core.losses import TERMS, episode_terms, reward  # noqa: E402
-from npst3_gym.core.motion import pad  # noqa: E402
-from npst3_gym.encoder import load_encoder  # noqa: E402
 
 REFERENCE = ROOT.parent / "shared" / "reference" / "npst3"
 STYLES = {"happy": "0_happy", "calm": "1_calm", "sad": "2_sad", "angry": "3_angry"}

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import npst3_gym
+from npst3_gym.envs.episode import follow_act, policy_act, run_episode
 from npst3_gym.evaluation import held_out_contents
 from npst3_gym.motions.styles import list_styles
 from npst3_gym.sb3.style_policy import bundled_policy_path, list_policies
@@ -24,22 +25,12 @@ def test_every_style_has_a_small_bundled_policy_with_a_model_card():
         assert {"recipe", "seed", "evaluation", "sha256", "action_mode"} <= set(card)
 
 
-def _episode_return(env, policy, content):
-    obs, _ = env.reset(options={"content": content})
-    total, done = 0.0, False
-    while not done:
-        action = policy.act(obs) if policy is not None else env.unwrapped.follow_action()
-        obs, reward, done, _, _ = env.step(action)
-        total += reward
-    return total
-
-
 @pytest.mark.parametrize("style", ["angry", "calm", "happy", "sad"])
 def test_bundled_policy_beats_following_the_content_on_held_out_motions(style):
     policy = npst3_gym.load_policy(style)
     env = gym.make("NPST3-Point-v0", style=style, **policy.env_options)
     contents = held_out_contents(random=2)
     chosen = [contents[name] for name in ("line", "sine", "linear_00", "smooth_01")]
-    policy_return = np.mean([_episode_return(env, policy, c) for c in chosen])
-    follow_return = np.mean([_episode_return(env, None, c) for c in chosen])
+    policy_return = np.mean([run_episode(env, policy_act(policy), content=c).episode_return for c in chosen])
+    follow_return = np.mean([run_episode(env, follow_act(env), content=c).episode_return for c in chosen])
     assert policy_return > follow_return

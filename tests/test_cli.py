@@ -2,12 +2,14 @@ import subprocess
 import sys
 
 import pandas as pd
+import pytest
 
 from npst3_gym.cli import main
 from npst3_gym.cli.demo import style_overlay
 from npst3_gym.core.motion import ACTION_BOUND_MM
 
 
+@pytest.mark.slow
 def test_demo_writes_terms_for_every_bundled_style(tmp_path):
     result = subprocess.run(
         [sys.executable, "-m", "npst3_gym", "demo", "--out", str(tmp_path), "--robot", "teo"],
@@ -43,6 +45,7 @@ def test_bad_input_exits_2_with_one_line(tmp_path, capsys):
     assert len(err) == 1 and "not found" in err[0]
 
 
+@pytest.mark.slow
 def test_stylize_on_panda_writes_csv_png_and_video(tmp_path):
     out = tmp_path / "out"
     command = [sys.executable, "-m", "npst3_gym", "stylize", "--content", "line", "--style", "happy"]

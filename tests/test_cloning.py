@@ -1,8 +1,9 @@
 import numpy as np
 import pytest
 
+from npst3_gym.core.content import training_contents
 from npst3_gym.core.stepping import commanded_point, observation
-from npst3_gym.learn.cloning import Dataset, episode_observations, fit_actor, residual_actions, training_contents
+from npst3_gym.learn.cloning import Dataset, episode_observations, fit_actor, residual_actions
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

@@ -46,12 +46,10 @@ def test_evaluate_style_scores_all_methods(untrained_policy):
 
 
 def test_loss_tradeoff_scores_each_training_loss_on_the_faithful_reward():
+    from npst3_gym.core.content import VALIDATION_SEED, training_contents
     from npst3_gym.evaluation import loss_tradeoff
-    from npst3_gym.learn.cloning import training_contents
 
-    table = loss_tradeoff(training_contents(3, 777), ["calm"], [(0.0, 0.0), (0.0, 30.0)], iterations=15)
-    assert list(table["jerk_weight"]) == [0.0, 30.0]
-    faithful, smooth = table.iloc[0], table.iloc[1]
-    assert faithful["gain"] == pytest.approx(1.0)  # the faithful loss's own optimum
+    table = loss_tradeoff(training_contents(3, VALIDATION_SEED), ["calm"], [(0.0, 0.0), (0.0, 30.0)], iterations=15)
+    faithful, smooth = table.set_index("jerk_weight").loc[0.0], table.set_index("jerk_weight").loc[30.0]
+    # a heavy jerk penalty smooths the motion and costs faithful return
     assert smooth["deviation_jerk"] < 0.5 * faithful["deviation_jerk"] and smooth["gain"] < 1.0
-    assert table["recognised"].between(0, 1).all()

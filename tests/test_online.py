@@ -65,6 +65,7 @@ def test_filter_skips_header_and_blank_lines_and_names_bad_ones(untrained_policy
         filter_stream(OnlineStylizer(untrained_policy), io.StringIO("0,0,0\n1,1,1\n1,a,1\n"), out.append)
 
 
+@pytest.mark.slow
 def test_cli_filter_round_trips_a_csv_in_a_subprocess(untrained_policy, tmp_path):
     content = _content(60)
     lines = "x,y,z\n" + "".join(",".join(f"{v:.3f}" for v in p) + "\n" for p in content)
@@ -78,6 +79,7 @@ def test_cli_filter_round_trips_a_csv_in_a_subprocess(untrained_policy, tmp_path
     np.testing.assert_allclose(streamed, expected, atol=2e-3)
 
 
+@pytest.mark.slow
 def test_cli_filter_bad_line_exits_2(untrained_policy):
     command = [sys.executable, "-m", "npst3_gym", "online", "--policy", str(untrained_policy)]
     done = subprocess.run(command, input="0,0,0\n1,2\n", capture_output=True, text=True, timeout=120)

@@ -1,8 +1,9 @@
 """The package list in pyproject.toml names every subpackage (a missing one would be left out of the wheel)."""
 
 import pkgutil
-import tomllib
 from pathlib import Path
+
+import tomllib
 
 import npst3_gym
 

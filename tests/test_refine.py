@@ -9,8 +9,10 @@ import pytest
 import torch
 
 import npst3_gym  # noqa: F401
-from npst3_gym.learn.cloning import Validation, training_contents
-from npst3_gym.learn.refine import RefineSettings, deviation_jerk, refine_actor, rollout, training_batch
+from npst3_gym.core.content import VALIDATION_SEED, training_contents
+from npst3_gym.learn.cloning import Validation
+from npst3_gym.learn.refine import RefineSettings, deviation_jerk, refine_actor, training_batch
+from npst3_gym.learn.rollout import rollout
 from npst3_gym.motions.styles import load_style
 from npst3_gym.sb3.style_policy import load_policy
 
@@ -46,7 +48,7 @@ def test_rollout_passes_gradients_to_the_actor(untrained_policy):
 
 def test_refining_raises_the_validation_return(untrained_policy):
     actor = _actor(untrained_policy)
-    validation = Validation(training_contents(4, seed=777), load_style("happy"), 0.0, 1.0)
+    validation = Validation(training_contents(4, seed=VALIDATION_SEED), load_style("happy"), 0.0, 1.0)
     before, _ = validation.score(actor)
     refine_actor(actor, load_style("happy"), RefineSettings(steps=12, batch=8, learning_rate=1e-2))
     after, _ = validation.score(actor)
@@ -86,7 +88,7 @@ def test_deviation_jerk_is_zero_for_a_quadratic_deviation_and_counts_jitter():
 
 
 def test_the_jerk_weight_makes_a_refined_actor_smoother(untrained_policy):
-    contents = torch.as_tensor(training_contents(8, seed=777), dtype=torch.float32)
+    contents = torch.as_tensor(training_contents(8, seed=VALIDATION_SEED), dtype=torch.float32)
     jerks = {}
     for weight in (0.0, 30.0):
         actor = _actor(untrained_policy)
@@ -133,6 +135,7 @@ def test_rollout_rejects_wrong_shapes(untrained_policy):
         rollout(_actor(untrained_policy), torch.zeros(2, 40, 3))
 
 
+@pytest.mark.slow
 def test_refine_script_checkpoints_resumes_and_writes_an_actor_file(untrained_policy, tmp_path):
     import json
     import subprocess

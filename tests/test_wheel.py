@@ -6,6 +6,8 @@ import sysconfig
 import venv
 from pathlib import Path
 
+import pytest
+
 from conftest import PROJECT
 
 CHECK = """
@@ -24,6 +26,7 @@ print("ok", npst3_gym.__file__)
 """
 
 
+@pytest.mark.slow
 def test_wheel_ships_encoder_styles_and_policies(tmp_path):
     wheels = tmp_path / "wheels"
     subprocess.run(

@@ -4,6 +4,7 @@ import subprocess
 import sys
 
 import numpy as np
+import pytest
 from stable_baselines3 import TD3
 
 from conftest import PROJECT
@@ -52,6 +53,7 @@ def _check_run(folder, env_id, robot=False):
     assert expected <= _scalars(folder / "tb")
 
 
+@pytest.mark.slow
 def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path):
     _run(
         [
@@ -77,6 +79,7 @@ def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path):
     _check_run(tmp_path, "NPST3-Point-v0")
 
 
+@pytest.mark.slow
 def test_rl_zoo3_train_teo_with_the_module_config(tmp_path):
     _run(
         [
@@ -102,6 +105,7 @@ def test_rl_zoo3_train_teo_with_the_module_config(tmp_path):
     _check_run(tmp_path, "NPST3-TEO-v0", robot=True)
 
 
+@pytest.mark.slow
 def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
     _run(
         [
@@ -170,6 +174,7 @@ def test_wrapper_rejects_unknown_commands():
     assert result.returncode == 2 and "train" in result.stderr
 
 
+@pytest.mark.slow
 def test_zoo_scripts_end_to_end(tmp_path):
     scripts = PROJECT / "zoo_scripts"
     for script in ("train_styles.py", "evaluate_styles.py", "record_videos.py", "plot_training.py"):
@@ -243,6 +248,7 @@ def test_wrapper_help_lists_the_commands():
     assert all(command in result.stdout for command in ("train", "enjoy", "record_video", "plot_train"))
 
 
+@pytest.mark.slow
 def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
     command = [sys.executable, str(PROJECT / "zoo_scripts" / "results_report.py"), "--docs", str(tmp_path)]
     command += ["--robots", "point", "--random", "0", "--iterations", "5", "--runs", str(tmp_path / "no_runs")]

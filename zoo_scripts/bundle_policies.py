@@ -18,8 +18,9 @@ from pathlib import Path
 import pandas as pd
 import torch
 
+from npst3_gym.core.files import sha256
 from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
-from npst3_gym.sb3.style_policy import load_policy, save_policy, sha256
+from npst3_gym.sb3.style_policy import load_policy, save_policy
 
 PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / "policies"
 
@@ -29,7 +30,7 @@ def validation_scores(style: str, policy) -> dict[str, float | str]:
 
     from npst3_gym.evaluation import demo_classifier, recognition_rate
     from npst3_gym.learn.cloning import Validation
-    from npst3_gym.learn.refine import rollout
+    from npst3_gym.learn.rollout import rollout
     from npst3_gym.motions.styles import load_style
 
     validation = Validation.prepare(load_style(style))

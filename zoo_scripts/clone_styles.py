@@ -12,15 +12,13 @@ from the last finished round, so a crash loses at most one round.
 from __future__ import annotations
 
 import argparse
-import json
-import time
 from pathlib import Path
 
-import numpy as np
 import torch
 
 from npst3_gym.core.names import STYLES
 from npst3_gym.learn.cloning import Dataset, Validation, clone_style
+from npst3_gym.learn.runs import RunFolder
 
 
 def make_model(seed: int):
@@ -40,30 +38,27 @@ def clone_one(style: str, args: argparse.Namespace) -> None:
     from npst3_gym.motions.styles import load_style
     from npst3_gym.sb3.style_policy import save_policy
 
-    folder = Path(args.out) / style
-    folder.mkdir(parents=True, exist_ok=True)
-    progress_file = folder / "progress.json"
-    progress = json.loads(progress_file.read_text()) if args.resume and progress_file.is_file() else {}
+    validation = Validation.prepare(load_style(style))  # before the clock starts, as on every resume
+    run = RunFolder(Path(args.out) / style, resume=args.resume, requires=("model.zip", "data.npz"))
+    progress = run.progress
     data = Dataset()
     first_round = 0
-    if progress:
-        model = TD3.load(folder / "model.zip", device="cpu")
-        saved = np.load(folder / "data.npz")
+    if run.resuming:
+        model = TD3.load(run.file("model.zip"), device="cpu")
+        saved = run.load_arrays("data.npz")
         data.add({k: saved[k] for k in ("content", "generated", "step")}, saved["actions"])
         first_round = progress["rounds_done"]
         print(f"{style}: resuming after round {first_round - 1} ({len(data)} samples)", flush=True)
     else:
         model = make_model(args.seed)
-        progress = {"style": style, "seed": args.seed, "wall_clock_s": 0.0, "rounds": []}
-    validation = Validation.prepare(load_style(style))
+        progress.update({"style": style, "seed": args.seed, "wall_clock_s": 0.0, "rounds": []})
     progress["validation"] = {"follow": validation.follow, "optimize": validation.optimize}
-    started, base_s = time.perf_counter(), float(progress["wall_clock_s"])
 
     def checkpoint(round_index: int, dataset: Dataset, losses: list[float]) -> None:
-        model.save(folder / "model.zip")
-        np.savez_compressed(folder / "data.npz", actions=dataset.actions, **dataset.observations)
+        run.save_model("model.zip", model)
+        run.save_arrays("data.npz", actions=dataset.actions, **dataset.observations)
         progress["rounds_done"] = round_index + 1
-        progress["wall_clock_s"] = base_s + time.perf_counter() - started
+        wall_clock_s = run.elapsed_s()
         value, gain = validation.score(model.policy.actor)
         progress["rounds"].append(
             {
@@ -73,10 +68,10 @@ def clone_one(style: str, args: argparse.Namespace) -> None:
                 "return": value,
                 "gain": gain,
                 "epochs": args.epochs,
-                "wall_clock_s": progress["wall_clock_s"],
+                "wall_clock_s": wall_clock_s,
             }
         )
-        progress_file.write_text(json.dumps(progress, indent=2) + "\n")
+        run.save_progress()  # last, so that a resume finds the model and data of every round it lists
         print(
             f"{style}: round {round_index}: {len(dataset)} samples, loss {losses[-1]:.4f}, gain {gain:.2f}", flush=True
         )
@@ -96,7 +91,7 @@ def clone_one(style: str, args: argparse.Namespace) -> None:
     )
     save_policy(
         model,
-        folder / "actor",
+        run.file("actor"),
         action_mode="residual",
         style=style,
         recipe="behaviour cloning of the direct optimiser with DAgger relabelling (npst3_gym.learn.cloning)",

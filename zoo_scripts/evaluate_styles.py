@@ -4,7 +4,8 @@
 
 For each style it loads the newest model under ``<log-folder>/<style>``, builds the env it was
 trained on (its saved env_kwargs), and runs ``--episodes`` episodes with the policy and with the
-follow-the-content action on the same contents (seeds 10_000 + k). It prints and writes a CSV:
+follow-the-content action on the same contents (env seeds ``EVALUATION_ENV_SEED + k``, 10_000 + k). It prints and
+writes a CSV:
 mean return, the weighted loss terms, end-point and mean position error (mm).
 """
 
@@ -16,30 +17,23 @@ from pathlib import Path
 
 import numpy as np
 
+from npst3_gym.core.content import EVALUATION_ENV_SEED
+from npst3_gym.core.losses import TERMS
 from npst3_gym.core.names import ENV_BY_ROBOT as ENVS
 from npst3_gym.core.names import STYLES
+from npst3_gym.envs.episode import follow_act, policy_act, run_episode
 
 
 def run_episodes(env, act, episodes: int) -> dict[str, float]:
-    from npst3_gym.core.losses import TERMS
-
-    weights = env.unwrapped.weights.as_array()
-    returns, weighted, end_errors, mean_errors = [], [], [], []
-    for k in range(episodes):
-        obs, _ = env.reset(seed=10_000 + k)
-        total, terms, done = 0.0, np.zeros(len(TERMS)), False
-        while not done:
-            obs, reward, terminated, truncated, info = env.step(act(obs))
-            total += reward
-            terms += np.array([info["loss_terms"][t] for t in TERMS])
-            done = terminated or truncated
-        returns.append(total)
-        weighted.append(terms * weights)
-        end_errors.append(info["end_error_mm"])
-        mean_errors.append(info["mean_position_error_mm"])
+    records = [run_episode(env, act, seed=EVALUATION_ENV_SEED + k) for k in range(episodes)]
+    returns = [r.episode_return for r in records]
     row = {"return": float(np.mean(returns)), "return_std": float(np.std(returns))}
-    row.update({f"weighted_{t}": float(v) for t, v in zip(TERMS, np.mean(weighted, axis=0), strict=True)})
-    row.update(end_error_mm=float(np.mean(end_errors)), mean_position_error_mm=float(np.mean(mean_errors)))
+    weighted = np.mean([r.weighted_terms for r in records], axis=0)
+    row.update({f"weighted_{t}": float(v) for t, v in zip(TERMS, weighted, strict=True)})
+    row.update(
+        end_error_mm=float(np.mean([r.end_error_mm for r in records])),
+        mean_position_error_mm=float(np.mean([r.mean_position_error_mm for r in records])),
+    )
     return row
 
 
@@ -70,8 +64,8 @@ def main() -> int:
         kwargs["style"] = style
         env = gym.make(env_id, **kwargs)
         model = TD3.load(model_path, device="cpu")
-        policy = run_episodes(env, lambda obs, m=model: m.predict(obs, deterministic=True)[0], args.episodes)
-        follow = run_episodes(env, lambda obs, e=env: e.unwrapped.follow_action(), args.episodes)
+        policy = run_episodes(env, policy_act(model), args.episodes)
+        follow = run_episodes(env, follow_act(env), args.episodes)
         env.close()
         for method, row in (("policy", policy), ("follow", follow)):
             rows.append({"style": style, "method": method, "model": str(model_path), **row})

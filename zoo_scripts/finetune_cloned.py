@@ -15,26 +15,26 @@ checkpoint go to ``<out>/<style>/`` (progress.json, model.zip).
 from __future__ import annotations
 
 import argparse
-import json
-import time
 from pathlib import Path
 
 import numpy as np
 import torch
 from stable_baselines3.common.callbacks import BaseCallback
 
-from npst3_gym.learn.cloning import Validation, teacher_labels, training_contents
+from npst3_gym.core.content import training_contents
+from npst3_gym.core.motion import EPISODE_STEPS
+from npst3_gym.learn.cloning import Validation, teacher_labels
+from npst3_gym.learn.runs import RunFolder
 from npst3_gym.sb3.policies import ScaledAdam
 
 
 class Schedule(BaseCallback):
     """Freeze the actor for the first updates, then let it move with a scaled step; score it regularly."""
 
-    def __init__(self, warmup: int, actor_scale: float, every: int, validation: Validation, out: Path) -> None:
+    def __init__(self, warmup: int, actor_scale: float, every: int, validation: Validation, run: RunFolder) -> None:
         super().__init__()
         self.warmup, self.actor_scale, self.every = warmup, actor_scale, every
-        self.validation, self.out = validation, out
-        self.started = time.perf_counter()
+        self.validation, self.run = validation, run
         self.records: list[dict[str, float]] = []
 
     def _on_training_start(self) -> None:
@@ -48,15 +48,15 @@ class Schedule(BaseCallback):
         self.records.append(
             {
                 "steps": self.num_timesteps,
-                "wall_clock_s": time.perf_counter() - self.started,
+                "wall_clock_s": self.run.elapsed_s(),
                 "return": value,
                 "gain": gain,
             }
         )
         print(f"steps {self.num_timesteps}: return {value:.3f}, gain {gain:.3f}", flush=True)
-        payload = {"follow": self.validation.follow, "optimize": self.validation.optimize, "records": self.records}
-        (self.out / "progress.json").write_text(json.dumps(payload, indent=2) + "\n")
-        self.model.save(self.out / "model.zip")
+        self.run.progress.update(follow=self.validation.follow, optimize=self.validation.optimize, records=self.records)
+        self.run.save_model("model.zip", self.model)
+        self.run.save_progress()
 
     def _on_step(self) -> bool:
         if self.model._n_updates >= self.warmup:
@@ -69,7 +69,7 @@ class Schedule(BaseCallback):
 def prefill(model, env, contents: np.ndarray, style_mm: np.ndarray) -> int:
     """Add the optimiser's episodes on ``contents`` to the replay buffer as real env transitions."""
     _, actions, _ = teacher_labels(contents, style_mm)
-    actions = actions.reshape(len(contents), 49, 3)
+    actions = actions.reshape(len(contents), EPISODE_STEPS, 3)
     added = 0
     for content, episode_actions in zip(contents, actions, strict=True):
         obs, _ = env.reset(options={"content": content})
@@ -126,11 +126,11 @@ def main() -> int:
     )
     model.set_random_seed(args.seed)
     style_mm = load_style(args.style)
-    out = Path(args.out) / args.style
-    out.mkdir(parents=True, exist_ok=True)
     added = prefill(model, env, training_contents(args.prefill, seed=args.seed + 5000), style_mm)
     print(f"{args.style}: {added} optimiser transitions in the replay buffer", flush=True)
-    schedule = Schedule(args.critic_warmup, args.actor_scale, args.eval_every, Validation.prepare(style_mm), out)
+    validation = Validation.prepare(style_mm)
+    run = RunFolder(Path(args.out) / args.style, resume=False, wall_clock=False)  # the clock starts here
+    schedule = Schedule(args.critic_warmup, args.actor_scale, args.eval_every, validation, run)
     model.learn(total_timesteps=args.steps, callback=schedule)
     return 0
 

@@ -17,9 +17,9 @@ from pathlib import Path
 
 import torch
 
+from npst3_gym.core.content import VALIDATION_SEED, training_contents
 from npst3_gym.core.names import STYLES
 from npst3_gym.evaluation import loss_tradeoff
-from npst3_gym.learn.cloning import training_contents
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "results_data" / "loss_tradeoff.csv"
 
@@ -32,7 +32,7 @@ def main() -> int:
     parser.add_argument("--out", default=str(DEFAULT_OUT))
     args = parser.parse_args()
     torch.set_num_threads(1)
-    table = loss_tradeoff(training_contents(args.contents, 777), args.styles, iterations=args.iterations)
+    table = loss_tradeoff(training_contents(args.contents, VALIDATION_SEED), args.styles, iterations=args.iterations)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(out, index=False)

@@ -13,26 +13,24 @@ file :func:`npst3_gym.load_policy` reads; its card says how it was made).
 from __future__ import annotations
 
 import argparse
-import json
-import time
 from pathlib import Path
 
 import torch
 
+from npst3_gym.core.files import sha256
 from npst3_gym.core.names import STYLES
 from npst3_gym.evaluation import demo_classifier, recognition_rate
 from npst3_gym.learn.cloning import Validation, rollout_actor
 from npst3_gym.learn.refine import RefineSettings, refine_actor
+from npst3_gym.learn.runs import RunFolder
 
 
 def make_policy(init: str):
     """An NPST3Policy holding the actor of ``init`` (an actor file), and that file's card."""
-    from npst3_gym.sb3.policies import NPST3Policy
-    from npst3_gym.sb3.style_policy import load_policy, policy_spaces
+    from npst3_gym.sb3.style_policy import load_policy, policy_from_card
 
     source = load_policy(init)
-    observation_space, action_space = policy_spaces(source.time_feature)
-    policy = NPST3Policy(observation_space, action_space, lambda _: 0.0, **source.card["policy_kwargs"])
+    policy = policy_from_card(source.card)
     policy.actor.load_state_dict(source.actor.state_dict())
     return policy, source
 
@@ -45,7 +43,7 @@ def run_name(style: str, signed_share: float, jerk_weight: float) -> str:
 
 def refine_one(style: str, args: argparse.Namespace) -> None:
     from npst3_gym.motions.styles import load_style
-    from npst3_gym.sb3.style_policy import save_policy, sha256
+    from npst3_gym.sb3.style_policy import save_policy
 
     init = args.init.format(style=style)
     policy, source = make_policy(init)
@@ -59,32 +57,31 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         action_mode=source.action_mode,
         time_feature=source.time_feature,
     )
-    folder = Path(args.out) / run_name(style, args.signed_share, args.jerk_weight)
-    folder.mkdir(parents=True, exist_ok=True)
-    checkpoint_file, progress_file = folder / "checkpoint.pt", folder / "progress.json"
-    optimizer_state, first_step = None, 0
-    progress: dict = {}
-    if args.resume and checkpoint_file.is_file() and progress_file.is_file():
-        saved = torch.load(checkpoint_file, map_location="cpu", weights_only=True)
-        policy.actor.load_state_dict(saved["actor"])
-        optimizer_state, first_step = saved["optimizer"], int(saved["step"])
-        progress = json.loads(progress_file.read_text())
-        progress["curve"] = [row for row in progress["curve"] if row["step"] <= first_step]
-        print(f"{style}: resuming at step {first_step}", flush=True)
-    if not progress:
-        progress = {
-            "style": style,
-            "init": init,
-            "init_sha256": sha256(Path(init)) if Path(init).is_file() else None,
-            "settings": settings.as_dict(),
-            "wall_clock_s": 0.0,
-            "curve": [],
-        }
     style_mm = load_style(style)
     validation = Validation.prepare(style_mm)  # judged on the faithful reward, whatever the training loss
     classifier, _ = demo_classifier()
+    folder = Path(args.out) / run_name(style, args.signed_share, args.jerk_weight)
+    run = RunFolder(folder, resume=args.resume, requires=("checkpoint.pt",))  # the clock starts here
+    progress = run.progress
+    optimizer_state, first_step = None, 0
+    if run.resuming:
+        saved = run.load_torch("checkpoint.pt")
+        policy.actor.load_state_dict(saved["actor"])
+        optimizer_state, first_step = saved["optimizer"], int(saved["step"])
+        progress["curve"] = [row for row in progress["curve"] if row["step"] <= first_step]
+        print(f"{style}: resuming at step {first_step}", flush=True)
+    else:
+        progress.update(
+            {
+                "style": style,
+                "init": init,
+                "init_sha256": sha256(Path(init)) if Path(init).is_file() else None,
+                "settings": settings.as_dict(),
+                "wall_clock_s": 0.0,
+                "curve": [],
+            }
+        )
     progress["validation"] = {"follow": validation.follow, "optimize": validation.optimize}
-    started, base_s = time.perf_counter(), float(progress["wall_clock_s"])
     recent: list[float] = []
 
     def record(step: int, actor: torch.nn.Module) -> None:
@@ -92,7 +89,7 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         value, gain = validation.rate(motions)
         row = {"step": step, "train_loss": sum(recent) / max(len(recent), 1), "return": value, "gain": gain}
         row["recognised"] = recognition_rate(classifier, motions, validation.contents, style)
-        row["wall_clock_s"] = base_s + time.perf_counter() - started
+        row["wall_clock_s"] = run.elapsed_s()
         progress["curve"].append(row)
         recent.clear()
         print(
@@ -110,10 +107,8 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         if done % args.checkpoint_every == 0 or done in (settings.steps, args.stop_at):
             record(done, policy.actor)
             state = {"actor": policy.actor.state_dict(), "optimizer": optimizer.state_dict(), "step": done}
-            torch.save(state, checkpoint_file.with_suffix(".tmp"))
-            checkpoint_file.with_suffix(".tmp").replace(checkpoint_file)  # a crash mid-write keeps the last one
-            progress["wall_clock_s"] = progress["curve"][-1]["wall_clock_s"]
-            progress_file.write_text(json.dumps(progress, indent=2) + "\n")
+            run.save_torch("checkpoint.pt", state)  # a crash mid-write keeps the last one
+            run.save_progress()  # after the checkpoint, so that a resume finds every step the curve lists
 
     refine_actor(
         policy.actor,

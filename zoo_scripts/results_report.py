@@ -26,6 +26,7 @@ import torch
 
 from npst3_gym.evaluation import (
     EvaluationResult,
+    compare_policies,
     held_out_contents,
     reversal_rate,
     run_evaluation,
@@ -119,62 +120,6 @@ def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
 
 #: Trained actor files compared side by side (bundled or not), under --runs.
 CANDIDATE_GLOBS: tuple[str, ...] = ("clone/*/actor.pt", "refine/*/actor.pt", "refine_more/*/actor.pt")
-
-
-def compare_candidates(runs: Path, result: EvaluationResult, contents: dict[str, Any]) -> pd.DataFrame:
-    """Every trained actor file under ``runs`` on the held-out contents (kinematic body): gain, recognition,
-    reversal rate and end error, against the same follow and optimize motions as the bundled policies."""
-    from npst3_gym.evaluation import evaluate_style, gain_table, recognition_rate
-    from npst3_gym.sb3.style_policy import load_policy
-
-    names = list(contents)
-    rows = []
-    for pattern in CANDIDATE_GLOBS:
-        for path in sorted(runs.glob(pattern)):
-            policy = load_policy(path)
-            style, refine = str(policy.style), policy.card.get("refine", {})
-            planned = {
-                e.content: e.generated_mm
-                for e in result.episodes
-                if (e.style, e.method, e.robot) == (style, "optimize", "point")
-            }
-            if set(planned) != set(names):
-                continue  # a style the report did not evaluate
-            episodes = evaluate_style(style, policy, contents, planned=np.stack([planned[n] for n in names]))
-            gain = float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
-            mine = [e for e in episodes if e.method == "policy"]
-            motions, targets = np.stack([e.generated_mm for e in mine]), np.stack([e.content_mm for e in mine])
-            rows.append(
-                {
-                    "style": style,
-                    "run": str(path.parent.relative_to(runs)),
-                    "init": str(policy.card.get("init", {}).get("path", ""))
-                    .removeprefix("runs/")
-                    .removesuffix("/actor.pt"),
-                    "signed_share": float(refine.get("signed_share", 0.0)),
-                    "jerk_weight": float(refine.get("jerk_weight", 0.0)),
-                    "refinement_steps": int(refine.get("steps_done", refine.get("steps", 0))),
-                    "gain": gain,
-                    "recognised": recognition_rate(result.classifier, motions, targets, style),
-                    "reversal_rate": reversal_rate(motions, targets),
-                    "end_error_mm": float(np.mean([e.end_error_mm for e in mine])),
-                }
-            )
-    return pd.DataFrame(
-        rows,
-        columns=[
-            "style",
-            "run",
-            "init",
-            "signed_share",
-            "jerk_weight",
-            "refinement_steps",
-            "gain",
-            "recognised",
-            "reversal_rate",
-            "end_error_mm",
-        ],
-    )
 
 
 def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> None:
@@ -326,7 +271,7 @@ def main() -> int:
     variants = velocity_variants(contents, list_styles(), iterations=args.iterations, classifier=result.classifier)
     variants.to_csv(data_dir / "velocity_variants.csv", index=False)
     candidates_file = data_dir / "candidates.csv"
-    candidates = compare_candidates(Path(args.runs), result, contents)
+    candidates = compare_policies(Path(args.runs), CANDIDATE_GLOBS, result, contents)
     if candidates.empty and candidates_file.is_file():
         candidates = pd.read_csv(candidates_file)
     elif not candidates.empty:

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -274,3 +275,62 @@ def reversal_rate(motions_mm: NDArray[np.float64], contents_mm: NDArray[np.float
     moving = (np.abs(steps[..., 1:, :]) > 0.5) & (np.abs(steps[..., :-1, :]) > 0.5)  # mm: ignore standstill
     reversed_ = (np.sign(steps[..., 1:, :]) != np.sign(steps[..., :-1, :])) & moving
     return float(reversed_.sum() / max(int(moving.sum()), 1))
+
+
+def compare_policies(
+    runs: Path, patterns: Sequence[str], result: EvaluationResult, contents: Mapping[str, NDArray[np.float64]]
+) -> Any:
+    """Every actor file under ``runs`` matching one of ``patterns`` (globs), scored on ``result``'s contents
+    on the kinematic body against the same follow and optimize motions as ``result``'s policies: gain,
+    recognition, reversal rate and end error (mm), one row per actor (pandas). Styles ``result`` did not
+    evaluate are skipped."""
+    import pandas as pd
+
+    names = list(contents)
+    rows = []
+    for pattern in patterns:
+        for path in sorted(runs.glob(pattern)):
+            policy = load_policy(path)
+            style, refine = str(policy.style), policy.card.get("refine", {})
+            planned = {
+                e.content: e.generated_mm
+                for e in result.episodes
+                if (e.style, e.method, e.robot) == (style, "optimize", "point")
+            }
+            if set(planned) != set(names):
+                continue  # a style the report did not evaluate
+            episodes = evaluate_style(style, policy, contents, planned=np.stack([planned[n] for n in names]))
+            gain = float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
+            mine = [e for e in episodes if e.method == "policy"]
+            motions, targets = np.stack([e.generated_mm for e in mine]), np.stack([e.content_mm for e in mine])
+            rows.append(
+                {
+                    "style": style,
+                    "run": str(path.parent.relative_to(runs)),
+                    "init": str(policy.card.get("init", {}).get("path", ""))
+                    .removeprefix("runs/")
+                    .removesuffix("/actor.pt"),
+                    "signed_share": float(refine.get("signed_share", 0.0)),
+                    "jerk_weight": float(refine.get("jerk_weight", 0.0)),
+                    "refinement_steps": int(refine.get("steps_done", refine.get("steps", 0))),
+                    "gain": gain,
+                    "recognised": recognition_rate(result.classifier, motions, targets, style),
+                    "reversal_rate": reversal_rate(motions, targets),
+                    "end_error_mm": float(np.mean([e.end_error_mm for e in mine])),
+                }
+            )
+    return pd.DataFrame(
+        rows,
+        columns=[
+            "style",
+            "run",
+            "init",
+            "signed_share",
+            "jerk_weight",
+            "refinement_steps",
+            "gain",
+            "recognised",
+            "reversal_rate",
+            "end_error_mm",
+        ],
+    )

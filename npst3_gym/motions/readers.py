@@ -21,7 +21,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike
-from npst3_gym.core.motion import ResampleMethod, resample, validate_motion, validate_timestamps
+from npst3_gym.core.motion import RATE_HZ, ResampleMethod, resample, validate_motion, validate_timestamps
 
 LengthUnit = Literal["mm", "cm", "m", "in"]
 
@@ -57,7 +57,7 @@ class Recording:
         assert self.rate_hz is not None
         return (self.positions_mm.shape[0] - 1) / self.rate_hz
 
-    def resampled(self, target_hz: float = 10.0, method: ResampleMethod = "lowpass") -> NDArray[np.float64]:
+    def resampled(self, target_hz: float = RATE_HZ, method: ResampleMethod = "lowpass") -> NDArray[np.float64]:
         """Positions (mm) resampled to ``target_hz`` (see :func:`npst3_gym.core.motion.resample`)."""
         if self.rate_hz is not None:
             return resample(self.positions_mm, rate_hz=self.rate_hz, target_hz=target_hz, method=method)

@@ -1,0 +1,138 @@
+"""Run folders: checkpoints, progress and wall-clock of a long job that survive a crash.
+
+A :class:`RunFolder` is one job's output folder. Every file it writes goes first to a temporary file
+in the same folder, which then replaces the old one (:func:`os.replace`, atomic on one file system):
+a crash or an error mid-write leaves the previous version intact, so ``--resume`` always finds a
+complete checkpoint. ``progress.json`` holds the job's own record (rounds, curves, settings) plus, by
+default, ``wall_clock_s``: the job's seconds summed over every resume.
+
+    run = RunFolder("runs/refine/calm", resume=args.resume, requires=("checkpoint.pt",))
+    if run.resuming:
+        state = run.load_torch("checkpoint.pt")
+    ...
+    run.save_torch("checkpoint.pt", state)
+    run.save_progress()
+
+Only the standard library and numpy are imported here; torch is imported by the torch methods.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from collections.abc import Callable, Iterable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.core.files import PathLike
+
+#: The progress file's name inside a run folder.
+PROGRESS_FILE = "progress.json"
+
+
+class RunFolder:
+    """One long job's output folder: atomic checkpoints, ``progress.json`` and resumable wall-clock.
+
+    Args:
+        path: the folder (created with its parents if missing).
+        resume: whether the job was asked to go on from its last checkpoint.
+        requires: files that must exist next to ``progress.json`` for a resume (e.g. ``"checkpoint.pt"``);
+            if one is missing the job starts afresh.
+        wall_clock: whether :meth:`save_progress` stores :meth:`elapsed_s` as ``progress["wall_clock_s"]``
+            (off for jobs whose progress file has no such key; :meth:`elapsed_s` works either way).
+
+    Attributes:
+        path: the folder.
+        resuming: True when ``resume`` was asked and ``progress.json`` (and every ``requires`` file) exists.
+        progress: the job's record, read from ``progress.json`` when resuming, else empty; the job
+            fills it in and calls :meth:`save_progress`.
+    """
+
+    def __init__(self, path: PathLike, *, resume: bool, requires: Iterable[str] = (), wall_clock: bool = True) -> None:
+        self.path = Path(path)
+        self.path.mkdir(parents=True, exist_ok=True)
+        self.wall_clock = wall_clock
+        needed = [PROGRESS_FILE, *requires]
+        self.resuming: bool = resume and all((self.path / name).is_file() for name in needed)
+        self.progress: dict[str, Any] = json.loads(self.file(PROGRESS_FILE).read_text()) if self.resuming else {}
+        self._base_s = float(self.progress.get("wall_clock_s", 0.0))
+        self._opened = time.perf_counter()
+
+    def __repr__(self) -> str:
+        return f"RunFolder({str(self.path)!r}, resuming={self.resuming})"
+
+    def file(self, name: str) -> Path:
+        """The path of ``name`` inside the folder."""
+        return self.path / name
+
+    def exists(self, name: str) -> bool:
+        """Whether the folder holds the file ``name``."""
+        return self.file(name).is_file()
+
+    def elapsed_s(self) -> float:
+        """The job's wall-clock in seconds: ``progress["wall_clock_s"]`` as read at open (0 for a fresh
+        job) plus the seconds since this folder was opened."""
+        return self._base_s + time.perf_counter() - self._opened
+
+    def save_progress(self) -> Path:
+        """Write :attr:`progress` to ``progress.json`` atomically (first setting ``progress["wall_clock_s"]``
+        to :meth:`elapsed_s`, in seconds, unless ``wall_clock=False``); returns the file's path."""
+        if self.wall_clock:
+            self.progress["wall_clock_s"] = self.elapsed_s()
+        text = json.dumps(self.progress, indent=2) + "\n"
+        return self._write(PROGRESS_FILE, lambda temp: temp.write_text(text))
+
+    def save_torch(self, name: str, obj: Any) -> Path:
+        """``torch.save`` ``obj`` (e.g. a dict of state dicts) to ``name`` atomically; returns the path."""
+        import torch
+
+        return self._write(name, lambda temp: torch.save(obj, temp))
+
+    def load_torch(self, name: str) -> Any:
+        """``torch.load`` the file ``name`` onto the CPU (``weights_only=True``: tensors, dicts, numbers)."""
+        import torch
+
+        return torch.load(self.file(name), map_location="cpu", weights_only=True)
+
+    def save_model(self, name: str, model: Any) -> Path:
+        """``model.save`` an SB3 model to ``name`` atomically (``.zip`` appended if ``name`` has no
+        suffix, as SB3 does); returns the path."""
+        return self._write(_with_suffix(name, ".zip"), lambda temp: model.save(temp))
+
+    def save_arrays(self, name: str, **arrays: Any) -> Path:
+        """``np.savez_compressed`` the arrays to ``name`` atomically (``.npz`` appended if ``name`` has
+        no suffix, as numpy does); returns the path."""
+
+        def write(temp: Path) -> None:
+            with temp.open("wb") as stream:  # a file object: numpy appends no suffix to it
+                np.savez_compressed(stream, **arrays)
+
+        return self._write(_with_suffix(name, ".npz"), write)
+
+    def load_arrays(self, name: str) -> dict[str, NDArray[Any]]:
+        """The arrays of the ``.npz`` file ``name``, by keyword (read into memory; no pickles)."""
+        with np.load(self.file(name), allow_pickle=False) as saved:
+            return {key: saved[key] for key in saved.files}
+
+    def _write(self, name: str, write: Callable[[Path], Any]) -> Path:
+        """Let ``write`` fill a temporary file next to ``name``, flush it to disk, then put it in
+        ``name``'s place; on any error the temporary file is removed and ``name`` is left as it was."""
+        target = self.file(name)
+        temp = target.with_name(f".{target.name}.{os.getpid()}.tmp")  # a suffix SB3 and numpy keep as is
+        try:
+            write(temp)
+            with temp.open("rb+") as stream:
+                os.fsync(stream.fileno())
+            os.replace(temp, target)
+        except BaseException:
+            temp.unlink(missing_ok=True)
+            raise
+        return target
+
+
+def _with_suffix(name: str, suffix: str) -> str:
+    return name if Path(name).suffix else name + suffix
