@@ -10,7 +10,9 @@ import argparse
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import Any
 
+from npst3_gym.cli.train_style import METHODS as TRAIN_METHODS  # numpy only
 from npst3_gym.core.motion import RATE_HZ
 from npst3_gym.core.names import ROBOTS
 from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
@@ -40,9 +42,15 @@ def _style_names(requested: Sequence[str]) -> list[str]:
 def _stylize(args: argparse.Namespace) -> int:
     from npst3_gym.cli.stylize_job import run_stylize
 
+    styles: list[str] | dict[str, Any] = _style_names(args.style or ["happy"])
+    if args.policy is not None and args.style is None:  # the policy's own style
+        from npst3_gym.sb3.style_policy import load_policy
+
+        loaded = load_policy(args.policy, args.robot)
+        styles = {loaded.style or "policy": loaded.style_mm}
     run_stylize(
         args.content,
-        _style_names(args.style),
+        styles,
         out=Path(args.out),
         method=args.method,
         policy=args.policy,
@@ -119,6 +127,44 @@ def _evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _train_style(args: argparse.Namespace) -> int:
+    from npst3_gym.cli.train_style import held_out_gain, train_style
+
+    window: int | str = args.window if args.window == "auto" else _window_index(args.window)
+    actor = train_style(
+        args.demo,
+        args.name,
+        out=Path(args.out),
+        window=window,
+        marker=args.marker,
+        joint=args.joint,
+        max_shrink=args.max_shrink,
+        method=args.method,
+        minutes=args.minutes,
+        resume=args.resume,
+        seed=args.seed,
+    )
+    from npst3_gym.sb3.style_policy import load_policy
+
+    card = load_policy(actor).card
+    validation = card["validation"]
+    print(
+        f"{args.name}: validation gain {validation['gain']:.3f}, recognised {validation['recognised']:.0%} "
+        f"({card['wall_clock_s'] / 60:.1f} min); wrote {actor} and {actor.with_suffix('.json').name}"
+    )
+    if not args.no_held_out:
+        style_mm = load_policy(actor).style_mm
+        print(f"{args.name}: held-out gain over following the content {held_out_gain(actor, style_mm):.3f}")
+    return 0
+
+
+def _window_index(text: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise ValueError(f"--window must be 'auto' or a window index (0, 1, ...); got {text!r}") from None
+
+
 def _positive_fraction(text: str) -> float:
     value = float(text)
     if not 0.0 <= value <= 1.0:
@@ -157,10 +203,15 @@ def build_parser() -> argparse.ArgumentParser:
         "--content", default="line", help="example (line, sine, circle) or motion file (default: line)"
     )
     stylize.add_argument(
-        "--style", nargs="+", default=["happy"], help="style names or files, or 'all' (default: happy)"
+        "--style",
+        nargs="+",
+        default=None,
+        help="style names or files, or 'all' (default: the --policy's own style, else happy)",
     )
     stylize.add_argument("--method", choices=METHODS, default="optimize")
-    stylize.add_argument("--policy", default=None, help="policy file (.pt actor or SB3 .zip); default: bundled")
+    stylize.add_argument(
+        "--policy", default=None, help="policy (.pt actor, train-style folder or SB3 .zip); default: bundled"
+    )
     stylize.add_argument("--robot", choices=ROBOTS, default="point")
     stylize.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
     stylize.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
@@ -177,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
         "point for each on stdout as it comes (flushed), for a pipe between a teleoperation device and a robot.",
     )
     online.add_argument("--style", default="happy", help="bundled style whose policy to use (default: happy)")
-    online.add_argument("--policy", default=None, help="policy file (.pt actor or SB3 .zip) instead of the bundled one")
+    online.add_argument("--policy", default=None, help="policy (.pt actor, train-style folder or SB3 .zip)")
     online.add_argument("--robot", choices=ROBOTS, default="point", help="which bundled policy")
     online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
     online.set_defaults(handler=_online)
@@ -196,6 +247,28 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
     evaluate.add_argument("--out", default="npst3_out/evaluation", help="output folder")
     evaluate.set_defaults(handler=_evaluate)
+
+    train_style = commands.add_parser(
+        "train-style",
+        help="train a style policy from a demonstration (a bundled name or a CSV/C3D/BVH/Vicon file)",
+        description="Train a style policy for one demonstration: clone the direct optimiser (with DAgger) and refine "
+        "the actor through the kinematic body (method refine), or stock SB3 TD3 (method td3), within --minutes "
+        "(default: the full recipe of the bundled policies, about 1.5 h). The best actor on the validation "
+        "contents so far is always in --out (actor.pt, actor.json); --resume goes on after a kill.",
+    )
+    train_style.add_argument("--demo", required=True, help="bundled style name or demonstration file")
+    train_style.add_argument("--name", required=True, help="the style's name (model card, recognition label)")
+    train_style.add_argument("--window", default="auto", help="'auto' (the most typical 5-s window) or its index")
+    train_style.add_argument("--marker", default="RFIN", help="C3D marker (default RFIN)")
+    train_style.add_argument("--joint", default="Hand_R", help="BVH joint (default Hand_R)")
+    train_style.add_argument("--max-shrink", type=float, default=5.0, help="most a too-big window is scaled down")
+    train_style.add_argument("--method", choices=TRAIN_METHODS, default="refine")
+    train_style.add_argument("--minutes", type=float, default=None, help="wall-clock budget; default: the full recipe")
+    train_style.add_argument("--resume", action="store_true", help="go on from the checkpoints in --out")
+    train_style.add_argument("--seed", type=int, default=0)
+    train_style.add_argument("--out", required=True, help="output folder")
+    train_style.add_argument("--no-held-out", action="store_true", help="skip the held-out evaluation at the end")
+    train_style.set_defaults(handler=_train_style)
 
     styles = commands.add_parser("styles", help="list the bundled styles and policies")
     styles.set_defaults(handler=_styles)

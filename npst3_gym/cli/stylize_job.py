@@ -13,7 +13,7 @@ Output folder contents:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -24,7 +24,7 @@ from npst3_gym.core.motion import RATE_HZ
 
 def run_stylize(
     content: str,
-    styles: Sequence[str],
+    styles: Sequence[str] | Mapping[str, Any],
     *,
     out: Path,
     method: str = "optimize",
@@ -36,7 +36,10 @@ def run_stylize(
     rate_hz: float | None = None,
     encoder: Any = None,
 ) -> list[dict[str, Any]]:
-    """Run the job (see the module docstring); returns the summary rows."""
+    """Run the job (see the module docstring); returns the summary rows.
+
+    ``styles``: bundled names or demo files, or name -> anything ``load_style`` takes (a (50, 3) window in mm).
+    """
     import pandas as pd
     from tqdm.auto import tqdm
 
@@ -52,14 +55,15 @@ def run_stylize(
         raise ValueError("--policy names one policy file: give one --style with it")
     from npst3_gym.motions.styles import load_style
 
-    for style in styles:  # every name checked before any work is done
+    named = dict(styles) if isinstance(styles, Mapping) else {_style_label(s): s for s in styles}
+    for style in named.values():  # every name checked before any work is done
         load_style(style)
     motion = load_content(content, rate_hz=rate_hz)
     label = Path(content).stem if Path(content).suffix else content
     out.mkdir(parents=True, exist_ok=True)
     stylized: dict[str, np.ndarray] = {}
     rows: list[dict[str, Any]] = []
-    for style in tqdm(styles, desc=f"stylizing {label}", unit="style", disable=len(styles) == 1):
+    for name, style in tqdm(named.items(), desc=f"stylizing {label}", unit="style", disable=len(named) == 1):
         result = stylize(
             motion,
             style,
@@ -71,7 +75,6 @@ def run_stylize(
             encoder=encoder,
             progress=True,
         )
-        name = Path(style).stem if Path(style).suffix else style
         stylized[name] = result
         row: dict[str, Any] = {"style": name, "method": method, "robot": robot, "strength": strength}
         row.update(score_motion(result, motion, style, encoder))
@@ -101,3 +104,8 @@ def run_stylize(
     print(summary.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print(f"wrote {', '.join(sorted(p.name for p in out.iterdir()))} to {out}")
     return rows
+
+
+def _style_label(style: str) -> str:
+    """A style's column name: a bundled name as it is, a demo file by its stem."""
+    return Path(style).stem if Path(style).suffix else style

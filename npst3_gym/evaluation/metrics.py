@@ -71,13 +71,16 @@ def demo_windows(style: str, stride: int = 10) -> NDArray[np.float64]:
     return np.stack([motion[s : s + WINDOW_SAMPLES] for s in range(0, len(motion) - WINDOW_SAMPLES + 1, stride)])
 
 
-def demo_classifier(stride: int = 10) -> tuple[Any, float]:
+def demo_classifier(stride: int = 10, extra: Mapping[str, NDArray[np.float64]] | None = None) -> tuple[Any, float]:
     """The style classifier on deviations of the bundled demos' 5-s windows (every ``stride`` samples),
-    and its 5-fold cross-validated accuracy on them."""
+    and its 5-fold cross-validated accuracy on them. ``extra``: more labelled windows (label -> (K, 50, 3)
+    mm), e.g. a new demonstration's, learned beside the bundled ones (a bundled label is replaced)."""
     per_style = {style: demo_windows(style, stride) for style in list_styles()}
+    per_style.update(dict(extra or {}))
     labels = [style for style, windows in per_style.items() for _ in windows]
     deviations = deviation(np.concatenate(list(per_style.values())))
-    accuracy = cross_validated_accuracy(deviations, labels, folds=5)
+    folds = min(5, *(len(windows) for windows in per_style.values()))  # a short extra demo has few windows
+    accuracy = cross_validated_accuracy(deviations, labels, folds=folds) if folds >= 2 else float("nan")
     return StyleClassifier().fit(deviations, labels), accuracy
 
 
@@ -124,11 +127,14 @@ def evaluate_style(
     iterations: int = 60,
     planned: NDArray[np.float64] | None = None,
     encoder: Any = None,
+    style_mm: NDArray[np.float64] | None = None,
 ) -> list[Episode]:
     """Evaluate follow, policy (skipped when None) and optimize for one style on each robot.
 
-    ``planned``: optimiser motions (C, 50, 3) for ``contents`` if already computed.
+    ``planned``: optimiser motions (C, 50, 3) for ``contents`` if already computed. ``style_mm``: the
+    style window (50, 3) mm, for a style that is not a bundled name (``style`` then only labels the rows).
     """
+    style_window = load_style(style) if style_mm is None else style_mm
     import gymnasium as gym
 
     from npst3_gym.learn.optimize import optimize_windows
@@ -136,17 +142,17 @@ def evaluate_style(
     names = list(contents)
     stacked = np.stack([contents[n] for n in names])
     if planned is None:
-        planned = optimize_windows(stacked, load_style(style), encoder=encoder, iterations=iterations).generated_mm
+        planned = optimize_windows(stacked, style_window, encoder=encoder, iterations=iterations).generated_mm
     episodes: list[Episode] = []
     for robot in robots:
-        tracker = gym.make(ENV_BY_ROBOT[robot], style=style, encoder=encoder)  # absolute actions: command a point
+        env_id = ENV_BY_ROBOT[robot]
+        tracker = gym.make(env_id, style=style_window, encoder=encoder)  # absolute actions: command a point
         runs: list[tuple[str, Any, Any]] = [("follow", tracker, None), ("optimize", tracker, planned)]
         loaded = None
         if policy is not None:
             loaded = load_policy(policy, robot)
-            runs.insert(
-                1, ("policy", gym.make(ENV_BY_ROBOT[robot], style=style, encoder=encoder, **loaded.env_options), None)
-            )
+            policy_env = gym.make(env_id, style=style_window, encoder=encoder, **loaded.env_options)
+            runs.insert(1, ("policy", policy_env, None))
         for method, env, plans in runs:
             for index, name in enumerate(names):
                 content = contents[name]

@@ -21,6 +21,7 @@ Formats:
 from __future__ import annotations
 
 import json
+import os
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -31,10 +32,10 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.files import sha256
 from npst3_gym.core.motion import WINDOW_SAMPLES
-from npst3_gym.core.names import check_robot
+from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
 from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.envs.spaces import action_space, observation_space
-from npst3_gym.motions.styles import list_styles
+from npst3_gym.motions.styles import list_styles, load_style
 from npst3_gym.sb3.zoo import saved_env_kwargs
 
 FORMAT = "npst3-gym actor v1"
@@ -69,6 +70,25 @@ class StylePolicy:
         return {"action_mode": self.action_mode, "time_feature": self.time_feature}
 
     @property
+    def style_mm(self) -> NDArray[np.float64]:
+        """The style window (50, 3) mm it was trained for: from its card (``train-style`` records it), else the
+        bundled style of its name."""
+        if "style_window_mm" in self.card:
+            return np.asarray(self.card["style_window_mm"], dtype=np.float64)
+        if self.style is None:
+            raise ValueError("this policy does not say which style it was trained for; pass style=... to make_env")
+        return load_style(self.style)
+
+    def make_env(self, robot: str = "point", style: Any = None, **kwargs: Any) -> Any:
+        """The env this policy runs in: ``gymnasium.make`` of ``robot``'s env id with its action mode and time
+        feature, and its own style (or ``style``: a bundled name, a demo file or a (50, 3) window in mm) for the
+        reward. Other keyword arguments go to the env (``content``, ``render_mode``, ...)."""
+        import gymnasium as gym
+
+        env_id = ENV_BY_ROBOT[check_robot(robot)]
+        return gym.make(env_id, style=self.style_mm if style is None else style, **self.env_options, **kwargs)
+
+    @property
     def observation_keys(self) -> tuple[str, ...]:
         """The observation keys the actor reads."""
         return ("content", "generated", "step") if self.time_feature else ("content", "generated")
@@ -80,7 +100,10 @@ class StylePolicy:
         keys = self.observation_keys
         missing = [key for key in keys if key not in observation]
         if missing:
-            raise ValueError(f"the observation lacks {missing}; run the policy in an env made with {self.env_options}")
+            raise ValueError(
+                f"the observation lacks {missing}; run the policy in the env it was trained in: policy.make_env(robot) "
+                f"or gymnasium.make(env_id, **policy.env_options) = {self.env_options}"
+            )
         with torch.no_grad():
             batch = {key: torch.as_tensor(observation[key], dtype=torch.float32)[None] for key in keys}
             return self.actor(batch)[0].numpy()
@@ -222,8 +245,9 @@ def load_policy(source: Any, robot: str = "point", *, action_mode: str | None = 
     """Load a style policy.
 
     Args:
-        source: a bundled style name (``"happy"``), an actor file (``.pt`` with its ``.json``), an SB3
-            TD3 ``.zip`` (unpickles: trusted files only), or a StylePolicy (returned as is).
+        source: a bundled style name (``"happy"``), an actor file (``.pt`` with its ``.json``), a
+            ``train-style`` output folder (its ``actor.pt``), an SB3 TD3 ``.zip`` (unpickles: trusted files
+            only), or a StylePolicy (returned as is).
         robot: the body it will run on (``point``, ``panda``, ``teo``): picks that robot's bundled
             policy where one exists, else the point body's.
         action_mode: for a zip without an rl_zoo3 config, the action mode it was trained with.
@@ -231,6 +255,11 @@ def load_policy(source: Any, robot: str = "point", *, action_mode: str | None = 
     if isinstance(source, StylePolicy):
         return source
     check_robot(robot)
+    if isinstance(source, (str, os.PathLike)) and Path(source).is_dir():  # a train-style output folder
+        folder = Path(source)
+        if not (folder / "actor.pt").is_file():
+            raise FileNotFoundError(f"{folder}: no actor.pt in this folder (npst3-gym train-style writes one)")
+        return _load_actor_file(folder / "actor.pt")
     if isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source:
         if source not in list_styles():
             raise ValueError(f"unknown style {source!r}; bundled styles are {list_styles()} (or give a .pt/.zip file)")

@@ -1,0 +1,562 @@
+"""Train a style policy from any demonstration in one call (``npst3-gym train-style``).
+
+The demo (a bundled name or any file the readers accept) gives one 5-s style window: the one
+picked by ``window``, or with ``window="auto"`` the most typical one — the window whose median
+speed and jerk are nearest the whole demo's (:func:`npst3_gym.motions.style_generator.default_window`).
+A window that leaves +-RT is scaled down to fit, as the original does (the card records the factor).
+
+Methods:
+
+- ``refine`` (default): the recipe that made the bundled policies, as one anytime pipeline under a
+  time budget. The actor starts as *follow the content* (residual actions, last layer zero), is
+  cloned from the direct optimiser (round 0, then DAgger rounds relabelling the states it reaches),
+  then refined by gradient descent on the episode loss through the kinematic body
+  (:mod:`npst3_gym.learn.refine`, plus :data:`JERK_WEIGHT` x the deviation jerk, as the bundled happy
+  and sad cards record). The actor is scored on the 16 validation contents after every round and
+  every :data:`CHECK_EVERY` refinement steps; the best so far is always on disk as ``actor.pt`` +
+  ``actor.json`` (never worse than following the content). Without a budget it runs the bundled
+  recipe in full (256 episodes, 6 DAgger rounds, 1500 refinement steps; about 1.5 h on a 2-core CPU).
+- ``td3``: stock SB3 TD3 with the project's CPU zoo profile (:data:`npst3_gym.sb3.hyperparams.td3.CPU`)
+  on the point body, scored and checkpointed the same way.
+
+The output folder holds ``actor.pt``/``actor.json`` (the model card: demo file and sha256, window,
+method, settings, wall-clock, validation gain and recognition), ``curve.png`` (validation gain against
+wall-clock), ``tb/`` (TensorBoard), ``progress.json`` and the checkpoints that ``resume=True`` goes on
+from (a kill loses at most one round, :data:`CHECK_EVERY` refinement steps or :data:`TD3_CHECK_EVERY`
+env steps). ``load_policy(out)`` loads the result.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from npst3_gym.core.files import PathLike, sha256
+from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, fit_in_threshold, split_windows
+from npst3_gym.motions.styles import bundled_demo, demo_motion, list_styles
+
+METHODS: tuple[str, ...] = ("refine", "td3")
+#: The deviation-jerk weight of the refinement loss (the bundled happy and sad policies' setting).
+JERK_WEIGHT = 0.3
+#: Refinement steps between validations and checkpoints.
+CHECK_EVERY = 25
+#: TD3 env steps between validations and checkpoints.
+TD3_CHECK_EVERY = 2000
+#: The full recipe (no budget): as the bundled policies' cards record.
+FULL_EPISODES, FULL_DAGGER_ROUNDS, FULL_DAGGER_EPISODES, FULL_REFINE_STEPS = 256, 6, 96, 1500
+FULL_EPOCHS = (40, 40, 40, 40, 60, 60, 60)
+DAGGER_PREFIXES = (8, 20, 32)
+#: The most a demo window may be shrunk to fit +-RT (the paper's four windows needed up to about 2).
+MAX_SHRINK = 5.0
+
+
+@dataclass(frozen=True)
+class StyleWindow:
+    """The chosen 5-s style window of a demonstration and where it came from."""
+
+    window_mm: NDArray[np.float64]
+    index: int
+    windows: int
+    shrink: float
+    source: str
+    sha256: str | None
+    motion_mm: NDArray[np.float64]
+
+    def classifier_windows(self) -> NDArray[np.float64]:
+        """The demo's 5-s windows every 10 samples (closer for a short demo, so that there are about ten),
+        scaled like the chosen one: what the recognition classifier learns this style from, as it learns
+        the bundled demos'."""
+        stride = int(np.clip((len(self.motion_mm) - WINDOW_SAMPLES) // 9, 1, 10))
+        starts = range(0, len(self.motion_mm) - WINDOW_SAMPLES + 1, stride)
+        return np.stack([self.motion_mm[s : s + WINDOW_SAMPLES] for s in starts]) / self.shrink
+
+
+def style_window(
+    demo: PathLike,
+    window: int | str = "auto",
+    *,
+    marker: str = "RFIN",
+    joint: str = "Hand_R",
+    max_shrink: float = MAX_SHRINK,
+) -> StyleWindow:
+    """The style window of a demo: a bundled style name or a motion file (CSV, Vicon log, C3D marker, BVH joint).
+
+    ``window``: ``"auto"`` (the most typical window) or the index of a consecutive 5-s window. A window
+    that leaves +-RT is divided by (its largest |value| / RT), as the original does, up to ``max_shrink``.
+    Raises ValueError with what to change for a demo shorter than 5 s, a window out of range, one that
+    barely moves or is more than ``max_shrink`` times too big, or a file that is not a motion.
+    """
+    from npst3_gym.motions.style_generator import default_window
+
+    name = str(demo)
+    if isinstance(demo, str) and demo in list_styles():
+        motion, metadata = bundled_demo(demo)
+        digest = None
+        auto = int(metadata.get("default_window", 0))
+    else:
+        path = Path(demo)
+        if not path.is_file():
+            raise FileNotFoundError(f"demo {name!r} is neither a bundled style {list_styles()} nor a file")
+        motion = demo_motion(path, marker=marker, joint=joint)
+        digest = sha256(path)
+        auto = -1
+    windows = split_windows(motion)
+    if windows.shape[0] == 0:
+        raise ValueError(
+            f"{name}: the demonstration lasts {motion.shape[0] / RATE_HZ:.1f} s; a style needs at least one 5-s window "
+            f"({WINDOW_SAMPLES} samples at {RATE_HZ:g} Hz)"
+        )
+    if window == "auto":
+        index = auto if auto >= 0 else default_window(motion)
+    else:
+        index = int(window)
+        if not 0 <= index < windows.shape[0]:
+            raise ValueError(f"{name}: window {index} does not exist; this demo has windows 0..{windows.shape[0] - 1}")
+    extent = float(np.max(np.ptp(windows[index], axis=0)))
+    if extent < 1.0:
+        raise ValueError(f"{name}: window {index} barely moves ({extent:.2f} mm); pick another window or demo")
+    fitted, shrink = fit_in_threshold(windows[index][None], joint=True)
+    if float(shrink) > max_shrink:
+        raise ValueError(
+            f"{name}: window {index} reaches {float(np.max(np.abs(windows[index]))):.0f} mm from its start, "
+            f"{float(shrink):.1f} x the +-{RT_MM:g} mm motion frame; a style that large is mostly the body's travel "
+            f"(a walk, a reach), not its manner. Pick another window or a marker/joint that moves less, or allow "
+            f"shrinking it that much (max_shrink / --max-shrink {float(shrink):.0f})"
+        )
+    return StyleWindow(fitted[0], index, int(windows.shape[0]), float(shrink), name, digest, motion)
+
+
+@dataclass
+class Budget:
+    """Wall-clock budget across resumes (None: no limit)."""
+
+    seconds: float | None
+    elapsed: Callable[[], float]
+
+    def left(self) -> float:
+        return math.inf if self.seconds is None else self.seconds - self.elapsed()
+
+    def fraction(self) -> float:
+        return 0.0 if self.seconds is None else min(self.elapsed() / self.seconds, 1.0)
+
+
+def train_style(
+    demo: PathLike,
+    name: str,
+    *,
+    out: PathLike,
+    window: int | str = "auto",
+    marker: str = "RFIN",
+    joint: str = "Hand_R",
+    max_shrink: float = MAX_SHRINK,
+    method: str = "refine",
+    minutes: float | None = None,
+    resume: bool = False,
+    seed: int = 0,
+    progress: bool = True,
+) -> Path:
+    """Train a style policy for ``demo`` into the folder ``out``; returns the actor file (``out/actor.pt``).
+
+    Args:
+        demo: a bundled style name or a demonstration file.
+        name: the style's name (written in the card; the recognition classifier learns the demo under it).
+        out: the output folder.
+        window: ``"auto"`` or a window index (see :func:`style_window`).
+        marker, joint: the C3D marker or BVH joint of the demo.
+        max_shrink: the most the window may be scaled down to fit +-RT (see :func:`style_window`).
+        method: ``"refine"`` or ``"td3"`` (see the module docstring).
+        minutes: the wall-clock budget (min), summed over resumes; None runs the full recipe.
+        resume: go on from the checkpoints in ``out``.
+        seed: the training seed (contents, initialisation).
+        progress: show a progress bar (ETA, current validation gain).
+    """
+    import torch
+
+    from npst3_gym.learn.cloning import Validation
+    from npst3_gym.learn.runs import RunFolder
+
+    if method not in METHODS:
+        raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
+    if minutes is not None and not (isinstance(minutes, (int, float)) and math.isfinite(minutes) and minutes > 0):
+        raise ValueError(f"minutes must be a positive number (or None for the full recipe); got {minutes!r}")
+    if not name or "/" in name:
+        raise ValueError(f"name must be a non-empty word without '/'; got {name!r}")
+    chosen = style_window(demo, window, marker=marker, joint=joint, max_shrink=max_shrink)
+    torch.set_num_threads(1)
+    run = RunFolder(out, resume=resume, requires=("checkpoint.pt",))
+    state: dict[str, Any] = run.progress
+    if run.resuming and state.get("style_sha256") != _array_digest(chosen.window_mm):
+        raise ValueError(f"{out}: its checkpoint was trained on another style window; use a new --out or drop --resume")
+    budget = Budget(None if minutes is None else 60.0 * float(minutes), run.elapsed_s)
+    if not run.resuming:
+        state.update(
+            name=name,
+            method=method,
+            seed=seed,
+            minutes=minutes,
+            demo={
+                "source": Path(chosen.source).name if chosen.sha256 else chosen.source,
+                "sha256": chosen.sha256,
+                "window": chosen.index,
+                "windows": chosen.windows,
+                "shrunk_by": chosen.shrink,
+            },
+            style_sha256=_array_digest(chosen.window_mm),
+            phase="start",
+            curve=[],
+            best={"gain": -math.inf},
+        )
+    validation = Validation.prepare(chosen.window_mm)
+    state["validation"] = {"follow": validation.follow, "optimize": validation.optimize, "contents": 16}
+    trainer = _Trainer(run, state, validation, chosen, budget, seed, progress)
+    try:
+        if method == "refine":
+            trainer.refine_recipe()
+        else:
+            trainer.td3()
+    finally:
+        trainer.close()
+    return trainer.finish()
+
+
+def _array_digest(array: NDArray[np.float64]) -> str:
+    import hashlib
+
+    return hashlib.sha256(np.ascontiguousarray(array, dtype=np.float64).tobytes()).hexdigest()
+
+
+class _Trainer:
+    """The state of one train-style run: scoring, keeping the best actor, checkpoints, the curve."""
+
+    def __init__(
+        self,
+        run: Any,
+        state: dict[str, Any],
+        validation: Any,
+        chosen: StyleWindow,
+        budget: Budget,
+        seed: int,
+        bar: bool,
+    ) -> None:
+        from torch.utils.tensorboard import SummaryWriter
+        from tqdm.auto import tqdm
+
+        self.run, self.state, self.validation, self.chosen, self.budget, self.seed = (
+            run,
+            state,
+            validation,
+            chosen,
+            budget,
+            seed,
+        )
+        self.writer = SummaryWriter(str(run.file("tb")))
+        total = None if budget.seconds is None else round(budget.seconds)
+        form = "{l_bar}{bar}| {n:.0f}/{total_fmt} s [{elapsed}<{remaining}{postfix}]" if total else None
+        self.bar = tqdm(total=total, disable=not bar, desc=f"train-style {state['name']}", unit="s", bar_format=form)
+        self._shown = 0.0
+
+    # ------------------------------------------------------------------ bookkeeping
+    def score(self, model: Any, label: str, actor: Any = None) -> float:
+        """Score the actor on the validation contents; keep it as actor.pt when it is the best so far."""
+        actor = actor if actor is not None else model.policy.actor
+        value, gain = self.validation.score(actor)
+        elapsed = self.run.elapsed_s()
+        self.state["curve"].append({"stage": label, "wall_clock_s": elapsed, "return": value, "gain": gain})
+        self.writer.add_scalar("validation/gain", gain, len(self.state["curve"]))
+        self.writer.add_scalar("validation/return", value, len(self.state["curve"]))
+        if gain > self.state["best"]["gain"]:
+            self.state["best"] = {"gain": gain, "return": value, "stage": label, "wall_clock_s": elapsed}
+            self._save_actor(model)
+        self.tick(gain)
+        return gain
+
+    def tick(self, gain: float | None = None) -> None:
+        now = self.run.elapsed_s()
+        if self.bar.total is not None:
+            self.bar.update(min(now, self.bar.total) - self._shown)
+            self._shown = min(now, self.bar.total)
+        if gain is not None:
+            self.bar.set_postfix(gain=f"{gain:.3f}", best=f"{self.state['best']['gain']:.3f}")
+
+    def _save_actor(self, model: Any) -> None:
+        from npst3_gym.sb3.style_policy import save_policy
+
+        save_policy(model, self.run.file("actor"), action_mode="residual", style=self.state["name"], **self._card())
+
+    def _card(self) -> dict[str, Any]:
+        return {
+            "recipe": f"npst3-gym train-style, method {self.state['method']}",
+            "demo": self.state["demo"],
+            "style_window_mm": np.round(self.chosen.window_mm, 6).tolist(),
+            "method": self.state["method"],
+            "seed": self.seed,
+            "budget_minutes": self.state["minutes"],
+            "settings": self.state.get("settings", {}),
+            "trained_on": "point",
+            "wall_clock_s": self.run.elapsed_s(),
+            "validation": {**self.state["validation"], **self.state["best"]},
+        }
+
+    def close(self) -> None:
+        self.bar.close()
+        self.writer.close()
+
+    def finish(self) -> Path:
+        """Recognition of the best actor, the final card, the curve; returns the actor file."""
+        import torch
+
+        from npst3_gym.evaluation import demo_classifier, recognition_rate
+        from npst3_gym.learn.rollout import rollout
+        from npst3_gym.sb3.style_policy import load_policy
+
+        actor_file = self.run.file("actor.pt")
+        policy = load_policy(actor_file)
+        with torch.no_grad():
+            motions = rollout(policy.actor, torch.as_tensor(self.validation.contents)).numpy()
+        classifier, accuracy = demo_classifier(extra={self.state["name"]: self.chosen.classifier_windows()})
+        recognised = recognition_rate(classifier, motions, self.validation.contents, self.state["name"])
+        self.state["best"].update(recognised=recognised, classifier_accuracy=accuracy)
+        self.state["phase"] = "done"
+        self.run.save_progress()
+        card = policy.card
+        card["validation"] = {**self.state["validation"], **self.state["best"]}
+        card["wall_clock_s"] = self.run.elapsed_s()
+        _rewrite_card(actor_file, card)
+        _curve_png(self.state["curve"], self.run.file("curve.png"), self.state)
+        return actor_file
+
+    # ------------------------------------------------------------------ refine recipe
+    def _new_model(self) -> Any:
+        import gymnasium as gym
+        import torch
+        from stable_baselines3 import TD3
+
+        from npst3_gym.core.names import ENV_BY_ROBOT
+        from npst3_gym.sb3.policies import NPST3Policy
+
+        env = gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm, action_mode="residual", time_feature=True)
+        model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", policy_kwargs={"preset": "cpu"})
+        with torch.no_grad():  # start as "follow the content": residual action 0
+            last = [m for m in model.policy.actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
+            last.weight.zero_()
+            last.bias.zero_()
+        model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
+        return model
+
+    def refine_recipe(self) -> None:
+        from stable_baselines3 import TD3
+
+        from npst3_gym.learn.cloning import Dataset, clone_style
+        from npst3_gym.learn.refine import RefineSettings, refine_actor
+
+        state, run, budget = self.state, self.run, self.budget
+        label_seconds = self._label_seconds()
+        plan = state.setdefault("plan", self._clone_plan(label_seconds))
+        state["settings"] = {"clone": plan, "jerk_weight": JERK_WEIGHT}
+        if run.resuming and run.exists("model.zip"):
+            model = TD3.load(run.file("model.zip"), device="cpu")
+        else:
+            model = self._new_model()
+        if state["phase"] == "start":
+            self.score(model, "follow (start)")
+            state["phase"] = "clone"
+            self._checkpoint_clone(model, None)
+        data = Dataset()
+        if run.exists("data.npz") and state["phase"] == "clone":
+            saved = run.load_arrays("data.npz")
+            data.add({k: saved[k] for k in ("content", "generated", "step")}, saved["actions"])
+        while state["phase"] == "clone":
+            round_index = int(state.get("rounds_done", 0))
+            if round_index > plan["rounds"] or (round_index > 0 and budget.left() < 0.55 * (budget.seconds or 0)):
+                state["phase"] = "refine"
+                break
+            epochs = plan["epochs"][min(round_index, len(plan["epochs"]) - 1)]
+            clone_style(
+                model,
+                self.chosen.window_mm,
+                episodes=plan["episodes"],
+                dagger_rounds=round_index,
+                dagger_episodes=plan["dagger_episodes"],
+                prefixes=DAGGER_PREFIXES,
+                epochs=epochs,
+                seed=self.seed,
+                data=data,
+                first_round=round_index,
+            )
+            state["rounds_done"] = round_index + 1
+            self.score(model, f"clone round {round_index}")
+            self._checkpoint_clone(model, data)
+        # refinement starts from the best actor so far (cloning may have lost to following)
+        from npst3_gym.sb3.style_policy import load_policy
+
+        actor = model.policy.actor
+        if "refine_step" not in state:
+            actor.load_state_dict(load_policy(run.file("actor.pt")).actor.state_dict())
+        optimizer_state = None
+        if run.exists("checkpoint.pt") and "refine_step" in state:
+            saved = run.load_torch("checkpoint.pt")
+            actor.load_state_dict(saved["actor"])
+            optimizer_state = saved["optimizer"]
+        first = int(state.get("refine_step", 0))
+        steps = int(state.get("refine_steps", FULL_REFINE_STEPS if budget.seconds is None else 10**6))
+        while first < steps and budget.left() > 0:
+            settings = RefineSettings(steps=steps, seed=self.seed, jerk_weight=JERK_WEIGHT)
+            chunk_start = time.perf_counter()
+            stop = min(first + CHECK_EVERY, steps)
+            optimizer = refine_actor(
+                actor,
+                self.chosen.window_mm,
+                settings,
+                optimizer_state=optimizer_state,
+                first_step=first,
+                stop_step=stop,
+            )
+            optimizer_state = optimizer.state_dict()
+            if "refine_steps" not in state and budget.seconds is not None:
+                per_step = (time.perf_counter() - chunk_start) / (stop - first)
+                steps = max(stop + 1, stop + int(budget.left() / (per_step * (1 + 1 / CHECK_EVERY))))
+                state["refine_steps"] = steps
+            state["refine_steps"] = steps
+            state["settings"]["refine"] = settings.as_dict() | {"steps": steps}
+            first = stop
+            state["refine_step"] = first
+            model.policy.actor_target.load_state_dict(actor.state_dict())
+            self.score(model, f"refine step {first}")
+            run.save_torch("checkpoint.pt", {"actor": actor.state_dict(), "optimizer": optimizer_state, "step": first})
+            run.save_progress()
+        if run.exists("model.zip"):
+            run.file("model.zip").unlink()  # cloning's TD3 zip is only needed while cloning
+
+    def _label_seconds(self) -> float:
+        """Seconds the optimiser needs per window (measured on the validation contents' preparation)."""
+        cached = self.state.get("label_seconds")
+        if cached:
+            return float(cached)
+        from npst3_gym.core.content import training_contents
+        from npst3_gym.learn.optimize import optimize_windows
+
+        started = time.perf_counter()
+        optimize_windows(training_contents(8, self.seed + 99), self.chosen.window_mm, iterations=60)
+        seconds = (time.perf_counter() - started) / 8
+        self.state["label_seconds"] = seconds
+        return seconds
+
+    def _clone_plan(self, label_seconds: float) -> dict[str, Any]:
+        if self.budget.seconds is None:
+            return {
+                "episodes": FULL_EPISODES,
+                "rounds": FULL_DAGGER_ROUNDS,
+                "dagger_episodes": FULL_DAGGER_EPISODES,
+                "epochs": list(FULL_EPOCHS),
+            }
+        budget = self.budget.seconds
+        episodes = int(np.clip(0.2 * budget / label_seconds, 32, FULL_EPISODES))
+        dagger = int(np.clip(0.08 * budget / (label_seconds * len(DAGGER_PREFIXES)), 8, FULL_DAGGER_EPISODES))
+        rounds = int(np.clip((0.4 * budget - episodes * label_seconds) / (dagger * 3 * label_seconds), 0, 6))
+        return {"episodes": episodes, "rounds": rounds, "dagger_episodes": dagger, "epochs": [20]}
+
+    def _checkpoint_clone(self, model: Any, data: Any) -> None:
+        self.run.save_model("model.zip", model)
+        if data is not None and len(data):
+            self.run.save_arrays("data.npz", actions=data.actions, **data.observations)
+        # RunFolder resumes only with checkpoint.pt beside progress.json: a marker of the phase
+        self.run.save_torch("checkpoint.pt", {"phase": self.state["phase"]})
+        self.run.save_progress()
+
+    # ------------------------------------------------------------------ td3
+    def td3(self) -> None:
+        import gymnasium as gym
+        from stable_baselines3 import TD3
+        from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        from npst3_gym.core.names import ENV_BY_ROBOT
+        from npst3_gym.sb3.hyperparams.td3 import CPU
+        from npst3_gym.sb3.policies import NPST3Policy
+
+        state, run, budget = self.state, self.run, self.budget
+        settings = {k: v for k, v in CPU.items() if k not in ("env_wrapper", "callback", "monitor_kwargs", "policy")}
+        total = int(settings.pop("n_timesteps"))
+        if budget.seconds is not None:  # a replay buffer no larger than the run (it is saved with each checkpoint)
+            settings["buffer_size"] = int(min(settings["buffer_size"], max(10_000, 300 * budget.seconds)))
+        noise_std = float(settings.pop("noise_std"))
+        settings.pop("noise_type")
+        state["settings"] = {**settings, "n_timesteps": total, "noise_std": noise_std}
+        env = gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm, action_mode="residual", time_feature=True)
+        if run.resuming and run.exists("model.zip"):
+            model = TD3.load(run.file("model.zip"), env=env, device="cpu")
+            if run.exists("replay.pkl"):
+                model.load_replay_buffer(run.file("replay.pkl"))
+        else:
+            noise = NormalActionNoise(np.zeros(3), noise_std * np.ones(3))
+            model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", action_noise=noise, **settings)
+            state["phase"] = "td3"
+            self.score(model, "td3 step 0")
+        trainer = self
+
+        class Checkpoints(BaseCallback):
+            def _on_step(self) -> bool:
+                if self.num_timesteps % TD3_CHECK_EVERY == 0:
+                    trainer.score(self.model, f"td3 step {self.num_timesteps}")
+                    model.save_replay_buffer(run.file("replay.pkl"))
+                    run.save_model("model.zip", self.model)
+                    state["td3_steps"] = self.num_timesteps
+                    run.save_torch("checkpoint.pt", {"phase": "td3", "steps": self.num_timesteps})
+                    run.save_progress()
+                trainer.tick()
+                return budget.left() > 0
+
+        left = total - int(state.get("td3_steps", 0))
+        if left > 0:
+            model.learn(left, callback=Checkpoints(), reset_num_timesteps=False)
+        self.score(model, f"td3 step {model.num_timesteps}")
+        env.close()
+
+
+def _rewrite_card(actor_file: Path, card: dict[str, Any]) -> None:
+    import json
+    import os
+
+    path = actor_file.with_suffix(".json")
+    temporary = path.with_suffix(".json.tmp")
+    temporary.write_text(json.dumps(card, indent=2, default=float) + "\n")
+    os.replace(temporary, path)
+
+
+def _curve_png(curve: list[dict[str, Any]], path: Path, state: dict[str, Any]) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(6, 3.5))
+    axes.plot([row["wall_clock_s"] / 60 for row in curve], [row["gain"] for row in curve], marker=".")
+    axes.axhline(0.0, color="grey", lw=0.8, ls="--", label="follow the content")
+    axes.axhline(1.0, color="grey", lw=0.8, ls=":", label="direct optimiser")
+    axes.set_xlabel("wall-clock (min)")
+    axes.set_ylabel("validation gain")
+    axes.set_title(f"train-style {state['name']} ({state['method']})")
+    axes.legend(loc="lower right", fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
+
+
+def held_out_gain(actor_file: PathLike, style_mm: NDArray[np.float64], *, random: int = 20) -> float:
+    """The policy's gain over following the content on the held-out contents (kinematic body)."""
+    import pandas as pd
+
+    from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
+
+    episodes = evaluate_style("style", str(actor_file), held_out_contents(random=random), style_mm=style_mm)
+    return float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
+
+
+__all__ = ["METHODS", "StyleWindow", "held_out_gain", "style_window", "train_style"]
