@@ -39,7 +39,7 @@ def main() -> int:
     contents = np.stack([example_content(name) for name in EXAMPLES])
     strengths = np.array(STRENGTHS)[:, None, None, None]
     table: dict[str, np.ndarray] = {}
-    for style in list_styles():
+    for style in list_styles("synthetic"):
         window = load_style(style)
         full = optimize_windows(contents, window, encoder=encoder, iterations=args.iterations).generated_mm
         blended = contents[None] + strengths * (full - contents)[None]  # (S, C, 50, 3)

@@ -11,7 +11,9 @@ from npst3_gym.motions.styles import _bundled_folder, bundled_demo, list_styles,
 
 
 def test_four_bundled_styles():
-    assert list_styles() == ["angry", "calm", "happy", "sad"]
+    assert list_styles("synthetic") == ["angry", "calm", "happy", "sad"]
+    assert list_styles("paper") == ["paper-angry", "paper-calm", "paper-happy", "paper-sad"]
+    assert list_styles() == sorted(list_styles("synthetic") + list_styles("paper"))
 
 
 @pytest.mark.parametrize("name", STYLES)
@@ -29,7 +31,7 @@ def test_bundled_demo_is_long_documented_and_inside_the_threshold(name):
 
 
 def test_load_style_errors_list_the_choices(tmp_path):
-    with pytest.raises(ValueError, match=r"\['angry', 'calm', 'happy', 'sad'\]"):
+    with pytest.raises(ValueError, match=r"\['angry', 'calm', 'happy', 'paper-angry'"):
         load_style("joyful")
     with pytest.raises(ValueError, match="window 99"):
         load_style("sad", window=99)
@@ -96,3 +98,25 @@ def test_readme_holds_the_current_calibration_table(reference):
     readme = (_bundled_folder() / "README.md").read_text()
     assert calibration_table(reference / "styles", _bundled_folder()) in readme
     assert f"{demo_accuracy(_bundled_folder()):.1%}" in readme
+
+
+@pytest.mark.parametrize("name", ["paper-angry", "paper-calm", "paper-happy", "paper-sad"])
+def test_the_papers_human_styles_are_bundled_with_attribution(name):
+    motion, metadata = bundled_demo(name)
+    assert metadata["family"] == "paper" and "GPL-3.0" in metadata["provenance"]
+    assert "Fernandez-Fernandez" in metadata["provenance"] and "every 10th sample" in metadata["processing"]
+    assert np.abs(load_style(name)).max() <= RT_MM and motion.shape[0] >= 5 * 50
+
+
+def test_the_bundled_paper_styles_are_the_papers_windows(reference):
+    from npst3_gym.motions.styles import paper_styles
+
+    for style, window in paper_styles(reference / "styles").items():
+        np.testing.assert_allclose(load_style(f"paper-{style}"), window, atol=1e-3)  # CSV keeps 3 decimals (mm)
+
+
+def test_the_paper_demos_are_what_the_converter_writes(reference, tmp_path):
+    from npst3_gym.motions.style_generator import write_paper_demos
+
+    for path in write_paper_demos(reference / "styles", tmp_path):
+        assert path.read_text() == (_bundled_folder() / path.name).read_text(), path.name

@@ -14,7 +14,8 @@ CHECK = """
 import numpy as np, npst3_gym, npst3_gym.encoder as e, npst3_gym.motions.styles as s
 assert "site-packages" in npst3_gym.__file__ and "{project}" not in npst3_gym.__file__, npst3_gym.__file__
 encoder = e.load_encoder()
-assert s.list_styles() == ["angry", "calm", "happy", "sad"], s.list_styles()
+assert s.list_styles("synthetic") == ["angry", "calm", "happy", "sad"], s.list_styles()
+assert s.list_styles("paper") == ["paper-angry", "paper-calm", "paper-happy", "paper-sad"], s.list_styles()
 for name in s.list_styles():
     assert encoder.features(s.load_style(name)).shape == (25, 256)
     policy = npst3_gym.load_policy(name, robot="panda")  # bundled actor files (the point body's serve robots)

@@ -258,3 +258,35 @@ def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
     assert "## Gain" in report and "## Style recognition" in report
     assert (tmp_path / "figures" / "results_confusion.png").is_file()
     assert (tmp_path / "results_data" / "gains.csv").is_file()
+
+
+def test_a_saved_run_folder_cannot_run_code_when_its_policy_loads(tmp_path, untrained_policy):
+    """A clean TD3 zip beside an args.yml that carries a python/object tag: loading refuses the tag."""
+    import gymnasium as gym
+    from stable_baselines3 import TD3
+
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import load_policy
+
+    run = tmp_path / "r"
+    (run / "NPST3-Point-v0").mkdir(parents=True)
+    env = gym.make("NPST3-Point-v0")
+    TD3(NPST3Policy, env, learning_starts=0, buffer_size=10).save(run / "NPST3-Point-v0.zip")
+    marker = tmp_path / "MARKER"
+    (run / "NPST3-Point-v0" / "args.yml").write_text(f"!!python/object/apply:os.system ['touch {marker}']\n")
+    with pytest.raises(ValueError, match="not a plain rl_zoo3 run file"):
+        load_policy(run / "NPST3-Point-v0.zip")
+    assert not marker.exists()
+
+
+def test_run_files_keep_the_tuples_rl_zoo3_writes(tmp_path):
+    from collections import OrderedDict
+
+    from npst3_gym.sb3.zoo import read_run_yaml
+
+    path = tmp_path / "config.yml"
+    import yaml
+
+    path.write_text(yaml.dump(OrderedDict([("env_kwargs", {"size": (1, 2)}), ("n_timesteps", 10)])))
+    assert "!!python/object/apply:collections.OrderedDict" in path.read_text()
+    assert read_run_yaml(path) == {"env_kwargs": {"size": (1, 2)}, "n_timesteps": 10}

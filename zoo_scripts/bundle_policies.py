@@ -31,14 +31,14 @@ def validation_scores(style: str, policy) -> dict[str, float | str]:
     from npst3_gym.evaluation import demo_classifier, recognition_rate
     from npst3_gym.learn.cloning import Validation
     from npst3_gym.learn.rollout import rollout
-    from npst3_gym.motions.styles import load_style
+    from npst3_gym.motions.styles import list_styles, load_style
 
     validation = Validation.prepare(load_style(style))
     with torch.no_grad():
         options = {"action_mode": policy.action_mode, "time_feature": policy.time_feature}
         motions = rollout(policy.actor, torch.as_tensor(validation.contents), **options).numpy()
     _, gain = validation.rate(motions)
-    classifier, _ = demo_classifier()
+    classifier, _ = demo_classifier(family="paper" if style in list_styles("paper") else "synthetic")
     recognised = recognition_rate(classifier, motions, validation.contents, style)
     return {"contents": "npst3_gym.learn.cloning.Validation (16, seed 777)", "gain": gain, "recognised": recognised}
 

@@ -28,6 +28,7 @@ from npst3_gym.evaluation import (
     EvaluationResult,
     compare_policies,
     held_out_contents,
+    recognition_rate,
     reversal_rate,
     run_evaluation,
     velocity_variants,
@@ -96,7 +97,7 @@ def _curve_points(path: Path, window: int) -> tuple[str, list[tuple[float, float
 def collect_curves(runs: Path, window: int = 50) -> pd.DataFrame:
     """Return-vs-steps/wall-clock points of every training run found under ``runs``."""
     rows: list[dict[str, Any]] = []
-    for style in list_styles():
+    for style in list_styles("synthetic"):
         for recipe, pattern in RUN_GLOBS:
             for path in sorted(runs.glob(pattern.format(style=style))):
                 unit, points, follow, optimize = _curve_points(path, window)
@@ -128,7 +129,7 @@ def _curve_figure(curves: pd.DataFrame, reference: pd.DataFrame, path: Path) -> 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    styles = list_styles()
+    styles = list_styles("synthetic")
     recipes = list(dict.fromkeys(label for label, _ in RUN_GLOBS)) + sorted(set(curves["recipe"]))
     palette = plt.get_cmap("tab20").colors  # more recipes than the default cycle's ten colours
     colours = {recipe: palette[index % len(palette)] for index, recipe in enumerate(dict.fromkeys(recipes))}
@@ -248,10 +249,14 @@ def main() -> int:
     torch.set_num_threads(1)
     docs = Path(args.docs)
     data_dir, figures, videos = docs / "results_data", docs / "figures", docs / "videos"
-    policies = {style: (style if bundled_policy_path(style) is not None else None) for style in list_styles()}
+    synthetic = list_styles("synthetic")
+    policies = {style: (style if bundled_policy_path(style) is not None else None) for style in synthetic}
     contents = held_out_contents(random=args.random)
     result = run_evaluation(policies, robots=args.robots, contents=contents, iterations=args.iterations)
     write_evaluation(result, data_dir)
+    paper_policies = {s: (s if bundled_policy_path(s) is not None else None) for s in list_styles("paper")}
+    paper = run_evaluation(paper_policies, contents=contents, iterations=args.iterations, family="paper")
+    write_evaluation(paper, data_dir / "paper")
 
     curves_file = data_dir / "curves.csv"
     curves = collect_curves(Path(args.runs))
@@ -268,7 +273,7 @@ def main() -> int:
         if chosen:
             content = next(e.content_mm for e in episodes)
             save(plot_stylized(content, chosen, f"line, {method}"), figures / f"results_line_{method}.png")
-    variants = velocity_variants(contents, list_styles(), iterations=args.iterations, classifier=result.classifier)
+    variants = velocity_variants(contents, synthetic, iterations=args.iterations, classifier=result.classifier)
     variants.to_csv(data_dir / "velocity_variants.csv", index=False)
     candidates_file = data_dir / "candidates.csv"
     candidates = compare_policies(Path(args.runs), CANDIDATE_GLOBS, result, contents)
@@ -284,10 +289,95 @@ def main() -> int:
     }
     tradeoff_file = data_dir / "loss_tradeoff.csv"
     tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
-    text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args)
+    budget_file = data_dir / "budget_curve.csv"
+    budget = pd.read_csv(budget_file) if budget_file.is_file() else None
+    if budget is not None:
+        _budget_figure(budget, figures / "budget_curve.png")
+    extra = _paper_section(paper, result.classifier) + _budget_section(budget)
+    text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args, extra)
     (docs / "results.md").write_text(text)
     print(text)
     return 0
+
+
+def _paper_section(paper: EvaluationResult, synthetic_classifier: Any) -> list[str]:
+    """The paper's human styles: gain, fidelity and recognition by both classifiers (kinematic body)."""
+    rows = []
+    for style, group in pd.DataFrame([e.row() for e in paper.episodes]).groupby("style"):
+        means = group.groupby("method")[["return", "end_error_mm", "mean_position_error_mm"]].mean()
+        row: dict[str, Any] = {"style": style}
+        if "policy" in means.index:
+            row["gain"] = (means.loc["policy", "return"] - means.loc["follow", "return"]) / (
+                means.loc["optimize", "return"] - means.loc["follow", "return"]
+            )
+        for method in [m for m in ("policy", "optimize") if m in means.index]:
+            chosen = [e for e in paper.episodes if e.style == style and e.method == method]
+            motions, targets = np.stack([e.generated_mm for e in chosen]), np.stack([e.content_mm for e in chosen])
+            row[f"{method}: recognised (human-demo classifier)"] = recognition_rate(
+                paper.classifier, motions, targets, style
+            )
+            row[f"{method}: recognised as {style.removeprefix('paper-')} (synthetic-demo classifier)"] = (
+                recognition_rate(synthetic_classifier, motions, targets, style.removeprefix("paper-"))
+            )
+        row["policy end error (mm)"] = means.loc["policy", "end_error_mm"] if "policy" in means.index else np.nan
+        row["policy mean position error (mm)"] = (
+            means.loc["policy", "mean_position_error_mm"] if "policy" in means.index else np.nan
+        )
+        rows.append(row)
+    table = pd.DataFrame(rows)
+    percent = {c: ".0%" for c in table.columns if "recognised" in c}
+    return [
+        "## The paper's human styles",
+        "",
+        "The NPST3 authors' four human demonstrations, bundled as `paper-<style>` (style_demos/README.md), with",
+        "policies trained by `npst3-gym train-style --demo paper-<style> --minutes 10` (their cards: below). On",
+        "the same held-out contents (kinematic body): gain over following the content, content fidelity, and",
+        "recognition by two classifiers — one trained on the human demonstrations' windows (labels paper-*,",
+        f"cross-validated accuracy {paper.classifier_accuracy:.1%}), one on the synthetic demos' (labels angry, calm,",
+        "happy, sad): does a policy trained on a human style also move like our synthetic version of it?",
+        "",
+        _markdown(table, percent),
+        "",
+    ]
+
+
+def _budget_section(budget: pd.DataFrame | None) -> list[str]:
+    """Held-out gain against the train-style budget (zoo_scripts/budget_curve.py's CSV)."""
+    if budget is None or budget.empty:
+        return ["## Gain against the train-style budget", "", "Not measured yet: run zoo_scripts/budget_curve.py.", ""]
+    return [
+        "## Gain against the train-style budget",
+        "",
+        "`npst3-gym train-style --demo STYLE --minutes N` (method refine) on this 2-core machine, two runs at a",
+        "time, each policy then measured on the held-out contents (kinematic body); written by",
+        "`.venv/bin/python zoo_scripts/budget_curve.py STYLE:MINUTES ...` (`docs/results_data/budget_curve.csv`).",
+        "`best_at` is the validation check the kept actor comes from.",
+        "",
+        _markdown(budget.sort_values(["style", "wall_clock_min"]), {"recognised": ".0%"}),
+        "",
+        "![budget](figures/budget_curve.png)",
+        "",
+    ]
+
+
+def _budget_figure(budget: pd.DataFrame, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    figure, axes = plt.subplots(figsize=(6, 3.5))
+    for style, group in budget.groupby("style"):
+        group = group.sort_values("wall_clock_min")
+        axes.plot(group["wall_clock_min"], group["held_out_gain"], marker="o", label=style)
+    axes.axhline(0.0, color="grey", lw=0.8, ls="--")
+    axes.set_xscale("log")
+    axes.set_xlabel("train-style wall-clock (min, log)")
+    axes.set_ylabel("held-out gain")
+    axes.legend(fontsize=8)
+    figure.tight_layout()
+    figure.savefig(path, dpi=100)
+    plt.close(figure)
 
 
 CLONING_FACTS = ("episodes", "dagger_rounds", "dagger_episodes", "epochs_per_round", "samples", "wall_clock_s")
@@ -339,6 +429,7 @@ def _report(
     variants: pd.DataFrame,
     tradeoff: pd.DataFrame | None,
     args: argparse.Namespace,
+    extra: list[str],
 ) -> str:
     reversals = pd.DataFrame(
         [
@@ -354,7 +445,7 @@ def _report(
         ]
         + [
             {"style": style, "method": "demo windows", "reversal_rate": _demo_reversals(style)}
-            for style in list_styles()
+            for style in list_styles("synthetic")
         ]
     ).sort_values(["style", "method"])
     gains = result.gains.copy()
@@ -481,6 +572,7 @@ def _report(
         "",
         "![optimize](figures/results_line_optimize.png)",
         "",
+        *extra,
         "## Training curves",
         "",
         "Return against env steps (TD3, training episodes with exploration noise, rolling mean of 50) and against",

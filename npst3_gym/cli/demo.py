@@ -48,7 +48,7 @@ def run_demo(
     weights = LossWeights().as_array()
     rows: list[dict[str, float | str]] = []
     motions = {"content": content}
-    for name in list_styles():
+    for name in list_styles("synthetic"):
         style = load_style(name)
         motions[f"style_{name}"] = style
         for label, generated in (("follow", content), ("overlay", style_overlay(content, style))):
@@ -80,7 +80,7 @@ def _stylize_all(out_dir: Path, robot: str, encoder: str | None) -> None:
     from npst3_gym.sb3.style_policy import bundled_policy_path
 
     torch.set_num_threads(1)  # single-sample policy inference (see npst3_gym.stylize.online)
-    styles = list_styles()
+    styles = list_styles("synthetic")
     with_policy = [s for s in styles if bundled_policy_path(s, robot) is not None]
     print(f"\nstylizing the line on {robot}: bundled policies for {', '.join(with_policy) or 'no style'}")
     if with_policy:

@@ -320,8 +320,12 @@ class _Trainer:
         policy = load_policy(actor_file)
         with torch.no_grad():
             motions = rollout(policy.actor, torch.as_tensor(self.validation.contents)).numpy()
-        classifier, accuracy = demo_classifier(extra={self.state["name"]: self.chosen.classifier_windows()})
-        recognised = recognition_rate(classifier, motions, self.validation.contents, self.state["name"])
+        name = self.state["name"]
+        # a bundled style is judged by its family's classifier; a new one is learned beside the synthetic four
+        family = "paper" if name in list_styles("paper") else "synthetic"
+        extra = None if name in list_styles() else {name: self.chosen.classifier_windows()}
+        classifier, accuracy = demo_classifier(extra=extra, family=family)
+        recognised = recognition_rate(classifier, motions, self.validation.contents, name)
         self.state["best"].update(recognised=recognised, classifier_accuracy=accuracy)
         self.state["phase"] = "done"
         self.run.save_progress()
@@ -335,7 +339,6 @@ class _Trainer:
     # ------------------------------------------------------------------ refine recipe
     def _new_model(self) -> Any:
         import gymnasium as gym
-        import torch
         from stable_baselines3 import TD3
 
         from npst3_gym.core.names import ENV_BY_ROBOT
@@ -343,12 +346,7 @@ class _Trainer:
 
         env = gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm, action_mode="residual", time_feature=True)
         model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", policy_kwargs={"preset": "cpu"})
-        with torch.no_grad():  # start as "follow the content": residual action 0
-            last = [m for m in model.policy.actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
-            last.weight.zero_()
-            last.bias.zero_()
-        model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
-        return model
+        return _follow_start(model)
 
     def refine_recipe(self) -> None:
         from stable_baselines3 import TD3
@@ -496,7 +494,7 @@ class _Trainer:
                 model.load_replay_buffer(run.file("replay.pkl"))
         else:
             noise = NormalActionNoise(np.zeros(3), noise_std * np.ones(3))
-            model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", action_noise=noise, **settings)
+            model = _follow_start(TD3(NPST3Policy, env, seed=self.seed, device="cpu", action_noise=noise, **settings))
             state["phase"] = "td3"
             self.score(model, "td3 step 0")
         trainer = self
@@ -518,6 +516,18 @@ class _Trainer:
             model.learn(left, callback=Checkpoints(), reset_num_timesteps=False)
         self.score(model, f"td3 step {model.num_timesteps}")
         env.close()
+
+
+def _follow_start(model: Any) -> Any:
+    """Make a TD3 model's actor follow the content (residual action 0: its last layer zero), targets too."""
+    import torch
+
+    with torch.no_grad():
+        last = [m for m in model.policy.actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
+        last.weight.zero_()
+        last.bias.zero_()
+    model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
+    return model
 
 
 def _rewrite_card(actor_file: Path, card: dict[str, Any]) -> None:

@@ -71,11 +71,14 @@ def demo_windows(style: str, stride: int = 10) -> NDArray[np.float64]:
     return np.stack([motion[s : s + WINDOW_SAMPLES] for s in range(0, len(motion) - WINDOW_SAMPLES + 1, stride)])
 
 
-def demo_classifier(stride: int = 10, extra: Mapping[str, NDArray[np.float64]] | None = None) -> tuple[Any, float]:
-    """The style classifier on deviations of the bundled demos' 5-s windows (every ``stride`` samples),
-    and its 5-fold cross-validated accuracy on them. ``extra``: more labelled windows (label -> (K, 50, 3)
-    mm), e.g. a new demonstration's, learned beside the bundled ones (a bundled label is replaced)."""
-    per_style = {style: demo_windows(style, stride) for style in list_styles()}
+def demo_classifier(
+    stride: int = 10, extra: Mapping[str, NDArray[np.float64]] | None = None, *, family: str = "synthetic"
+) -> tuple[Any, float]:
+    """The style classifier on deviations of one family's bundled demos' 5-s windows (every ``stride``
+    samples), and its 5-fold cross-validated accuracy on them. ``family``: ``"synthetic"`` (labels angry,
+    calm, happy, sad) or ``"paper"`` (the paper's human demos, labels paper-angry, ...). ``extra``: more
+    labelled windows (label -> (K, 50, 3) mm), e.g. a new demonstration's, learned beside the bundled ones."""
+    per_style = {style: demo_windows(style, stride) for style in list_styles(family)}
     per_style.update(dict(extra or {}))
     labels = [style for style, windows in per_style.items() for _ in windows]
     deviations = deviation(np.concatenate(list(per_style.values())))
@@ -238,13 +241,15 @@ def run_evaluation(
     iterations: int = 60,
     encoder: Any = None,
     progress: bool = True,
+    family: str = "synthetic",
 ) -> EvaluationResult:
-    """Evaluate each style's policy (style -> anything load_policy takes, or None) on ``robots``."""
+    """Evaluate each style's policy (style -> anything load_policy takes, or None) on ``robots``; the
+    recognition classifier learns the bundled demos of ``family`` (:func:`demo_classifier`)."""
     import pandas as pd
     from tqdm.auto import tqdm
 
     chosen = dict(contents) if contents is not None else held_out_contents()
-    classifier, accuracy = demo_classifier()
+    classifier, accuracy = demo_classifier(family=family)
     episodes: list[Episode] = []
     for style, policy in tqdm(policies.items(), desc="evaluating styles", unit="style", disable=not progress):
         episodes += evaluate_style(style, policy, chosen, robots=robots, iterations=iterations, encoder=encoder)

@@ -245,8 +245,10 @@ def default_window(motion_mm: NDArray[np.float64]) -> int:
     scores = []
     for window in windows:
         stats = motion_stats(window)
+        floor = 1e-9  # a window (or demo) at constant velocity has zero jerk
         scores.append(
-            abs(np.log(stats.speed_median / whole.speed_median)) + abs(np.log(stats.jerk_median / whole.jerk_median))
+            abs(np.log((stats.speed_median + floor) / (whole.speed_median + floor)))
+            + abs(np.log((stats.jerk_median + floor) / (whole.jerk_median + floor)))
         )
     return int(np.argmin(scores))
 
@@ -302,6 +304,74 @@ def human_motions(styles_dir: str | Path) -> dict[str, NDArray[np.float64]]:
         chosen_windows.append(split_windows(motions[name])[chosen])
     _, factor = fit_in_threshold(np.stack(chosen_windows))
     return {name: motion / float(factor) for name, motion in motions.items()}
+
+
+#: The name prefix of the bundled human styles of the NPST3 paper.
+PAPER_PREFIX = "paper-"
+PAPER_ATTRIBUTION = (
+    "human demonstration of the NPST3 authors (Fernandez-Fernandez et al., Neural Policy Style Transfer with "
+    "TD3), file {file} of the original NPST3 repository's src/styles, GPL-3.0 like this project; a Vicon "
+    "recording of a right hand"
+)
+
+
+def write_paper_demos(styles_dir: str | Path, out_dir: str | Path) -> list[Path]:
+    """Write the paper's four human demonstrations as bundled styles ``paper-<style>.csv``/``.json``.
+
+    Processed as the original processes them (:func:`human_motions`): every 10th sample of the ~100-Hz
+    Vicon log, metres to mm, divided by the paper's joint factor (set by the sad window) so that the
+    paper's windows fit +-RT, then moved to start at the origin; ``default_window`` is the window the
+    paper used, so ``load_style("paper-<style>")`` is the paper's style window.
+    """
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    factor = _paper_factor(styles_dir)
+    for style, motion in human_motions(styles_dir).items():
+        name = PAPER_PREFIX + style
+        file_name, window = PAPER_STYLES[style]
+        motion = motion - motion[0]
+        csv = folder / f"{name}.csv"
+        times = np.arange(motion.shape[0]) / RATE_HZ
+        lines = ["t,x,y,z"] + [f"{t:.1f},{x:.3f},{y:.3f},{z:.3f}" for t, (x, y, z) in zip(times, motion, strict=True)]
+        csv.write_text("\n".join(lines) + "\n")
+        stats = motion_stats(motion)
+        meta = {
+            "style": name,
+            "family": "paper",
+            "rate_hz": RATE_HZ,
+            "unit": "mm",
+            "frame": "the original recording's Vicon frame; starts at the origin",
+            "samples": int(motion.shape[0]),
+            "duration_s": motion.shape[0] / RATE_HZ,
+            "default_window": window,
+            "window_samples": WINDOW_SAMPLES,
+            "description": f"{style}: the paper's human demonstration",
+            "provenance": PAPER_ATTRIBUTION.format(file=file_name),
+            "processing": (
+                f"npst3_gym.motions.style_generator.write_paper_demos: every 10th sample of the "
+                f"{PAPER_LOG_RATE_HZ:g}-Hz log (as the original), m to mm, divided by {factor:.6f} (the paper's "
+                f"joint factor: its four windows fit +-{RT_MM:g} mm), minus the first sample"
+            ),
+            "stats": {
+                "speed_median_mm_s": round(stats.speed_median, 1),
+                "jerk_median_mm_s3": round(stats.jerk_median, 1),
+                "acceleration_median_mm_s2": round(stats.acceleration_median, 1),
+                "extent_mm": round(stats.extent_mm, 1),
+            },
+        }
+        (folder / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
+        written += [csv, folder / f"{name}.json"]
+    return written
+
+
+def _paper_factor(styles_dir: str | Path) -> float:
+    chosen = []
+    for file_name, window in PAPER_STYLES.values():
+        recording = read_vicon_log(Path(styles_dir) / file_name)
+        motion = resample(recording.positions_mm, rate_hz=PAPER_LOG_RATE_HZ, method="decimate")
+        chosen.append(split_windows(motion)[window])
+    return float(fit_in_threshold(np.stack(chosen))[1])
 
 
 def human_targets(styles_dir: str | Path) -> dict[str, tuple[float, float]]:
@@ -361,6 +431,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     generate.add_argument("--seed", type=int, default=DEMO_SEED)
     fit = commands.add_parser("calibrate", help="fit shape scale and micro-motion to the human demos' speed and jerk")
     fit.add_argument("--human", required=True, help="folder of the original's *.log styles")
+    paper = commands.add_parser("paper", help="write the paper's four human demos as paper-<style> (CSV + JSON)")
+    paper.add_argument("--human", required=True, help="folder of the original's *.log styles")
+    paper.add_argument("--out", default="style_demos")
     table = commands.add_parser("table", help="print the calibration table and the classifier accuracy")
     table.add_argument("--human", required=True, help="folder of the original's *.log styles")
     table.add_argument("--demos", default="style_demos")
@@ -368,6 +441,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "generate":
             for path in write_demos(args.out, seed=args.seed):
+                print(path)
+        elif args.command == "paper":
+            for path in write_paper_demos(args.human, args.out):
                 print(path)
         elif args.command == "calibrate":
             fitted = calibrate(human_targets(args.human))

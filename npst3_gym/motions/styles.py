@@ -137,9 +137,19 @@ def _bundled_folder() -> Path:
     return Path(str(resources.files("npst3_gym.style_demos")))
 
 
-def list_styles() -> list[str]:
-    """Names of the bundled style demonstrations (synthetic; see ``style_demos/README.md``)."""
-    return sorted(path.stem for path in _bundled_folder().glob("*.json"))
+#: The families of bundled styles: the four synthetic demos, and the paper's four human ones (``paper-<style>``).
+FAMILIES: tuple[str, ...] = ("synthetic", "paper")
+
+
+def list_styles(family: str | None = None) -> list[str]:
+    """Names of the bundled style demonstrations (see ``style_demos/README.md``): all of them, or one
+    family's (``"synthetic"``: angry, calm, happy, sad; ``"paper"``: the paper's human paper-angry, ...)."""
+    if family is not None and family not in FAMILIES:
+        raise ValueError(f"family must be one of {list(FAMILIES)} or None; got {family!r}")
+    names = sorted(path.stem for path in _bundled_folder().glob("*.json"))
+    if family is None:
+        return names
+    return [name for name in names if name.startswith("paper-") == (family == "paper")]
 
 
 def bundled_demo(name: str) -> tuple[NDArray[np.float64], dict[str, Any]]:

@@ -13,7 +13,8 @@ Formats:
   the optimisers' states).
 - **SB3 zip** (``TD3.save``, rl_zoo3 runs): read with ``TD3.load``, which unpickles parts of the
   file with cloudpickle — that runs code, so load zips only from sources you trust. The env
-  options come from the rl_zoo3 run's config beside the zip (``npst3_gym.sb3.zoo.saved_env_kwargs``);
+  options come from the rl_zoo3 run's config beside the zip (``npst3_gym.sb3.zoo.saved_env_kwargs``,
+  read with a safe YAML loader that accepts only the tags rl_zoo3 writes);
   without one, ``time_feature`` is read from the observation space and ``action_mode`` defaults
   to the env's ``absolute`` unless given.
 """

@@ -93,10 +93,34 @@ def find_model(log_folder: str | Path, env_id: str, algo: str = "td3") -> Path:
     raise FileNotFoundError(f"no trained {algo} model for {env_id} under {log_folder} (train one first)")
 
 
+def read_run_yaml(path: Path) -> Any:
+    """A saved rl_zoo3 run's ``config.yml`` / ``args.yml``, read safely: YAML's safe types plus exactly the
+    Python tags rl_zoo3 writes (``!!python/tuple`` and ``!!python/object/apply:collections.OrderedDict``, as
+    plain tuples and dicts); any other tag (``!!python/object/apply:os.system``, ...) is refused, so a run
+    folder from elsewhere cannot run code when its policy loads."""
+    import yaml
+
+    class RunLoader(yaml.SafeLoader):
+        pass
+
+    def ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
+        (pairs,) = loader.construct_sequence(node, deep=True)
+        return {key: value for key, value in pairs}
+
+    RunLoader.add_constructor(
+        "tag:yaml.org,2002:python/tuple",
+        lambda loader, node: tuple(loader.construct_sequence(node, deep=True)),
+    )
+    RunLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+    try:
+        return yaml.load(path.read_text(), Loader=RunLoader)
+    except yaml.YAMLError as error:
+        raise ValueError(f"{path}: not a plain rl_zoo3 run file ({str(error).splitlines()[0]})") from error
+
+
 def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     """The env keyword arguments a zoo run was trained with: its config's env_kwargs and EnvOptions
     wrapper, then its command line's env_kwargs (args.yml)."""
-    import yaml
 
     run = Path(model_path).parent
     env_id = Path(model_path).stem
@@ -104,14 +128,14 @@ def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     entries: dict[str, Any] = {}
     config = run / env_id / "config.yml"
     if config.is_file():
-        entries = dict(yaml.load(config.read_text(), Loader=yaml.UnsafeLoader))  # written by rl_zoo3 itself
+        entries = dict(read_run_yaml(config))
         kwargs.update(entries.get("env_kwargs") or {})
     for wrapper in entries.get("env_wrapper") or []:
         for name in ENV_OPTIONS_WRAPPERS & set(wrapper if isinstance(wrapper, dict) else ()):
             kwargs.update({k: v for k, v in (wrapper[name] or {}).items() if v is not None})
     args = run / env_id / "args.yml"
     if args.is_file():
-        kwargs.update(dict(yaml.load(args.read_text(), Loader=yaml.UnsafeLoader)).get("env_kwargs") or {})
+        kwargs.update(dict(read_run_yaml(args)).get("env_kwargs") or {})
     return kwargs
 
 

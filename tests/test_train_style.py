@@ -1,0 +1,161 @@
+"""train-style: any demo in, a policy out that beats following the content, resumable; and policies that
+make their own env."""
+
+import json
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+import npst3_gym
+from npst3_gym.cli import main
+from npst3_gym.cli.train_style import style_window, train_style
+from npst3_gym.envs.episode import follow_act, policy_act, run_episode
+from npst3_gym.evaluation import held_out_contents
+from npst3_gym.motions.style_generator import generate_style
+from npst3_gym.motions.styles import load_style
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+
+def _write_csv(path, motion_mm, rate_hz=10.0):
+    times = np.arange(len(motion_mm)) / rate_hz
+    rows = ["t,x,y,z"] + [f"{t:.3f},{x:.3f},{y:.3f},{z:.3f}" for t, (x, y, z) in zip(times, motion_mm, strict=True)]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+@pytest.fixture(scope="module")
+def demo_csv(tmp_path_factory):
+    """A 20-s demonstration that is none of the bundled ones (another seed of the generator's sad style)."""
+    return _write_csv(tmp_path_factory.mktemp("demo") / "my_demo.csv", generate_style("sad", seconds=20, seed=7))
+
+
+@pytest.fixture(scope="module")
+def trained(demo_csv, tmp_path_factory):
+    out = tmp_path_factory.mktemp("trained") / "mine"
+    train_style(demo_csv, "mine", out=out, minutes=0.3, progress=False)
+    return out
+
+
+def test_the_auto_window_is_the_bundled_default_and_a_files_most_typical(demo_csv):
+    np.testing.assert_allclose(style_window("calm").window_mm, load_style("calm"))
+    chosen = style_window(demo_csv)
+    assert chosen.windows == 4 and 0 <= chosen.index < 4 and chosen.shrink == 1.0
+    np.testing.assert_allclose(style_window(demo_csv, 2).window_mm, load_style(str(demo_csv), window=2))
+
+
+@pytest.mark.parametrize(
+    ("motion", "window", "message"),
+    [
+        (np.zeros((30, 3)), "auto", "lasts 3.0 s"),
+        (np.vstack([np.zeros((50, 3)), np.linspace(0, 200, 50)[:, None] * np.ones(3)]), 0, "barely moves"),
+        (np.cumsum(np.full((80, 3), 1.0), axis=0) * 0.001, "auto", "looks like metres"),
+        (np.cumsum(np.full((80, 3), 60.0), axis=0), "auto", "motion frame"),
+        (np.cumsum(np.full((120, 3), 1.0), axis=0), 5, "window 5 does not exist"),
+    ],
+)
+def test_bad_demos_are_refused_with_what_to_change(tmp_path, motion, window, message):
+    with pytest.raises(ValueError, match=message):
+        style_window(_write_csv(tmp_path / "demo.csv", motion), window)
+
+
+def test_a_file_that_is_not_motion_is_refused_by_the_cli(tmp_path, capsys):
+    bad = tmp_path / "noise.csv"
+    bad.write_bytes(b"\x00\xff not a motion\n")
+    assert main(["train-style", "--demo", str(bad), "--name", "x", "--minutes", "1", "--out", str(tmp_path)]) == 2
+    assert "npst3-gym train-style: error:" in capsys.readouterr().err
+
+
+def test_a_short_budget_writes_a_card_curve_and_log_and_beats_following(trained, demo_csv):
+    card = json.loads((trained / "actor.json").read_text())
+    assert card["demo"]["source"] == "my_demo.csv" and len(card["demo"]["sha256"]) == 64
+    assert card["method"] == "refine" and card["budget_minutes"] == 0.3
+    assert card["validation"]["gain"] > 0.0 and 0.0 <= card["validation"]["recognised"] <= 1.0
+    assert (trained / "curve.png").stat().st_size > 0 and any((trained / "tb").iterdir())
+    policy = npst3_gym.load_policy(trained)
+    np.testing.assert_allclose(policy.style_mm, style_window(demo_csv).window_mm, atol=1e-6)
+    env = policy.make_env()
+    contents = list(held_out_contents(random=3).values())
+    mine = np.mean([run_episode(env, policy_act(policy), content=c).episode_return for c in contents])
+    follow = np.mean([run_episode(env, follow_act(env), content=c).episode_return for c in contents])
+    assert mine > follow, card["validation"]
+
+
+@pytest.mark.slow
+def test_resuming_with_a_longer_budget_goes_on_from_the_checkpoint(trained, demo_csv, tmp_path):
+    import shutil
+
+    copy = tmp_path / "again"
+    shutil.copytree(trained, copy)
+    before = json.loads((copy / "progress.json").read_text())
+    train_style(demo_csv, "mine", out=copy, minutes=0.5, resume=True, progress=False)
+    after = json.loads((copy / "progress.json").read_text())
+    assert after["wall_clock_s"] > before["wall_clock_s"] and len(after["curve"]) > len(before["curve"])
+    assert after["curve"][: len(before["curve"])] == before["curve"]
+    assert after["best"]["gain"] >= before["best"]["gain"]
+
+
+def test_resuming_another_style_into_the_same_folder_is_refused(trained, tmp_path):
+    import shutil
+
+    copy = tmp_path / "other"
+    shutil.copytree(trained, copy)
+    with pytest.raises(ValueError, match="another style window"):
+        train_style("calm", "mine", out=copy, minutes=0.5, resume=True, progress=False)
+
+
+def test_stylize_and_online_take_the_trained_folder(trained, tmp_path, capsys):
+    out = tmp_path / "stylized"
+    command = ["stylize", "--content", "line", "--method", "policy", "--policy", str(trained), "--out", str(out)]
+    assert main([*command, "--no-video"]) == 0
+    assert (out / "stylized.csv").is_file() and "mine" in (out / "summary.csv").read_text()
+    from npst3_gym.stylize.online import OnlineStylizer
+
+    stylizer = OnlineStylizer(str(trained))
+    points = [stylizer.step(np.array([k * 3.0, 0.0, 0.0])) for k in range(60)]
+    assert np.all(np.isfinite(points))
+
+
+def test_a_bundled_policy_runs_in_the_env_it_makes():
+    """The README's five lines."""
+    policy = npst3_gym.load_policy("happy")
+    env = policy.make_env(robot="point")
+    obs, _ = env.reset(seed=0)
+    for _ in range(49):
+        obs, reward, terminated, _, _ = env.step(policy.predict(obs)[0])
+    assert terminated and np.isfinite(reward)
+    env.close()
+
+
+@pytest.mark.slow
+def test_train_style_cli_resumes_after_a_kill(demo_csv, tmp_path):
+    out = tmp_path / "killed"
+    command = [sys.executable, "-m", "npst3_gym", "train-style", "--demo", str(demo_csv), "--name", "mine"]
+    command += ["--minutes", "0.6", "--out", str(out), "--no-held-out"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out / "model.zip").is_file():  # the first checkpoint
+        time.sleep(0.5)
+    process.send_signal(signal.SIGKILL)
+    process.wait()
+    killed = json.loads((out / "progress.json").read_text())
+    assert killed["phase"] != "done"
+    result = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=300)
+    assert result.returncode == 0, result.stderr
+    done = json.loads((out / "progress.json").read_text())
+    assert done["phase"] == "done" and done["curve"][: len(killed["curve"])] == killed["curve"]
+    assert "validation gain" in result.stdout
+
+
+@pytest.mark.slow
+def test_the_td3_method_trains_stock_td3_and_never_keeps_worse_than_following(demo_csv, tmp_path):
+    actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", minutes=0.25, progress=False)
+    card = json.loads(actor.with_suffix(".json").read_text())
+    assert card["method"] == "td3" and card["settings"]["batch_size"] == 256
+    assert card["validation"]["gain"] >= 0.0  # it starts as follow and keeps the best
+    stages = [row["stage"] for row in json.loads((tmp_path / "td3" / "progress.json").read_text())["curve"]]
+    assert stages[0] == "td3 step 0" and len(stages) >= 2
