@@ -84,7 +84,9 @@ def _stylize_all(out_dir: Path, robot: str, encoder: str | None) -> None:
     with_policy = [s for s in styles if bundled_policy_path(s, robot) is not None]
     print(f"\nstylizing the line on {robot}: bundled policies for {', '.join(with_policy) or 'no style'}")
     if with_policy:
-        run_stylize("line", with_policy, out=out_dir, method="policy", robot=robot, encoder=encoder)
+        run_stylize("line", with_policy, out=out_dir, method="policy", robot=robot, encoder=encoder, force=True)
     others = [s for s in styles if s not in with_policy]
     if others:
-        run_stylize("line", others, out=out_dir / "optimize", method="optimize", robot=robot, encoder=encoder)
+        run_stylize(
+            "line", others, out=out_dir / "optimize", method="optimize", robot=robot, encoder=encoder, force=True
+        )

@@ -39,7 +39,16 @@ def _style_names(requested: Sequence[str]) -> list[str]:
     return list_styles() if list(requested) == ["all"] else list(requested)
 
 
+def _non_negative(text: str) -> int:
+    value = int(text)
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"must be >= 0; got {text}")
+    return value
+
+
 def _stylize(args: argparse.Namespace) -> int:
+    if args.policy is not None and args.method != "policy":
+        raise ValueError("--policy needs --method policy (the optimize method uses no policy)")
     from npst3_gym.cli.stylize_job import run_stylize
 
     styles: list[str] | dict[str, Any] = _style_names(args.style or ["happy"])
@@ -60,6 +69,7 @@ def _stylize(args: argparse.Namespace) -> int:
         video=not args.no_video,
         rate_hz=args.rate_hz,
         encoder=args.encoder,
+        force=args.force,
     )
     return 0
 
@@ -173,9 +183,12 @@ def _positive_fraction(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from npst3_gym import __version__
+
     parser = argparse.ArgumentParser(
         prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools."
     )
+    parser.add_argument("--version", action="version", version=f"npst3-gym {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
 
     demo = commands.add_parser(
@@ -219,6 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
     stylize.add_argument("--rate-hz", type=float, default=None, help="a CSV content's rate when it has no t column")
     stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
+    stylize.add_argument("--force", action="store_true", help="overwrite the results already in --out")
     stylize.set_defaults(handler=_stylize)
 
     online = commands.add_parser(
@@ -243,7 +257,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument("--policy-dir", default=None, help="folder of <style>_point.pt actor files; default: bundled")
     evaluate.add_argument("--no-policy", action="store_true", help="only follow and optimize (no trained policy)")
     evaluate.add_argument("--robots", nargs="+", choices=ROBOTS, default=["point"])
-    evaluate.add_argument("--random", type=int, default=20, help="random linear and smooth contents each (default 20)")
+    evaluate.add_argument(
+        "--random", type=_non_negative, default=20, help="random linear and smooth contents each (default 20)"
+    )
     evaluate.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
     evaluate.add_argument("--out", default="npst3_out/evaluation", help="output folder")
     evaluate.set_defaults(handler=_evaluate)
@@ -280,12 +296,16 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    given = list(sys.argv[1:] if argv is None else argv)
+    if given[:1] == ["train-encoder"]:  # its own parser takes every argument, --help included
+        return _train_encoder(argparse.Namespace(rest=given[1:]))
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(given)
     try:
         return int(args.handler(args))
-    except (ValueError, FileNotFoundError) as error:
-        print(f"npst3-gym {args.command}: error: {error}", file=sys.stderr)
+    except (ValueError, OSError, EOFError) as error:  # bad input, or a file that cannot be read or written
+        message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        print(f"npst3-gym {args.command}: error: {message}", file=sys.stderr)
         return 2
 
 

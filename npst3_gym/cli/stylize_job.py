@@ -35,6 +35,7 @@ def run_stylize(
     video: bool = True,
     rate_hz: float | None = None,
     encoder: Any = None,
+    force: bool = False,
 ) -> list[dict[str, Any]]:
     """Run the job (see the module docstring); returns the summary rows.
 
@@ -58,6 +59,9 @@ def run_stylize(
     named = dict(styles) if isinstance(styles, Mapping) else {_style_label(s): s for s in styles}
     for style in named.values():  # every name checked before any work is done
         load_style(style)
+    existing = [name for name in ("stylized.csv", "summary.csv", "stylized.png") if (out / name).exists()]
+    if existing and not force:
+        raise FileExistsError(f"{out} already holds {', '.join(existing)}; choose another --out or pass --force")
     motion = load_content(content, rate_hz=rate_hz)
     label = Path(content).stem if Path(content).suffix else content
     out.mkdir(parents=True, exist_ok=True)

@@ -58,6 +58,10 @@ def validate_motion(
     Raises:
         ValueError: with a message that names the problem and the fix.
     """
+    kind = np.asarray(motion).dtype.kind if not isinstance(motion, (str, bytes)) else "U"
+    if kind in "bcUSMm":  # np.asarray would take booleans as 0/1 mm and drop imaginary parts
+        what = {"b": "booleans", "c": "complex numbers", "U": "text", "S": "bytes", "M": "dates", "m": "durations"}
+        raise ValueError(f"{name} must be a numeric array of real numbers (mm); got {what.get(kind, kind)}")
     try:
         array = np.asarray(motion, dtype=np.float64)
     except (TypeError, ValueError) as error:

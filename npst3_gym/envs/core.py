@@ -159,6 +159,9 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self.render_mode = render_mode
         self.action_mode = action_mode
         self.time_feature = bool(time_feature)
+        for side, value in (("render_width", render_width), ("render_height", render_height)):
+            if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 16 <= value <= 4096:
+                raise ValueError(f"{side} must be a whole number of pixels in [16, 4096]; got {value!r}")
         self.render_size = (int(render_width), int(render_height))
         self.weights = LossWeights.from_any(weights)
         self.loss_options = (
@@ -233,6 +236,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, NDArray[np.float32]], dict[str, Any]]:
+        if self._closed:
+            raise RuntimeError("this env is closed (close() gave its simulator back); make a new one (gymnasium.make)")
         super().reset(seed=seed)
         unknown = sorted(set(options or {}) - {"content", "start"})
         if unknown:

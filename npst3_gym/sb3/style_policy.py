@@ -192,7 +192,10 @@ def _load_actor_file(weights: Path) -> StylePolicy:
     card_path = weights.with_suffix(".json")
     if not card_path.is_file():
         raise FileNotFoundError(f"{weights}: its model card {card_path.name} is missing (save_policy writes both)")
-    card = json.loads(card_path.read_text())
+    try:
+        card = json.loads(card_path.read_text())
+    except (UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{card_path}: not a JSON model card ({error})") from error
     if card.get("format") != FORMAT:
         raise ValueError(
             f"{card_path}: not an npst3-gym actor card (format {card.get('format')!r}, expected {FORMAT!r})"
@@ -200,6 +203,9 @@ def _load_actor_file(weights: Path) -> StylePolicy:
     digest = sha256(weights)
     if digest != card.get("sha256"):
         raise ValueError(f"{weights}: sha256 {digest[:12]}… does not match its card's {str(card.get('sha256'))[:12]}…")
+    missing = [key for key in ("time_feature", "action_mode", "policy_kwargs") if key not in card]
+    if missing:
+        raise ValueError(f"{card_path}: the model card lacks {missing} (save_policy writes them)")
     policy = policy_from_card(card)
     try:
         state = torch.load(weights, map_location="cpu", weights_only=True)

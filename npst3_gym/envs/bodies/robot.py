@@ -16,6 +16,8 @@ from __future__ import annotations
 
 import math
 import os
+import sys
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -89,7 +91,14 @@ class RobotBody(Body):
         self.ik_iterations = int(ik_iterations)
         self.camera = camera
         self._p = pybullet
+        if gui and not has_display():
+            raise RuntimeError(
+                "render_mode='human' opens the PyBullet GUI, which needs a display (DISPLAY is not set); "
+                "use render_mode='rgb_array' (frames as arrays) on a headless machine"
+            )
         self._client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
+        # an env dropped without close() still gives its physics server back (~30-80 MB each)
+        self._finalizer = weakref.finalize(self, _disconnect, pybullet, self._client)
         self._markers: list[int] = []
         path = Path(urdf)
         search = [path, Path(pybullet_data.getDataPath()) / path]
@@ -280,11 +289,27 @@ class RobotBody(Body):
 
     def close(self) -> None:
         if getattr(self, "_client", None) is not None:
-            try:
-                self._p.disconnect(physicsClientId=self._client)
-            except self._p.error:
-                pass
+            self._finalizer()
             self._client = None
+
+    @property
+    def closed(self) -> bool:
+        """Whether the physics server is given back (:meth:`close`)."""
+        return getattr(self, "_client", None) is None
+
+
+def has_display() -> bool:
+    """Whether a GUI window can open here (an X or Wayland display on Linux; always elsewhere)."""
+    if not sys.platform.startswith("linux"):
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _disconnect(pybullet: Any, client: int) -> None:
+    try:
+        pybullet.disconnect(physicsClientId=client)
+    except pybullet.error:
+        pass
 
 
 def panda_body(**overrides: Any) -> RobotBody:
