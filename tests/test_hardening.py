@@ -113,3 +113,21 @@ def test_an_actor_card_missing_a_key_is_named(tmp_path, untrained_policy):
     (tmp_path / "a.json").write_text("{not json")
     with pytest.raises(ValueError, match="not a JSON model card"):
         load_policy(tmp_path / "a.pt")
+
+
+@pytest.mark.parametrize(
+    ("name", "payload"),
+    [("empty.csv", b""), ("noise.csv", bytes(range(256)) * 4), ("noise.log", bytes(range(255, -1, -1)) * 4),
+     ("bad.bvh.gz", b"not gzip at all"), ("cut.bvh.gz", None)],
+)
+def test_unreadable_motion_files_are_named_in_one_valueerror(tmp_path, name, payload):
+    import gzip
+
+    from npst3_gym.motions.readers import read_motion
+
+    if payload is None:  # a gzip stream cut short
+        payload = gzip.compress(b"HIERARCHY\\nROOT Hips\\n" * 200)[:60]
+    path = tmp_path / name
+    path.write_bytes(payload)
+    with pytest.raises(ValueError, match=str(path)):
+        read_motion(path)

@@ -13,6 +13,7 @@ import gzip
 import shutil
 import tempfile
 import warnings
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Literal
@@ -336,10 +337,20 @@ def read_motion(
         raise ValueError(
             f"{file}: unknown motion format {suffix!r}; supported suffixes are {sorted(FORMATS)} (+ .bvh.gz)"
         )
-    if kind == "csv":
-        return read_csv(file, unit=unit or "mm", rate_hz=rate_hz)
-    if kind == "vicon":
-        return read_vicon_log(file)
-    if kind == "c3d":
-        return read_c3d(file, marker=marker)
-    return read_bvh(file, joint=joint, unit=unit or "cm")
+    if not file.is_file():
+        raise FileNotFoundError(f"motion file not found: {file}")
+    try:
+        if kind == "csv":
+            return read_csv(file, unit=unit or "mm", rate_hz=rate_hz)
+        if kind == "vicon":
+            return read_vicon_log(file)
+        if kind == "c3d":
+            return read_c3d(file, marker=marker)
+        return read_bvh(file, joint=joint, unit=unit or "cm")
+    except (UnicodeDecodeError, EOFError, OSError, zlib.error) as error:  # binary junk, a truncated or bad .gz
+        detail = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ValueError(f"{file}: not a readable {kind} motion file ({type(error).__name__}: {detail})") from error
+    except ValueError as error:
+        if str(file) in str(error):
+            raise
+        raise ValueError(f"{file}: {error}") from error
