@@ -19,10 +19,27 @@ def _content(samples=110):
 def test_online_point_by_point_equals_offline_policy_stylizer(untrained_policy):
     content = _content()
     offline = stylize(content, "happy", method="policy", policy=untrained_policy)
-    online = OnlineStylizer(untrained_policy)
+    online = OnlineStylizer(untrained_policy, ramp_ticks=0)
     streamed = np.array([online.step(point) for point in content])
     np.testing.assert_allclose(streamed, offline, atol=1e-9)
     assert online.window_index == 2  # 110 ticks: windows 0..48, 49..97, 98..
+
+
+def test_the_style_fades_in_over_the_first_second(untrained_policy):
+    content = _content(30)
+    full = np.array([p for p in map(OnlineStylizer(untrained_policy, ramp_ticks=0).step, content)])
+    ramped = np.array([p for p in map(OnlineStylizer(untrained_policy).step, content)])
+    share = np.clip(np.arange(30) / 10, 0, 1)[:, None]
+    np.testing.assert_allclose(ramped, content + share * (full - content), atol=1e-9)
+
+
+def test_implausible_points_and_huge_lines_give_short_errors(untrained_policy):
+    online = OnlineStylizer(untrained_policy)
+    with pytest.raises(ValueError, match="within"):
+        online.step([1e9, 0.0, 0.0])
+    with pytest.raises(ValueError) as error:
+        filter_stream(OnlineStylizer(untrained_policy), io.StringIO("0,0,0\n" + "9" * 5_000_000 + ",1\n"), print)
+    assert len(str(error.value)) < 200
 
 
 def test_reset_starts_a_new_motion(untrained_policy):

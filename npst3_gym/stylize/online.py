@@ -5,8 +5,8 @@ stylizer keeps the window state the policy observes: windows of 50 samples that 
 boundary sample (window k covers ticks 49k .. 49k + 49, as in :func:`npst3_gym.stylize.stylize`),
 each expressed relative to the content's point at its start (the loss's motion frame is +-RT), the
 generated motion continuing where the previous window ended. The policy only ever sees content
-up to the current tick, so the stream gives the same motion as the offline ``policy`` stylizer on
-the point body, tick for tick.
+up to the current tick, so with ``ramp_ticks=0`` the stream gives the same motion as the offline
+``policy`` stylizer on the point body, tick for tick (by default the style fades in over the first second).
 
 The generated motion is assumed executed as commanded (the kinematic body); pass the measured
 position with ``step(point, executed_mm=...)`` to close the loop on a real or simulated robot.
@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.motion import EPISODE_STEPS as SPAN
-from npst3_gym.core.motion import RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.motion import MAX_PLAUSIBLE_MM, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.stepping import commanded_point, observation
 from npst3_gym.sb3.style_policy import StylePolicy, load_policy
 
@@ -39,11 +39,18 @@ class OnlineStylizer:
         strength: 0 (the content) .. 1 (the policy's full style): the returned point is
             ``content + strength * (stylized - content)``; the window state keeps the full style.
         robot: which bundled policy to pick when ``policy`` is a style name.
+        ramp_ticks: the style is faded in over the first ``ramp_ticks`` ticks of a motion (10 = 1 s): the
+            returned point's style share grows linearly from 0 to ``strength``, so a teleoperated robot does
+            not jerk at the start (the policy's first actions can step 30 mm for a 5-mm input). 0: full style
+            from the first tick (the offline ``policy`` stylizer's motion, tick for tick).
     """
 
-    def __init__(self, policy: Any, *, strength: float = 1.0, robot: str = "point") -> None:
+    def __init__(self, policy: Any, *, strength: float = 1.0, robot: str = "point", ramp_ticks: int = 10) -> None:
         if not (isinstance(strength, (int, float)) and 0.0 <= strength <= 1.0):
             raise ValueError(f"strength must be a number in [0, 1]; got {strength!r}")
+        if isinstance(ramp_ticks, bool) or not isinstance(ramp_ticks, int) or ramp_ticks < 0:
+            raise ValueError(f"ramp_ticks must be a whole number >= 0; got {ramp_ticks!r}")
+        self.ramp_ticks = ramp_ticks
         self.policy: StylePolicy = load_policy(policy, robot)
         self.strength = float(strength)
         self._content = np.zeros((WINDOW_SAMPLES, 3))
@@ -76,7 +83,11 @@ class OnlineStylizer:
         """
         point = np.asarray(point_mm, dtype=np.float64)
         if point.shape != (3,) or not np.all(np.isfinite(point)):
-            raise ValueError(f"a content point must be 3 finite numbers in mm; got {point_mm!r}")
+            raise ValueError(f"a content point must be 3 finite numbers in mm; got {_shown(point_mm)}")
+        if float(np.max(np.abs(point))) > MAX_PLAUSIBLE_MM:
+            raise ValueError(
+                f"a content point must be in mm within +-{MAX_PLAUSIBLE_MM:g}; got {_shown(point_mm)} (metres? scale it)"
+            )
         if self.ticks == 0:
             self._start_window(point, point)
             self.ticks = 1
@@ -102,7 +113,8 @@ class OnlineStylizer:
         self._n = n + 1
         self.ticks += 1
         stylized = commanded + self._origin
-        return point + self.strength * (stylized - point)
+        share = self.strength * (min(1.0, (self.ticks - 1) / self.ramp_ticks) if self.ramp_ticks else 1.0)
+        return point + share * (stylized - point)
 
 
 def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision: int = 3) -> int:
@@ -124,9 +136,9 @@ def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision
             if number == 1:
                 write(text + "\n")
                 continue
-            raise ValueError(f"line {number}: expected three numbers x,y,z in mm; got {text!r}") from None
+            raise ValueError(f"line {number}: expected three numbers x,y,z in mm; got {_shown(text)}") from None
         if point.shape != (3,) or not np.all(np.isfinite(point)):
-            raise ValueError(f"line {number}: expected three finite numbers x,y,z in mm; got {text!r}")
+            raise ValueError(f"line {number}: expected three finite numbers x,y,z in mm; got {_shown(text)}")
         try:
             out = stylizer.step(point)
         except ValueError as error:
@@ -134,3 +146,9 @@ def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision
         write(",".join(f"{v:.{precision}f}" for v in out) + "\n")
         written += 1
     return written
+
+
+def _shown(value: Any, limit: int = 60) -> str:
+    """A value for an error message, cut to ``limit`` characters (an input line can be megabytes)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[: limit - 1] + "…"
