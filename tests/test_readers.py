@@ -129,3 +129,11 @@ def test_unknown_format_and_missing_file(tmp_path):
         read_motion(tmp_path / "motion.xyz")
     with pytest.raises(FileNotFoundError):
         read_motion(tmp_path / "motion.csv")
+
+
+def test_a_truncated_c3d_is_refused_not_read_short(human_motion, tmp_path):
+    whole = (human_motion / "cmu_mocap_c3d" / "85_02.c3d").read_bytes()
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(whole[: len(whole) // 3])
+    with pytest.raises(ValueError, match="truncated C3D"):
+        read_c3d(cut, "RFIN")

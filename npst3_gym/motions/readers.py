@@ -249,6 +249,12 @@ def read_c3d(path: PathLike, marker: str = "RFIN") -> Recording:
         c3d = ezc3d.c3d(str(file))
     except Exception as error:  # ezc3d raises bare RuntimeErrors for broken files
         raise ValueError(f"{file}: cannot be read as C3D ({error})") from error
+    frames, expected = int(c3d["data"]["points"].shape[2]), _c3d_header_frames(file)
+    if expected is not None and frames < expected:
+        raise ValueError(
+            f"{file}: truncated C3D: its header announces {expected} frames, the file holds {frames}; "
+            "copy or download it again"
+        )
     labels = [label.split(":")[-1] for label in _c3d_label_list(c3d)]
     if marker not in labels:
         raise ValueError(f"{file}: no marker {marker!r}; the file has {', '.join(labels)}")
@@ -258,6 +264,18 @@ def read_c3d(path: PathLike, marker: str = "RFIN") -> Recording:
     positions = _fill_gaps(positions * _unit_factor(unit), f"{file} marker {marker}")
     rate = float(c3d["parameters"]["POINT"]["RATE"]["value"][0])
     return _finish(positions, f"{file}#{marker}", rate_hz=rate)
+
+
+def _c3d_header_frames(file: Path) -> int | None:
+    """The frame count a C3D header announces (words 4-5: first and last frame), or None where the header
+    cannot say (big-endian files, or more frames than its 16-bit field holds). ezc3d reads what is there."""
+    import struct
+
+    header = file.read_bytes()[:512]
+    if len(header) < 512 or header[1] != 0x50:  # byte 2 is 0x50 in every C3D file
+        return None
+    first, last = struct.unpack("<HH", header[6:10])
+    return last - first + 1 if 0 < first <= last < 65535 else None
 
 
 def read_bvh(path: PathLike, joint: str = "Hand_R", *, unit: LengthUnit = "cm", z_up: bool = True) -> Recording:
