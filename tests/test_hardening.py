@@ -131,3 +131,17 @@ def test_unreadable_motion_files_are_named_in_one_valueerror(tmp_path, name, pay
     path.write_bytes(payload)
     with pytest.raises(ValueError, match=str(path)):
         read_motion(path)
+
+
+def test_one_torch_thread_by_default_for_the_cli_and_zoo_training(monkeypatch):
+    import torch
+
+    from npst3_gym.cli import main
+    from npst3_gym.sb3.zoo import _with_defaults
+
+    assert "--num-threads" in _with_defaults(["--algo", "td3", "--env", "NPST3-Point-v0"], "train")
+    assert _with_defaults(["--num-threads", "2"], "train").count("--num-threads") == 1
+    monkeypatch.setattr(torch, "set_num_threads", lambda n: calls.append(n))
+    calls: list[int] = []
+    main(["--threads", "3", "stylize", "--style", "nope"])  # fails on the style after the threads are set
+    assert calls == [3]

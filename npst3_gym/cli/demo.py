@@ -73,13 +73,11 @@ def run_demo(
 
 
 def _stylize_all(out_dir: Path, robot: str, encoder: str | None) -> None:
-    import torch
 
     from npst3_gym.cli.stylize_job import run_stylize
     from npst3_gym.motions.styles import list_styles
     from npst3_gym.sb3.style_policy import bundled_policy_path
 
-    torch.set_num_threads(1)  # single-sample policy inference (see npst3_gym.stylize.online)
     styles = list_styles("synthetic")
     with_policy = [s for s in styles if bundled_policy_path(s, robot) is not None]
     print(f"\nstylizing the line on {robot}: bundled policies for {', '.join(with_policy) or 'no style'}")

@@ -17,6 +17,9 @@ from npst3_gym.core.motion import RATE_HZ
 from npst3_gym.core.names import ROBOTS
 from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
 
+#: The commands that run torch networks (``--threads`` applies to them).
+TORCH_COMMANDS = frozenset({"demo", "stylize", "online", "evaluate", "train-style"})
+
 
 def _demo(args: argparse.Namespace) -> int:
     from npst3_gym.cli.demo import run_demo
@@ -37,6 +40,13 @@ def _style_names(requested: Sequence[str]) -> list[str]:
     from npst3_gym.motions.styles import list_styles
 
     return list_styles() if list(requested) == ["all"] else list(requested)
+
+
+def _positive_int(text: str) -> int:
+    value = int(text)
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"must be >= 1; got {text}")
+    return value
 
 
 def _non_negative(text: str) -> int:
@@ -75,11 +85,8 @@ def _stylize(args: argparse.Namespace) -> int:
 
 
 def _online(args: argparse.Namespace) -> int:
-    import torch
-
     from npst3_gym.stylize.online import OnlineStylizer, filter_stream
 
-    torch.set_num_threads(1)  # one sample per tick: extra threads only add latency (npst3_gym.stylize.online)
     stylizer = OnlineStylizer(args.policy or args.style, strength=args.strength, robot=args.robot)
     print(
         f"npst3-gym online: {args.style if args.policy is None else args.policy}, reading x,y,z lines", file=sys.stderr
@@ -112,11 +119,8 @@ def _styles(args: argparse.Namespace) -> int:
 
 
 def _evaluate(args: argparse.Namespace) -> int:
-    import torch
-
     from npst3_gym.evaluation import held_out_contents, run_evaluation, write_evaluation
 
-    torch.set_num_threads(1)
     styles = _style_names(args.style)
     if args.policy_dir is None:
         policies: dict[str, str | None] = {s: (None if args.no_policy else s) for s in styles}
@@ -153,6 +157,7 @@ def _train_style(args: argparse.Namespace) -> int:
         minutes=args.minutes,
         resume=args.resume,
         seed=args.seed,
+        threads=args.threads,
     )
     from npst3_gym.sb3.style_policy import load_policy
 
@@ -189,6 +194,12 @@ def build_parser() -> argparse.ArgumentParser:
         prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools."
     )
     parser.add_argument("--version", action="version", version=f"npst3-gym {__version__}")
+    parser.add_argument(
+        "--threads",
+        type=_positive_int,
+        default=1,
+        help="torch threads (default 1: the networks are small, and more threads than free cores slow them 7-22x)",
+    )
     commands = parser.add_subparsers(dest="command", required=True)
 
     demo = commands.add_parser(
@@ -301,6 +312,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         return _train_encoder(argparse.Namespace(rest=given[1:]))
     parser = build_parser()
     args = parser.parse_args(given)
+    if args.command in TORCH_COMMANDS:
+        import torch
+
+        torch.set_num_threads(args.threads)
     try:
         return int(args.handler(args))
     except (ValueError, OSError, EOFError) as error:  # bad input, or a file that cannot be read or written

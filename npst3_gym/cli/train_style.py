@@ -161,6 +161,7 @@ def train_style(
     resume: bool = False,
     seed: int = 0,
     progress: bool = True,
+    threads: int = 1,
 ) -> Path:
     """Train a style policy for ``demo`` into the folder ``out``; returns the actor file (``out/actor.pt``).
 
@@ -176,6 +177,7 @@ def train_style(
         resume: go on from the checkpoints in ``out``.
         seed: the training seed (contents, initialisation).
         progress: show a progress bar (ETA, current validation gain).
+        threads: torch threads (1: the networks are small; more threads than free cores slow them down).
     """
     import torch
 
@@ -189,7 +191,7 @@ def train_style(
     if not name or "/" in name:
         raise ValueError(f"name must be a non-empty word without '/'; got {name!r}")
     chosen = style_window(demo, window, marker=marker, joint=joint, max_shrink=max_shrink)
-    torch.set_num_threads(1)
+    torch.set_num_threads(threads)
     run = RunFolder(out, resume=resume, requires=("checkpoint.pt",))
     state: dict[str, Any] = run.progress
     if run.resuming and state.get("style_sha256") != _array_digest(chosen.window_mm):

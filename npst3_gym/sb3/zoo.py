@@ -58,6 +58,8 @@ def _with_defaults(args: list[str], command: str) -> list[str]:
     if command in ("train", "enjoy") and "--gym-packages" not in out:
         out += ["--gym-packages", "npst3_gym"]
     if command == "train":
+        if "--num-threads" not in out:  # small networks: one torch thread (rl_zoo3's default is torch's)
+            out += ["--num-threads", "1"]
         if _option(out, "--conf-file", "-conf") is None:
             out += ["--conf-file", DEFAULT_CONFIG]
         env_id = _option(out, "--env")
