@@ -137,3 +137,14 @@ def test_a_truncated_c3d_is_refused_not_read_short(human_motion, tmp_path):
     cut.write_bytes(whole[: len(whole) // 3])
     with pytest.raises(ValueError, match="truncated C3D"):
         read_c3d(cut, "RFIN")
+
+
+def test_the_cli_reads_a_bvh_content_by_the_joint_given(tmp_path, capsys):
+    from npst3_gym.cli import main
+
+    path = tmp_path / "tiny.bvh.gz"
+    with gzip.open(path, "wt") as handle:
+        handle.write(BVH)
+    command = ["stylize", "--content", str(path), "--iterations", "2", "--out", str(tmp_path / "out")]
+    assert main(command) == 2 and "no joint 'Hand_R'" in capsys.readouterr().err
+    assert main([*command, "--joint", "Hand"]) == 0

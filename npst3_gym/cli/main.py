@@ -80,6 +80,8 @@ def _stylize(args: argparse.Namespace) -> int:
         rate_hz=args.rate_hz,
         encoder=args.encoder,
         force=args.force,
+        marker=args.marker,
+        joint=args.joint,
     )
     return 0
 
@@ -244,6 +246,8 @@ def build_parser() -> argparse.ArgumentParser:
     stylize.add_argument("--rate-hz", type=float, default=None, help="a CSV content's rate when it has no t column")
     stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
     stylize.add_argument("--force", action="store_true", help="overwrite the results already in --out")
+    stylize.add_argument("--marker", default="RFIN", help="C3D marker of content and style files (default RFIN)")
+    stylize.add_argument("--joint", default="Hand_R", help="BVH joint of content and style files (default Hand_R)")
     stylize.set_defaults(handler=_stylize)
 
     online = commands.add_parser(

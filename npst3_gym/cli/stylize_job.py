@@ -36,10 +36,13 @@ def run_stylize(
     rate_hz: float | None = None,
     encoder: Any = None,
     force: bool = False,
+    marker: str = "RFIN",
+    joint: str = "Hand_R",
 ) -> list[dict[str, Any]]:
     """Run the job (see the module docstring); returns the summary rows.
 
     ``styles``: bundled names or demo files, or name -> anything ``load_style`` takes (a (50, 3) window in mm).
+    ``marker``, ``joint``: the C3D marker or BVH joint of content and style files.
     """
     import pandas as pd
     from tqdm.auto import tqdm
@@ -54,15 +57,17 @@ def run_stylize(
         raise ValueError("give at least one style")
     if policy is not None and len(styles) > 1:
         raise ValueError("--policy names one policy file: give one --style with it")
-    from npst3_gym.motions.styles import load_style
+    from npst3_gym.motions.styles import list_styles, load_style
 
-    named = dict(styles) if isinstance(styles, Mapping) else {_style_label(s): s for s in styles}
-    for style in named.values():  # every name checked before any work is done
-        load_style(style)
+    named: dict[str, Any] = dict(styles) if isinstance(styles, Mapping) else {_style_label(s): s for s in styles}
+    for name, style in named.items():  # every style read before any work is done; files become windows
+        window = load_style(style, marker=marker, joint=joint)
+        if not (isinstance(style, str) and style in list_styles()):
+            named[name] = window
     existing = [name for name in ("stylized.csv", "summary.csv", "stylized.png") if (out / name).exists()]
     if existing and not force:
         raise FileExistsError(f"{out} already holds {', '.join(existing)}; choose another --out or pass --force")
-    motion = load_content(content, rate_hz=rate_hz)
+    motion = load_content(content, rate_hz=rate_hz, marker=marker, joint=joint)
     label = Path(content).stem if Path(content).suffix else content
     out.mkdir(parents=True, exist_ok=True)
     stylized: dict[str, np.ndarray] = {}

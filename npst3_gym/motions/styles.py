@@ -163,7 +163,14 @@ def bundled_demo(name: str) -> tuple[NDArray[np.float64], dict[str, Any]]:
     return motion, metadata
 
 
-def load_style(style: PathLike | ArrayLike, window: int | None = None, *, fit: bool = True) -> NDArray[np.float64]:
+def load_style(
+    style: PathLike | ArrayLike,
+    window: int | None = None,
+    *,
+    fit: bool = True,
+    marker: str = "RFIN",
+    joint: str = "Hand_R",
+) -> NDArray[np.float64]:
     """One style window: (50, 3) in mm at 10 Hz, starting at the origin.
 
     Args:
@@ -173,6 +180,7 @@ def load_style(style: PathLike | ArrayLike, window: int | None = None, *, fit: b
         window: which consecutive 5-s window of the demo; default: the bundled demo's
             ``default_window``, or the first window of a file or array.
         fit: scale a window that leaves +-RT down to fit, as the original does.
+        marker, joint: the C3D marker or BVH joint of a demo file.
 
     Raises:
         ValueError: an unknown name (the error lists the bundled ones), a window out of range,
@@ -186,7 +194,7 @@ def load_style(style: PathLike | ArrayLike, window: int | None = None, *, fit: b
         path = Path(style)
         if not path.is_file():
             raise ValueError(f"unknown style {str(style)!r}: not a bundled style {list_styles()} and no such file")
-        windows = load_demo(path)
+        windows = load_demo(path, marker=marker, joint=joint)
         chosen = 0 if window is None else window
     else:
         array = validate_motion(style, name="style", min_samples=WINDOW_SAMPLES)
