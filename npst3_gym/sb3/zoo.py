@@ -8,7 +8,7 @@ supplies the package and the config, so that the short forms work::
     python -m npst3_gym.sb3.zoo train --algo td3 --env NPST3-Panda-v0 -tb runs/ -P
     python -m npst3_gym.sb3.zoo enjoy --algo td3 --env NPST3-Panda-v0 -f logs/ --no-render -n 490
     python -m npst3_gym.sb3.zoo record_video --algo td3 --env NPST3-Panda-v0 -f logs/ -n 490
-    python -m npst3_gym.sb3.zoo plot_train --algo td3 --env NPST3-Panda-v0 -f logs/
+    python -m npst3_gym.sb3.zoo plot_train --algo td3 --env NPST3-Panda-v0 -f logs/ --out curve.png
 
 Every other argument goes to rl_zoo3 unchanged. The default config is the Python module
 ``npst3_gym.sb3.hyperparams.td3`` (the CPU profile; ``--conf-file npst3_gym.sb3.hyperparams.td3_paper``
@@ -141,12 +141,38 @@ def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     return kwargs
 
 
+def _plot_train_to_file(out: Path) -> Path:
+    """rl_zoo3's plot_train, with the figure written to ``out`` (PNG) instead of a window: it works headless."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from rl_zoo3.plots.plot_train import plot_train
+
+    def save(*args: Any, **kwargs: Any) -> None:
+        plt.savefig(out, dpi=110, bbox_inches="tight")
+
+    original, plt.show = plt.show, save
+    try:
+        plot_train()
+    finally:
+        plt.show = original
+    if not out.is_file():
+        raise RuntimeError("rl_zoo3 plot_train drew nothing: is there a monitor log under -f for this --env?")
+    print(f"wrote {out}")
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
         print(__doc__)
         return 0
     command, rest = args[0], args[1:]
+    out = Path("plot_train.png")
+    if command == "plot_train" and "--out" in rest:  # ours, not rl_zoo3's
+        index = rest.index("--out")
+        out, rest = Path(rest[index + 1]), rest[:index] + rest[index + 2 :]
     if command not in COMMANDS:
         print(f"npst3_gym.sb3.zoo: unknown command {command!r}; choose one of {', '.join(COMMANDS)}", file=sys.stderr)
         return 2
@@ -160,9 +186,11 @@ def main(argv: Sequence[str] | None = None) -> int:
 
         enjoy()
     elif command == "plot_train":
-        from rl_zoo3.plots.plot_train import plot_train
-
-        plot_train()
+        try:
+            _plot_train_to_file(out)
+        except (RuntimeError, OSError, ValueError) as error:
+            print(f"npst3_gym.zoo plot_train: error: {error}", file=sys.stderr)
+            return 2
     else:  # record_video is a script: run it here, where npst3_gym is already imported
         runpy.run_module("rl_zoo3.record_video", run_name="__main__", alter_sys=True)
     return 0
