@@ -145,3 +145,13 @@ def test_one_torch_thread_by_default_for_the_cli_and_zoo_training(monkeypatch):
     calls: list[int] = []
     main(["--threads", "3", "stylize", "--style", "nope"])  # fails on the style after the threads are set
     assert calls == [3]
+
+
+@pytest.mark.parametrize("text", ["", "   \n\n", "HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n"])
+def test_a_truncated_bvh_raises_instead_of_hanging(tmp_path, text):
+    from npst3_gym.motions.readers import read_bvh
+
+    path = tmp_path / "cut.bvh"
+    path.write_text(text)
+    with pytest.raises(ValueError, match="cannot be read as BVH"):
+        read_bvh(path)

@@ -9,6 +9,7 @@ Heavy readers (pandas, ezc3d, bvhio) are imported only when their format is read
 
 from __future__ import annotations
 
+import csv
 import gzip
 import shutil
 import tempfile
@@ -16,7 +17,7 @@ import warnings
 import zlib
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -278,6 +279,20 @@ def _c3d_header_frames(file: Path) -> int | None:
     return last - first + 1 if 0 < first <= last < 65535 else None
 
 
+def _bvh_parse_line(file: Any, line_number: int) -> tuple[int, list[str], tuple[Any, int, int, str]]:
+    """bvhio's ``parseLine`` (the next non-blank line's tokens), raising at the end of the file instead of
+    reading empty lines forever."""
+    tokens: list[str] = []
+    line = ""
+    while not tokens:
+        line_number += 1
+        line = file.readline()
+        if line == "":
+            raise SyntaxError(f"the file ends early (line {line_number})")
+        tokens = line.strip().split()
+    return line_number, tokens, (file, line_number, len(line) - len(line.lstrip()) + len(tokens[0]), line)
+
+
 def read_bvh(path: PathLike, joint: str = "Hand_R", *, unit: LengthUnit = "cm", z_up: bool = True) -> Recording:
     """Read one joint's world position from a BVH file by forward kinematics (with bvhio).
 
@@ -293,6 +308,9 @@ def read_bvh(path: PathLike, joint: str = "Hand_R", *, unit: LengthUnit = "cm", 
         # bvhio imports PyGLM under its old name; the warning is bvhio's business, not the user's.
         warnings.filterwarnings("ignore", message="Importing PyGLM", category=PendingDeprecationWarning)
         import bvhio
+        import bvhio.lib.Parser
+
+    bvhio.lib.Parser.parseLine = _bvh_parse_line  # bvhio's own loops forever at the end of a truncated file
 
     file = _existing(path)
     factor = _unit_factor(unit)
@@ -365,7 +383,7 @@ def read_motion(
         if kind == "c3d":
             return read_c3d(file, marker=marker)
         return read_bvh(file, joint=joint, unit=unit or "cm")
-    except (UnicodeDecodeError, EOFError, OSError, zlib.error) as error:  # binary junk, a truncated or bad .gz
+    except (UnicodeDecodeError, EOFError, OSError, zlib.error, csv.Error) as error:  # junk, a truncated or bad .gz
         detail = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         raise ValueError(f"{file}: not a readable {kind} motion file ({type(error).__name__}: {detail})") from error
     except ValueError as error:

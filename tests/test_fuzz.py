@@ -1,0 +1,124 @@
+"""Property-based tests: every input either works or raises the project's documented error, with a message.
+
+Profiles (``HYPOTHESIS_PROFILE``): ``fast`` (default, bounded for the README's test command) and
+``long`` (thousands of examples: ``HYPOTHESIS_PROFILE=long .venv/bin/python -m pytest tests/test_fuzz.py``).
+"""
+
+import os
+import tempfile
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import npst3_gym  # noqa: F401
+
+settings.register_profile(
+    "fast", max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+settings.register_profile(
+    "long", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
+)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fast"))
+
+SUFFIXES = [".csv", ".txt", ".log", ".c3d", ".bvh", ".bvh.gz"]
+FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64)
+
+
+def _motion_text() -> st.SearchStrategy[bytes]:
+    """Text that looks like a motion file some of the time: headers, numbers, separators, junk."""
+    token = st.one_of(
+        st.sampled_from(["t", "x", "y", "z", "X", "name", "ts", "HIERARCHY", "ROOT", "MOTION", "Frames:", "nan"]),
+        st.floats(allow_nan=True, allow_infinity=True).map(repr),
+        st.integers(-10**9, 10**9).map(str),
+        st.text(max_size=4),
+    )
+    line = st.lists(token, max_size=6).flatmap(
+        lambda tokens: st.sampled_from([",", " ", "\t", ";"]).map(lambda sep: sep.join(tokens))
+    )
+    return st.lists(line, max_size=30).map(lambda lines: "\n".join(lines).encode("utf-8", "surrogatepass"))
+
+
+@given(payload=st.one_of(st.binary(max_size=3000), _motion_text()), suffix=st.sampled_from(SUFFIXES))
+def test_readers_either_read_a_motion_or_raise_valueerror(payload, suffix):
+    from npst3_gym.motions.readers import read_motion
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / f"motion{suffix}"
+        path.write_bytes(payload)
+        try:
+            recording = read_motion(path, rate_hz=10.0) if suffix in (".csv", ".txt") else read_motion(path)
+        except ValueError as error:
+            assert str(error)
+        else:
+            assert recording.positions_mm.ndim == 2 and recording.positions_mm.shape[1] == 3
+            assert np.all(np.isfinite(recording.positions_mm))
+
+
+ARRAYS = st.one_of(
+    st.lists(st.lists(FLOATS, min_size=0, max_size=4), max_size=60).map(lambda rows: np.array(rows, dtype=object)),
+    st.integers(0, 70).flatmap(
+        lambda n: st.lists(st.floats(-400, 400), min_size=3 * n, max_size=3 * n).map(
+            lambda values: np.array(values).reshape(-1, 3)
+        )
+    ),
+    st.just("linear"),
+    st.text(max_size=8),
+)
+
+
+@given(content=ARRAYS)
+def test_env_contents_either_work_or_raise_valueerror(content):
+    try:
+        env = gym.make("NPST3-Point-v0", content=content)
+    except ValueError as error:
+        assert str(error)
+        return
+    env.reset(seed=0)
+    env.close()
+
+
+@pytest.fixture(scope="module")
+def point_env():
+    env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
+    yield env
+    env.close()
+
+
+@given(action=st.one_of(st.lists(FLOATS, max_size=5), FLOATS, st.text(max_size=3)))
+def test_env_actions_either_step_or_raise_valueerror(point_env, action):
+    point_env.reset(seed=0)
+    try:
+        obs, reward, *_ = point_env.step(action)
+    except ValueError as error:
+        assert str(error)
+    else:
+        assert np.isfinite(reward) and point_env.observation_space.contains(obs)
+
+
+@given(options=st.dictionaries(st.sampled_from(["content", "start", "seed", "x"]), st.one_of(FLOATS, ARRAYS)))
+def test_reset_options_either_work_or_raise_valueerror(point_env, options):
+    try:
+        obs, _ = point_env.reset(options=options)
+    except ValueError as error:
+        assert str(error)
+    else:
+        assert point_env.observation_space.contains(obs)
+
+
+@given(lines=st.lists(st.text(max_size=40), max_size=8))
+def test_the_online_filter_writes_points_or_raises_valueerror(untrained_policy, lines):
+    import io
+
+    from npst3_gym.stylize.online import OnlineStylizer, filter_stream
+
+    written: list[str] = []
+    try:
+        count = filter_stream(OnlineStylizer(untrained_policy), io.StringIO("\n".join(lines)), written.append)
+    except ValueError as error:
+        assert str(error) and len(str(error)) < 300
+    else:
+        assert count <= len(written)
