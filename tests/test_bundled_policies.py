@@ -25,7 +25,7 @@ def test_every_style_has_a_small_bundled_policy_with_a_model_card():
         assert {"recipe", "seed", "evaluation", "sha256", "action_mode"} <= set(card)
 
 
-@pytest.mark.parametrize("style", ["angry", "calm", "happy", "sad"])
+@pytest.mark.parametrize("style", list_styles())
 def test_bundled_policy_beats_following_the_content_on_held_out_motions(style):
     policy = npst3_gym.load_policy(style)
     env = gym.make("NPST3-Point-v0", style=style, **policy.env_options)
