@@ -155,3 +155,13 @@ def test_a_truncated_bvh_raises_instead_of_hanging(tmp_path, text):
     path.write_text(text)
     with pytest.raises(ValueError, match="cannot be read as BVH"):
         read_bvh(path)
+
+
+@pytest.mark.slow
+def test_making_a_robot_env_prints_nothing():
+    import subprocess
+    import sys
+
+    code = "import gymnasium as gym, npst3_gym; gym.make('NPST3-TEO-v0').reset(seed=0)"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert "pybullet build time" not in result.stdout + result.stderr

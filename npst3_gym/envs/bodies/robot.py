@@ -79,8 +79,9 @@ class RobotBody(Body):
         name: str = "robot",
         camera: tuple[float, float, float] = (1.2, 50.0, -25.0),
     ) -> None:
-        import pybullet
         import pybullet_data
+
+        pybullet = _import_pybullet()
 
         if not (isinstance(scale, (int, float)) and math.isfinite(scale) and scale > 0):
             raise ValueError(f"scale must be a positive number (robot mm per motion mm); got {scale!r}")
@@ -296,6 +297,31 @@ class RobotBody(Body):
     def closed(self) -> bool:
         """Whether the physics server is given back (:meth:`close`)."""
         return getattr(self, "_client", None) is None
+
+
+def _import_pybullet() -> Any:
+    """``import pybullet`` without its "pybullet build time: ..." line (printed by its C code, on stdout or
+    stderr), which would land inside progress bars and piped output. An import error still raises."""
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    import ctypes
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    saved = {fd: os.dup(fd) for fd in (1, 2)}
+    quiet = os.open(os.devnull, os.O_WRONLY)
+    try:
+        for fd in saved:
+            os.dup2(quiet, fd)
+        import pybullet
+
+        ctypes.CDLL(None).fflush(None)  # the C library's buffers, before the streams come back
+    finally:
+        for fd, copy in saved.items():
+            os.dup2(copy, fd)
+            os.close(copy)
+        os.close(quiet)
+    return pybullet
 
 
 def has_display() -> bool:
