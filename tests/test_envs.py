@@ -282,3 +282,13 @@ def test_vectorized_async_and_sb3_subproc():
     obs, rewards, _, _ = vec.step(np.zeros((2, 3), dtype=np.float32))
     assert obs["generated"].shape == (2, 50, 3) and rewards.shape == (2,)
     vec.close()
+
+
+@pytest.mark.parametrize("env_id", npst3_gym.ENV_IDS)
+def test_gymnasiums_checker_with_its_render_check_finishes_headless(env_id, monkeypatch):
+    monkeypatch.delenv("DISPLAY", raising=False)
+    env = gym.make(env_id, render_mode="rgb_array").unwrapped
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        check_env(env, skip_render_check=False)
+    env.close()

@@ -9,11 +9,14 @@ import pytest
 import npst3_gym
 
 
-def test_human_rendering_without_a_display_fails_fast_with_the_fix(monkeypatch):
+def test_human_rendering_without_a_display_falls_back_at_once_with_a_warning(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
-    with pytest.raises(RuntimeError, match="render_mode='rgb_array'"):
-        gym.make("NPST3-Panda-v0", render_mode="human")
+    with pytest.warns(UserWarning, match="render_mode='rgb_array'"):
+        env = gym.make("NPST3-Panda-v0", render_mode="human")  # PyBullet's GUI would wait forever
+    env.reset(seed=0)
+    env.step(env.action_space.sample())
+    env.close()
 
 
 def test_a_dropped_robot_env_gives_its_simulator_back():

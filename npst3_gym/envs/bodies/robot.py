@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import warnings
 import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -92,11 +93,13 @@ class RobotBody(Body):
         self.ik_iterations = int(ik_iterations)
         self.camera = camera
         self._p = pybullet
-        if gui and not has_display():
-            raise RuntimeError(
-                "render_mode='human' opens the PyBullet GUI, which needs a display (DISPLAY is not set); "
-                "use render_mode='rgb_array' (frames as arrays) on a headless machine"
+        if gui and not has_display():  # PyBullet's GUI would wait for an X server forever
+            warnings.warn(
+                "render_mode='human' opens the PyBullet GUI, which needs a display (DISPLAY is not set): the "
+                "env runs without a window; use render_mode='rgb_array' (frames as arrays) on a headless machine",
+                stacklevel=2,
             )
+            gui = False
         self._client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
         # an env dropped without close() still gives its physics server back (~30-80 MB each)
         self._finalizer = weakref.finalize(self, _disconnect, pybullet, self._client)
