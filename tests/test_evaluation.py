@@ -53,3 +53,14 @@ def test_loss_tradeoff_scores_each_training_loss_on_the_faithful_reward():
     faithful, smooth = table.set_index("jerk_weight").loc[0.0], table.set_index("jerk_weight").loc[30.0]
     # a heavy jerk penalty smooths the motion and costs faithful return
     assert smooth["deviation_jerk"] < 0.5 * faithful["deviation_jerk"] and smooth["gain"] < 1.0
+
+
+def test_run_evaluation_writes_each_episode_as_it_finishes(untrained_policy, tmp_path):
+    from npst3_gym.evaluation import run_evaluation
+
+    contents = dict(list(held_out_contents(random=1).items())[:2])
+    partial = tmp_path / "partial.csv"
+    result = run_evaluation({"happy": str(untrained_policy)}, contents=contents, iterations=5, partial=partial)
+    written = pd.read_csv(partial)
+    assert len(written) == len(result.episodes) == 6
+    assert list(written["method"]) == [e.method for e in result.episodes]

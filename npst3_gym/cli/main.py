@@ -133,7 +133,10 @@ def _evaluate(args: argparse.Namespace) -> int:
         if missing:
             raise FileNotFoundError(f"no policy file {missing[0]} (the folder must hold <style>_point.pt actor files)")
     contents = held_out_contents(random=args.random)
-    result = run_evaluation(policies, robots=args.robots, contents=contents, iterations=args.iterations)
+    partial = Path(args.out) / "episodes_partial.csv"  # what a stopped run measured
+    result = run_evaluation(
+        policies, robots=args.robots, contents=contents, iterations=args.iterations, partial=partial
+    )
     write_evaluation(result, Path(args.out))
     print(result.gains.to_string(index=False, float_format=lambda v: f"{v:.3f}"))
     recognition = result.diagonals().pivot_table(index=["robot", "style"], columns="method", values="recognised")

@@ -19,7 +19,7 @@ start-to-end line), because a stylized motion still carries its content's own sp
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -131,11 +131,13 @@ def evaluate_style(
     planned: NDArray[np.float64] | None = None,
     encoder: Any = None,
     style_mm: NDArray[np.float64] | None = None,
+    on_episode: Callable[[Episode], None] | None = None,
 ) -> list[Episode]:
     """Evaluate follow, policy (skipped when None) and optimize for one style on each robot.
 
     ``planned``: optimiser motions (C, 50, 3) for ``contents`` if already computed. ``style_mm``: the
     style window (50, 3) mm, for a style that is not a bundled name (``style`` then only labels the rows).
+    ``on_episode``: called with each episode as it finishes (progress, partial results).
     """
     style_window = load_style(style) if style_mm is None else style_mm
     import gymnasium as gym
@@ -176,6 +178,8 @@ def evaluate_style(
                         record.mean_tracking_error_mm,
                     )
                 )
+                if on_episode is not None:
+                    on_episode(episodes[-1])
         for _, env, _ in runs:
             env.close()
     return episodes
@@ -242,17 +246,39 @@ def run_evaluation(
     encoder: Any = None,
     progress: bool = True,
     family: str = "synthetic",
+    partial: Any = None,
 ) -> EvaluationResult:
     """Evaluate each style's policy (style -> anything load_policy takes, or None) on ``robots``; the
-    recognition classifier learns the bundled demos of ``family`` (:func:`demo_classifier`)."""
+    recognition classifier learns the bundled demos of ``family`` (:func:`demo_classifier`).
+
+    A progress bar counts episodes (with ETA); ``partial``: a CSV path that gets every finished episode's
+    row as it comes, so that a run stopped early keeps what it measured."""
     import pandas as pd
     from tqdm.auto import tqdm
 
     chosen = dict(contents) if contents is not None else held_out_contents()
     classifier, accuracy = demo_classifier(family=family)
     episodes: list[Episode] = []
-    for style, policy in tqdm(policies.items(), desc="evaluating styles", unit="style", disable=not progress):
-        episodes += evaluate_style(style, policy, chosen, robots=robots, iterations=iterations, encoder=encoder)
+    per_style = len(robots) * len(chosen) * len(METHODS)
+    total = sum(per_style if policy is not None else per_style * 2 // 3 for policy in policies.values())
+    bar = tqdm(total=total, desc="evaluating", unit="episode", disable=not progress)
+    partial_file = Path(partial) if partial is not None else None
+    if partial_file is not None:
+        partial_file.parent.mkdir(parents=True, exist_ok=True)
+        partial_file.unlink(missing_ok=True)
+
+    def finished(episode: Episode) -> None:
+        bar.update(1)
+        bar.set_postfix(style=episode.style, robot=episode.robot, method=episode.method)
+        if partial_file is not None:
+            row = pd.DataFrame([episode.row()])
+            row.to_csv(partial_file, mode="a", header=not partial_file.is_file(), index=False)
+
+    for style, policy in policies.items():
+        episodes += evaluate_style(
+            style, policy, chosen, robots=robots, iterations=iterations, encoder=encoder, on_episode=finished
+        )
+    bar.close()
     table = pd.DataFrame([e.row() for e in episodes])
     methods = [m for m in METHODS if m in set(table["method"])]
     confusions = {(m, r): confusion(episodes, classifier, m, r) for m in methods for r in robots}
