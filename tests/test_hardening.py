@@ -168,3 +168,13 @@ def test_making_a_robot_env_prints_nothing():
     code = "import gymnasium as gym, npst3_gym; gym.make('NPST3-TEO-v0').reset(seed=0)"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert "pybullet build time" not in result.stdout + result.stderr
+
+
+def test_a_random_weight_file_gets_a_short_message_that_names_it(tmp_path):
+    from npst3_gym.encoder import load_encoder
+
+    path = tmp_path / "random.pt"
+    path.write_bytes(bytes(range(256)) * 8)
+    with pytest.raises(ValueError) as error:
+        load_encoder(path)
+    assert str(path) in str(error.value) and "\n" not in str(error.value) and "weights_only" not in str(error.value)

@@ -277,9 +277,9 @@ def _load_ours(path: Path) -> Encoder:
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as error:  # torch raises several types for truncated or foreign files
-        raise ValueError(
-            f"{path} is not a readable npst3-gym encoder weight file ({type(error).__name__}: {error}); "
-            "it may be truncated or of another format. Keras files need the .h5 suffix"
+        raise ValueError(  # torch's own message is many lines (and suggests weights_only=False: unsafe)
+            f"{path} is not a readable npst3-gym encoder weight file ({type(error).__name__}); it may be "
+            "truncated or of another format (ours are written by save_weights; Keras files need the .h5 suffix)"
         ) from error
     if not isinstance(payload, dict) or payload.get("format") != WEIGHTS_FORMAT:
         raise ValueError(f"{path} is a torch file but not an npst3-gym encoder (expected format {WEIGHTS_FORMAT!r})")
