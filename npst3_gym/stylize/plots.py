@@ -15,6 +15,11 @@ from numpy.typing import NDArray
 STYLE_COLOURS: dict[str, str] = {"angry": "tab:red", "happy": "tab:orange", "calm": "tab:green", "sad": "tab:blue"}
 
 
+def _colour(style: str) -> str:
+    """A style's colour; the paper's human styles share their emotion's."""
+    return STYLE_COLOURS.get(style.removeprefix("paper-"), "tab:purple")
+
+
 def _figure(panels: int, size: float = 3.6) -> Any:
     import matplotlib
 
@@ -34,7 +39,8 @@ def _axes_style(axes: Any, title: str, motions: list[NDArray[np.float64]]) -> No
     axes.set_zlim(centre[2] - half, centre[2] + half)
     axes.set_xlabel("x (mm)")
     axes.set_ylabel("y (mm)")
-    axes.set_zlabel("z (mm)")
+    axes.set_zlabel("z (mm)", labelpad=2)
+    axes.set_box_aspect(None, zoom=0.86)  # room for the z label, which a 3-D axes box otherwise clips
     axes.set_title(title)
 
 
@@ -42,7 +48,7 @@ def plot_styles(styles: Mapping[str, NDArray[np.float64]]) -> Any:
     """Fig. 3: one 3-D panel per style window (name -> (50, 3) mm), start marked."""
     figure, axes = _figure(len(styles))
     for ax, (name, motion) in zip(axes, styles.items(), strict=True):
-        colour = STYLE_COLOURS.get(name, "tab:purple")
+        colour = _colour(name)
         ax.plot(*motion.T, color=colour, lw=1.6)
         ax.scatter(*motion[0], color="black", s=12)
         _axes_style(ax, name, [motion])
@@ -54,7 +60,7 @@ def plot_stylized(content: NDArray[np.float64], stylized: Mapping[str, NDArray[n
     figure, axes = _figure(len(stylized))
     for ax, (name, motion) in zip(axes, stylized.items(), strict=True):
         ax.plot(*content.T, color="0.45", lw=1.2, ls="--", label="content")
-        ax.plot(*motion.T, color=STYLE_COLOURS.get(name, "tab:purple"), lw=1.6, label=name)
+        ax.plot(*motion.T, color=_colour(name), lw=1.6, label=name)
         ax.scatter(*content[0], color="black", s=12)
         _axes_style(ax, name, [content, motion])
         ax.legend(loc="upper left", fontsize=8)
@@ -69,6 +75,6 @@ def save(figure: Any, path: str | Path, dpi: int = 110) -> Path:
 
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    figure.savefig(target, dpi=dpi)
+    figure.savefig(target, dpi=dpi, bbox_inches="tight", pad_inches=0.25)
     plt.close(figure)
     return target
