@@ -155,7 +155,7 @@ def test_content_sources():
 @pytest.mark.parametrize(
     ("kwargs", "message"),
     [
-        ({"style": "joyful"}, r"\['angry', 'calm', 'happy', 'sad'\]"),
+        ({"style": "joyful"}, r"\['angry', 'calm', 'happy', 'paper-angry'"),
         ({"style": np.full((50, 3), np.nan)}, "NaN"),
         ({"style": np.zeros((20, 3))}, "at least 50"),
         ({"content": np.zeros((50, 2))}, "shape"),
