@@ -36,7 +36,8 @@ def test_rollout_is_the_point_env():
 @pytest.mark.parametrize("style", list_styles())
 def test_optimize_beats_following_the_content(style):
     content = linear_content(np.random.default_rng(1))
-    result = optimize_windows(content, load_style(style), iterations=60)  # the default: 25 leave paper-sad at follow on this content
+    # the default 60 iterations: 25 leave paper-sad at following this content
+    result = optimize_windows(content, load_style(style), iterations=60)
     assert result.episode_loss[0] < result.follow_loss[0]
     assert np.abs(result.actions).max() <= 1.0
     steps = np.abs(np.diff(result.generated_mm[0], axis=0))
