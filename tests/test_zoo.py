@@ -148,7 +148,7 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
         tmp_path,
     )
     assert "Mean reward" in enjoy.stdout
-    _run(
+    recorded = _run(
         [
             "-m",
             "npst3_gym.sb3.zoo",
@@ -167,6 +167,7 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
         tmp_path,
     )
     assert list((tmp_path / "videos").glob("*.mp4"))
+    assert "MoviePy - Building video" not in recorded.stdout + recorded.stderr and "frame_index" not in recorded.stderr
     plotted = _run(
         ["-m", "npst3_gym.sb3.zoo", "plot_train", "--algo", "td3", "--env", "NPST3-Panda-v0", "-f", "logs",
          "-w", "2", "--out", "curve.png"],

@@ -141,6 +141,19 @@ def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     return kwargs
 
 
+def _quiet_moviepy() -> None:
+    """SB3's video recorder writes with MoviePy's default logger, a progress line per frame: silence it."""
+    from moviepy.video.io.ImageSequenceClip import ImageSequenceClip
+
+    write = ImageSequenceClip.write_videofile
+
+    def quiet(self: Any, *args: Any, **kwargs: Any) -> Any:
+        kwargs.setdefault("logger", None)
+        return write(self, *args, **kwargs)
+
+    ImageSequenceClip.write_videofile = quiet
+
+
 def _plot_train_to_file(out: Path) -> Path:
     """rl_zoo3's plot_train, with the figure written to ``out`` (PNG) instead of a window: it works headless."""
     import matplotlib
@@ -192,6 +205,7 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"npst3_gym.zoo plot_train: error: {error}", file=sys.stderr)
             return 2
     else:  # record_video is a script: run it here, where npst3_gym is already imported
+        _quiet_moviepy()
         runpy.run_module("rl_zoo3.record_video", run_name="__main__", alter_sys=True)
     return 0
 
