@@ -114,3 +114,29 @@ def test_paper_profile_is_table_1_in_sb3_terms():
     assert td3.CPU["env_wrapper"] == [
         {"npst3_gym.envs.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}
     ]
+
+
+def test_td3_n_step_returns_with_the_flat_observation_and_the_same_actor_weights(tmp_path):
+    """SB3's n-step replay buffer needs a Box: FlatObservation gives one; the actor file loads as the Dict policy."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    from npst3_gym.envs.spaces import flatten_observation
+    from npst3_gym.envs.wrappers import FlatObservation
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import load_policy, save_policy
+
+    env = FlatObservation(gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True))
+    assert env.observation_space.shape == (301,)
+    model = TD3(NPST3Policy, env, n_steps=5, learning_starts=10, batch_size=8, buffer_size=200, seed=0)
+    assert isinstance(model.replay_buffer, NStepReplayBuffer)
+    model.learn(60)
+    path = save_policy(model, tmp_path / "flat", action_mode="residual")
+    policy = load_policy(path)
+    assert policy.time_feature
+    dict_env = policy.make_env(style="happy")
+    obs, _ = dict_env.reset(seed=1)
+    flat_action = model.predict(flatten_observation(obs), deterministic=True)[0]
+    np.testing.assert_allclose(policy.act(obs), flat_action, atol=1e-6)

@@ -193,12 +193,12 @@ def _positive_fraction(text: str) -> float:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from npst3_gym import __version__
+    from importlib.metadata import version
 
     parser = argparse.ArgumentParser(
         prog="npst3-gym", description="Neural Policy Style Transfer with TD3 (NPST3) tools."
     )
-    parser.add_argument("--version", action="version", version=f"npst3-gym {__version__}")
+    parser.add_argument("--version", action="version", version=f"npst3-gym {version('npst3-gym')}")
     parser.add_argument(
         "--threads",
         type=_positive_int,

@@ -23,3 +23,25 @@ def observation_space(time_feature: bool) -> spaces.Dict:
 def action_space() -> spaces.Box:
     """One end-effector step per axis in [-1, 1], in units of the action bound AR (30 mm)."""
     return spaces.Box(-1.0, 1.0, (3,), np.float32)
+
+
+#: Length of the motion part of a flat observation: content (50 x 3) then generated (50 x 3).
+FLAT_MOTION_SIZE: int = 2 * WINDOW_SAMPLES * 3
+
+
+def flat_observation_space(time_feature: bool) -> spaces.Box:
+    """The flat layout of :func:`observation_space`: content (150), generated (150) and with the time
+    feature ``step`` (1), in that order, one Box (SB3's n-step replay buffer needs a Box)."""
+    size = FLAT_MOTION_SIZE + int(time_feature)
+    low = np.full(size, -1.0, np.float32)
+    if time_feature:
+        low[-1] = 0.0
+    return spaces.Box(low, np.ones(size, np.float32), dtype=np.float32)
+
+
+def flatten_observation(observation: dict[str, Any]) -> Any:
+    """A Dict observation in the flat layout (float32)."""
+    parts = [np.asarray(observation[key], np.float32).reshape(-1) for key in ("content", "generated")]
+    if "step" in observation:
+        parts.append(np.asarray(observation["step"], np.float32).reshape(-1))
+    return np.concatenate(parts)

@@ -15,6 +15,7 @@ from typing import Any
 import gymnasium as gym
 
 from npst3_gym.envs.core import NPST3Env
+from npst3_gym.envs.spaces import flat_observation_space, flatten_observation
 
 
 class EnvOptions(gym.Wrapper[Any, Any, Any, Any]):
@@ -28,3 +29,20 @@ class EnvOptions(gym.Wrapper[Any, Any, Any, Any]):
         if not isinstance(core, NPST3Env):
             raise ValueError(f"EnvOptions wraps NPST3 envs only; got {type(core).__name__}")
         core.set_options(action_mode=action_mode, time_feature=time_feature)
+
+
+class FlatObservation(gym.ObservationWrapper[Any, Any, Any]):
+    """The NPST3 observation as one flat Box (content, generated, then ``step`` with the time feature), for
+    SB3 features that need a Box, e.g. TD3's ``n_steps`` returns (its n-step replay buffer refuses Dict
+    observations). :class:`~npst3_gym.sb3.policies.TwinConvExtractor` reads both layouts, and an actor
+    trained on either has the same weights. In a zoo config it comes after ``EnvOptions``."""
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        core = env.unwrapped
+        if not isinstance(core, NPST3Env):
+            raise ValueError(f"FlatObservation wraps NPST3 envs only; got {type(core).__name__}")
+        self.observation_space = flat_observation_space(core.time_feature)
+
+    def observation(self, observation: Any) -> Any:
+        return flatten_observation(observation)

@@ -35,6 +35,9 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.td3.policies import MultiInputPolicy
 from torch import nn
 
+from npst3_gym.core.motion import WINDOW_SAMPLES
+from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
+
 NORMALIZATIONS: tuple[str, ...] = ("batch", "layer", "none")
 MOTION_KEYS: tuple[str, ...] = ("content", "generated")
 
@@ -99,16 +102,28 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         normalization: str = "none",
     ) -> None:
         super().__init__(observation_space, features_dim)
-        if not isinstance(observation_space, spaces.Dict) or any(
-            key not in observation_space.spaces for key in MOTION_KEYS
+        self.flat = isinstance(observation_space, spaces.Box) and observation_space.shape in (
+            (FLAT_MOTION_SIZE,),
+            (FLAT_MOTION_SIZE + 1,),
+        )
+        if not self.flat and (
+            not isinstance(observation_space, spaces.Dict)
+            or any(key not in observation_space.spaces for key in MOTION_KEYS)
         ):
-            raise ValueError(f"TwinConvExtractor needs a Dict observation with keys {list(MOTION_KEYS)}")
+            raise ValueError(
+                f"TwinConvExtractor needs a Dict observation with keys {list(MOTION_KEYS)} or its flat layout "
+                f"(npst3_gym.envs.wrappers.FlatObservation); got {observation_space}"
+            )
         if not len(channels) == len(kernel_sizes) == len(strides) >= 1:
             raise ValueError("channels, kernel_sizes and strides must have the same, non-zero length")
         if normalization not in NORMALIZATIONS:
             raise ValueError(f"normalization must be one of {list(NORMALIZATIONS)}; got {normalization!r}")
-        samples, axes = observation_space.spaces["content"].shape  # type: ignore[misc]
-        self.has_step = "step" in observation_space.spaces
+        if self.flat:
+            samples, axes = WINDOW_SAMPLES, 3
+            self.has_step = observation_space.shape == (FLAT_MOTION_SIZE + 1,)
+        else:
+            samples, axes = observation_space.spaces["content"].shape  # type: ignore[misc]
+            self.has_step = "step" in observation_space.spaces
         self.branches = nn.ModuleDict(
             {key: self._branch(axes, channels, kernel_sizes, strides, normalization) for key in MOTION_KEYS}
         )
@@ -133,7 +148,14 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         layers.append(nn.Flatten())
         return nn.Sequential(*layers)
 
-    def forward(self, observations: dict[str, torch.Tensor]) -> torch.Tensor:
+    def forward(self, observations: dict[str, torch.Tensor] | torch.Tensor) -> torch.Tensor:
+        if isinstance(observations, torch.Tensor):  # the flat layout: back into the twin branches' inputs
+            half = FLAT_MOTION_SIZE // 2
+            observations = {
+                "content": observations[:, :half].reshape(-1, WINDOW_SAMPLES, 3),
+                "generated": observations[:, half:FLAT_MOTION_SIZE].reshape(-1, WINDOW_SAMPLES, 3),
+                "step": observations[:, FLAT_MOTION_SIZE:],
+            }
         parts = [self.branches[key](observations[key].transpose(1, 2)) for key in MOTION_KEYS]
         if self.has_step:
             parts.append(observations["step"].reshape(-1, 1))

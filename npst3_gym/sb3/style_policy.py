@@ -159,8 +159,8 @@ def save_policy(
     policy = getattr(model, "policy", model)
     if action_mode not in ACTION_MODES:
         raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
-    if time_feature is None:
-        time_feature = "step" in policy.observation_space.spaces
+    if time_feature is None:  # the extractor knows, for the Dict and the flat layout alike
+        time_feature = bool(policy.actor.features_extractor.has_step)
     weights = Path(path).with_suffix(".pt")
     weights.parent.mkdir(parents=True, exist_ok=True)
     state = {key: value.detach().cpu().clone() for key, value in policy.actor.state_dict().items()}
