@@ -23,6 +23,7 @@ import gymnasium as gym
 import numpy as np
 
 import npst3_gym
+from npst3_gym.evaluation.reports import write_markdown_section
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -89,14 +90,7 @@ def main() -> int:
 
 def _write_section(path: Path, heading: str, section: str) -> None:
     """Replace (or append) one ``## `` section of a Markdown file, keeping the others."""
-    text = path.read_text() if path.is_file() else "# Performance\n\n"
-    if heading in text:
-        before, rest = text.split(heading, 1)
-        after = rest.split("\n## ", 1)
-        text = before + section + ("\n## " + after[1] if len(after) > 1 else "")
-    else:
-        text = text.rstrip("\n") + "\n\n" + section
-    path.write_text(text)
+    write_markdown_section(path, heading, section, title="# Performance\n\n")
 
 
 if __name__ == "__main__":

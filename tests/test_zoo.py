@@ -263,6 +263,8 @@ def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     report = (tmp_path / "results.md").read_text()
     assert "## Gain" in report and "## Style recognition" in report
+    assert "## The paper's human styles" in report and "paper-calm" in report
+    assert "## Gain against the train-style budget" in report
     assert (tmp_path / "figures" / "results_confusion.png").is_file()
     assert (tmp_path / "results_data" / "gains.csv").is_file()
 

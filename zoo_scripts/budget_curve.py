@@ -18,6 +18,7 @@ from pathlib import Path
 import pandas as pd
 
 from npst3_gym.cli.train_style import held_out_gain, train_style
+from npst3_gym.evaluation.reports import BUDGET_HEADING, budget_section, write_markdown_section
 from npst3_gym.sb3.style_policy import load_policy
 
 
@@ -76,6 +77,9 @@ def main() -> int:
     print(result.to_string(index=False))
     Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
     result.to_csv(args.csv, index=False)
+    docs = Path(args.csv).parents[1]
+    write_markdown_section(docs / "results.md", BUDGET_HEADING, budget_section(docs))
+    print(f"wrote {args.csv} and its section of {docs / 'results.md'}")
     return 0
 
 

@@ -34,6 +34,7 @@ from npst3_gym.evaluation import (
     velocity_variants,
     write_evaluation,
 )
+from npst3_gym.evaluation.reports import budget_section, markdown_table
 from npst3_gym.motions.styles import list_styles
 from npst3_gym.sb3.style_policy import bundled_policy_path, list_policies
 from npst3_gym.stylize.plots import plot_stylized, save
@@ -183,23 +184,6 @@ def _confusion_figure(result: EvaluationResult, path: Path) -> None:
     plt.close(figure)
 
 
-def _markdown(frame: pd.DataFrame, formats: dict[str, str] | None = None) -> str:
-    formats = formats or {}
-    header = "| " + " | ".join(str(c) for c in frame.columns) + " |"
-    rule = "| " + " | ".join("---:" if pd.api.types.is_numeric_dtype(frame[c]) else "---" for c in frame.columns) + " |"
-    lines = [header, rule]
-    for _, row in frame.iterrows():
-        cells = []
-        for column in frame.columns:
-            value = row[column]
-            if isinstance(value, (float, np.floating)):
-                cells.append(format(value, formats.get(column, ".3f")) if np.isfinite(value) else "")
-            else:
-                cells.append(str(value))
-        lines.append("| " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
 def _demo_reversals(style: str) -> float:
     from npst3_gym.evaluation import demo_windows, deviation
 
@@ -289,11 +273,7 @@ def main() -> int:
     }
     tradeoff_file = data_dir / "loss_tradeoff.csv"
     tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
-    budget_file = data_dir / "budget_curve.csv"
-    budget = pd.read_csv(budget_file) if budget_file.is_file() else None
-    if budget is not None:
-        _budget_figure(budget, figures / "budget_curve.png")
-    extra = _paper_section(paper, result.classifier) + _budget_section(budget)
+    extra = _paper_section(paper, result.classifier) + budget_section(docs).splitlines()
     text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args, extra)
     (docs / "results.md").write_text(text)
     print(text)
@@ -336,48 +316,9 @@ def _paper_section(paper: EvaluationResult, synthetic_classifier: Any) -> list[s
         f"cross-validated accuracy {paper.classifier_accuracy:.1%}), one on the synthetic demos' (labels angry, calm,",
         "happy, sad): does a policy trained on a human style also move like our synthetic version of it?",
         "",
-        _markdown(table, percent),
+        markdown_table(table, percent),
         "",
     ]
-
-
-def _budget_section(budget: pd.DataFrame | None) -> list[str]:
-    """Held-out gain against the train-style budget (zoo_scripts/budget_curve.py's CSV)."""
-    if budget is None or budget.empty:
-        return ["## Gain against the train-style budget", "", "Not measured yet: run zoo_scripts/budget_curve.py.", ""]
-    return [
-        "## Gain against the train-style budget",
-        "",
-        "`npst3-gym train-style --demo STYLE --minutes N` (method refine) on this 2-core machine, two runs at a",
-        "time, each policy then measured on the held-out contents (kinematic body); written by",
-        "`.venv/bin/python zoo_scripts/budget_curve.py STYLE:MINUTES ...` (`docs/results_data/budget_curve.csv`).",
-        "`best_at` is the validation check the kept actor comes from.",
-        "",
-        _markdown(budget.sort_values(["style", "wall_clock_min"]), {"recognised": ".0%"}),
-        "",
-        "![budget](figures/budget_curve.png)",
-        "",
-    ]
-
-
-def _budget_figure(budget: pd.DataFrame, path: Path) -> None:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    figure, axes = plt.subplots(figsize=(6, 3.5))
-    for style, group in budget.groupby("style"):
-        group = group.sort_values("wall_clock_min")
-        axes.plot(group["wall_clock_min"], group["held_out_gain"], marker="o", label=style)
-    axes.axhline(0.0, color="grey", lw=0.8, ls="--")
-    axes.set_xscale("log")
-    axes.set_xlabel("train-style wall-clock (min, log)")
-    axes.set_ylabel("held-out gain")
-    axes.legend(fontsize=8)
-    figure.tight_layout()
-    figure.savefig(path, dpi=100)
-    plt.close(figure)
 
 
 CLONING_FACTS = ("episodes", "dagger_rounds", "dagger_episodes", "epochs_per_round", "samples", "wall_clock_s")
@@ -415,7 +356,7 @@ def _tradeoff_section(tradeoff: pd.DataFrame | None) -> list[str]:
         "(`docs/results_data/loss_tradeoff.csv`); the bundled policies' training losses were picked from it",
         "(and then on validation, below).",
         "",
-        _markdown(tradeoff, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"}),
+        markdown_table(tradeoff, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"}),
         "",
     ]
 
@@ -515,7 +456,7 @@ def _report(
             "",
             "## Acceptance (kinematic body)",
             "",
-            _markdown(verdict, {"recognised": ".0%", "follow recognised": ".0%"}),
+            markdown_table(verdict, {"recognised": ".0%", "follow recognised": ".0%"}),
             "",
             "Acceptance: gain ≥ 0.5 and recognised ≥ 60 %; targets: gain ≥ 0.8 and recognised ≥ 75 %. A missed",
             "target is missed: the closing notes of the work say what was tried.",
@@ -523,7 +464,7 @@ def _report(
         ]
     else:
         lines.append("")
-    lines += ["## Gain (kinematic body and robots)", "", _markdown(gains), ""]
+    lines += ["## Gain (kinematic body and robots)", "", markdown_table(gains), ""]
     lines += [
         "## Style recognition",
         "",
@@ -536,7 +477,7 @@ def _report(
         "no deviation at all, so the classifier gives every follow motion the same label: its column is the",
         "chance baseline, not a measurement of style. Acceptance: policy ≥ 60 % (target 75 %).",
         "",
-        _markdown(recognition, {c: ".0%" for c in recognition.columns}),
+        markdown_table(recognition, {c: ".0%" for c in recognition.columns}),
         "",
         "![confusion matrices](figures/results_confusion.png)",
         "",
@@ -548,23 +489,23 @@ def _report(
         "rate of the demos' own 5-s windows (deviation from their start-to-end line) is the human-like reference;",
         "a rate far above it with a recognised style means jitter at the style's speed, not the style's shape.",
         "",
-        _markdown(reversals),
+        markdown_table(reversals),
         "",
         "The paper's text defines the velocity term on signed steps. Direct optimisation under both (held-out",
         "contents, kinematic body):",
         "",
-        _markdown(variants, {"recognised": ".0%"}),
+        markdown_table(variants, {"recognised": ".0%"}),
         "",
         "### What each refinement training loss asks for",
         "",
         *_tradeoff_section(tradeoff),
         "## Content fidelity and tracking (means over the held-out contents)",
         "",
-        _markdown(summary),
+        markdown_table(summary),
         "",
         "## Weighted loss terms (kinematic body, episode sums, means)",
         "",
-        _markdown(terms),
+        markdown_table(terms),
         "",
         "## Trajectories (the line content, kinematic body)",
         "",
@@ -588,7 +529,7 @@ def _report(
         "validation return; refinement: steps of 64 contents each and the validation return; wall-clock while up",
         "to six runs shared the two cores):",
         "",
-        _markdown(_last_points(curves)),
+        markdown_table(_last_points(curves)),
         "",
         "## Every trained policy, side by side",
         "",
@@ -599,7 +540,7 @@ def _report(
         "contents, kinematic body, judged on the faithful reward. The bundled policy of each style was chosen",
         "among them on the 16 validation contents (`npst3_gym.learn.cloning.Validation`, seed 777), not on this table.",
         "",
-        _markdown(candidates, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"})
+        markdown_table(candidates, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"})
         if not candidates.empty
         else "None found.",
         "",
