@@ -196,6 +196,11 @@ def train_style(
     state: dict[str, Any] = run.progress
     if run.resuming and state.get("style_sha256") != _array_digest(chosen.window_mm):
         raise ValueError(f"{out}: its checkpoint was trained on another style window; use a new --out or drop --resume")
+    if run.resuming and state.get("method") != method:
+        raise ValueError(f"{out}: its checkpoint is of method {state.get('method')!r}; resume it with that method")
+    if run.resuming and state.get("minutes") != minutes:  # a new budget: refinement replans its remaining steps
+        state["minutes"] = minutes
+        state.pop("refine_steps", None)
     budget = Budget(None if minutes is None else 60.0 * float(minutes), run.elapsed_s)
     if not run.resuming:
         state.update(
