@@ -273,7 +273,7 @@ def main() -> int:
     }
     tradeoff_file = data_dir / "loss_tradeoff.csv"
     tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
-    extra = _paper_section(paper, result.classifier) + budget_section(docs).splitlines()
+    extra = _paper_section(paper, result.classifier) + budget_section(docs).splitlines() + [""]
     text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args, extra)
     (docs / "results.md").write_text(text)
     print(text)
@@ -296,8 +296,8 @@ def _paper_section(paper: EvaluationResult, synthetic_classifier: Any) -> list[s
             row[f"{method}: recognised (human-demo classifier)"] = recognition_rate(
                 paper.classifier, motions, targets, style
             )
-            row[f"{method}: recognised as {style.removeprefix('paper-')} (synthetic-demo classifier)"] = (
-                recognition_rate(synthetic_classifier, motions, targets, style.removeprefix("paper-"))
+            row[f"{method}: recognised as its emotion (synthetic-demo classifier)"] = recognition_rate(
+                synthetic_classifier, motions, targets, style.removeprefix("paper-")
             )
         row["policy end error (mm)"] = means.loc["policy", "end_error_mm"] if "policy" in means.index else np.nan
         row["policy mean position error (mm)"] = (

@@ -58,6 +58,7 @@ def budget_section(docs: PathLike) -> str:
         return f"{BUDGET_HEADING}\n\nNot measured yet: run zoo_scripts/budget_curve.py.\n"
     table = pd.read_csv(data)
     _budget_figure(table, folder / "figures" / "budget_curve.png")
+    table["budget_minutes"] = [f"{float(m):g}" if m != "full" else m for m in table["budget_minutes"].astype(str)]
     lines = [
         BUDGET_HEADING,
         "",
