@@ -287,7 +287,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="train a style policy from a demonstration (a bundled name or a CSV/C3D/BVH/Vicon file)",
         description="Train a style policy for one demonstration: clone the direct optimiser (with DAgger) and refine "
         "the actor through the kinematic body (method refine), or stock SB3 TD3 (method td3), within --minutes "
-        "(default: the full recipe of the bundled policies, about 1.5 h). The best actor on the validation "
+        "(default: the full recipe of the bundled policies, about 40 min on 2 cores). The best actor on the validation "
         "contents so far is always in --out (actor.pt, actor.json); --resume goes on after a kill.",
     )
     train_style.add_argument("--demo", required=True, help="bundled style name or demonstration file")
