@@ -15,7 +15,8 @@ Methods:
   and sad cards record). The actor is scored on the 16 validation contents after every round and
   every :data:`CHECK_EVERY` refinement steps; the best so far is always on disk as ``actor.pt`` +
   ``actor.json`` (never worse than following the content). Without a budget it runs the bundled
-  recipe in full (256 episodes, 6 DAgger rounds, 1500 refinement steps; 38 min for calm on a 2-core CPU shared with a second run).
+  recipe in full (256 episodes, 6 DAgger rounds, 1500 refinement steps; 38 min for calm on a 2-core
+  CPU shared with a second run).
 - ``td3``: stock SB3 TD3 with the project's CPU zoo profile (:data:`npst3_gym.sb3.hyperparams.td3.CPU`)
   on the point body, scored and checkpointed the same way.
 
