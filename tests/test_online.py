@@ -86,7 +86,7 @@ def test_filter_skips_header_and_blank_lines_and_names_bad_ones(untrained_policy
 def test_cli_filter_round_trips_a_csv_in_a_subprocess(untrained_policy, tmp_path):
     content = _content(60)
     lines = "x,y,z\n" + "".join(",".join(f"{v:.3f}" for v in p) + "\n" for p in content)
-    command = [sys.executable, "-m", "npst3_gym", "online", "--policy", str(untrained_policy)]
+    command = [sys.executable, "-m", "npst3_gym", "online", "--policy", str(untrained_policy), "--ramp-ticks", "0"]
     done = subprocess.run(command, input=lines, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr
     rows = done.stdout.strip().splitlines()

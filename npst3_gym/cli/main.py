@@ -89,7 +89,9 @@ def _stylize(args: argparse.Namespace) -> int:
 def _online(args: argparse.Namespace) -> int:
     from npst3_gym.stylize.online import OnlineStylizer, filter_stream
 
-    stylizer = OnlineStylizer(args.policy or args.style, strength=args.strength, robot=args.robot)
+    stylizer = OnlineStylizer(
+        args.policy or args.style, strength=args.strength, robot=args.robot, ramp_ticks=args.ramp_ticks
+    )
     print(
         f"npst3-gym online: {args.style if args.policy is None else args.policy}, reading x,y,z lines", file=sys.stderr
     )
@@ -263,6 +265,9 @@ def build_parser() -> argparse.ArgumentParser:
     online.add_argument("--policy", default=None, help="policy (.pt actor, train-style folder or SB3 .zip)")
     online.add_argument("--robot", choices=ROBOTS, default="point", help="which bundled policy")
     online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
+    online.add_argument(
+        "--ramp-ticks", type=_non_negative, default=10, help="ticks over which the style fades in (default 10 = 1 s)"
+    )
     online.set_defaults(handler=_online)
 
     evaluate = commands.add_parser(
