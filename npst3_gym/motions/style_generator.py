@@ -35,6 +35,7 @@ import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -253,6 +254,28 @@ def default_window(motion_mm: NDArray[np.float64]) -> int:
     return int(np.argmin(scores))
 
 
+def _write_demo(folder: Path, name: str, motion: NDArray[np.float64], meta: dict[str, Any]) -> list[Path]:
+    """Write ``<name>.csv`` (t, x, y, z in s and mm, 10 Hz) and ``<name>.json`` (``meta`` plus the motion's
+    kinematic statistics); returns both paths."""
+    csv = folder / f"{name}.csv"
+    times = np.arange(motion.shape[0]) / RATE_HZ
+    lines = ["t,x,y,z"] + [f"{t:.1f},{x:.3f},{y:.3f},{z:.3f}" for t, (x, y, z) in zip(times, motion, strict=True)]
+    csv.write_text("\n".join(lines) + "\n")
+    stats = motion_stats(motion)
+    meta = {
+        **meta,
+        "stats": {
+            "speed_median_mm_s": round(stats.speed_median, 1),
+            "jerk_median_mm_s3": round(stats.jerk_median, 1),
+            "acceleration_median_mm_s2": round(stats.acceleration_median, 1),
+            "extent_mm": round(stats.extent_mm, 1),
+        },
+    }
+    card = folder / f"{name}.json"
+    card.write_text(json.dumps(meta, indent=2) + "\n")
+    return [csv, card]
+
+
 def write_demos(out_dir: str | Path, *, seed: int = DEMO_SEED, seconds: float = DEMO_SECONDS) -> list[Path]:
     """Write ``<style>.csv`` (t, x, y, z in s and mm) and ``<style>.json`` (metadata) for each style."""
     folder = Path(out_dir)
@@ -263,11 +286,6 @@ def write_demos(out_dir: str | Path, *, seed: int = DEMO_SEED, seconds: float = 
         worst = float(np.max(np.abs(split_windows(motion))))
         if worst > RT_MM:
             raise ValueError(f"generated {style} leaves +-RT inside a window ({worst:.0f} mm); lower its amplitude")
-        csv = folder / f"{style}.csv"
-        times = np.arange(motion.shape[0]) / RATE_HZ
-        lines = ["t,x,y,z"] + [f"{t:.1f},{x:.3f},{y:.3f},{z:.3f}" for t, (x, y, z) in zip(times, motion, strict=True)]
-        csv.write_text("\n".join(lines) + "\n")
-        stats = motion_stats(motion)
         meta = {
             "style": style,
             "rate_hz": RATE_HZ,
@@ -282,15 +300,8 @@ def write_demos(out_dir: str | Path, *, seed: int = DEMO_SEED, seconds: float = 
             f"{style!r}, seconds={seconds:g}, seed={seed}); "
             "no human recording is included",
             "calibration": {"amplitude": CALIBRATION[style].amplitude, "micro_mm": CALIBRATION[style].micro_mm},
-            "stats": {
-                "speed_median_mm_s": round(stats.speed_median, 1),
-                "jerk_median_mm_s3": round(stats.jerk_median, 1),
-                "acceleration_median_mm_s2": round(stats.acceleration_median, 1),
-                "extent_mm": round(stats.extent_mm, 1),
-            },
         }
-        (folder / f"{style}.json").write_text(json.dumps(meta, indent=2) + "\n")
-        written += [csv, folder / f"{style}.json"]
+        written += _write_demo(folder, style, motion, meta)
     return written
 
 
@@ -331,11 +342,6 @@ def write_paper_demos(styles_dir: str | Path, out_dir: str | Path) -> list[Path]
         name = PAPER_PREFIX + style
         file_name, window = PAPER_STYLES[style]
         motion = motion - motion[0]
-        csv = folder / f"{name}.csv"
-        times = np.arange(motion.shape[0]) / RATE_HZ
-        lines = ["t,x,y,z"] + [f"{t:.1f},{x:.3f},{y:.3f},{z:.3f}" for t, (x, y, z) in zip(times, motion, strict=True)]
-        csv.write_text("\n".join(lines) + "\n")
-        stats = motion_stats(motion)
         meta = {
             "style": name,
             "family": "paper",
@@ -353,15 +359,8 @@ def write_paper_demos(styles_dir: str | Path, out_dir: str | Path) -> list[Path]
                 f"{PAPER_LOG_RATE_HZ:g}-Hz log (as the original), m to mm, divided by {factor:.6f} (the paper's "
                 f"joint factor: its four windows fit +-{RT_MM:g} mm), minus the first sample"
             ),
-            "stats": {
-                "speed_median_mm_s": round(stats.speed_median, 1),
-                "jerk_median_mm_s3": round(stats.jerk_median, 1),
-                "acceleration_median_mm_s2": round(stats.acceleration_median, 1),
-                "extent_mm": round(stats.extent_mm, 1),
-            },
         }
-        (folder / f"{name}.json").write_text(json.dumps(meta, indent=2) + "\n")
-        written += [csv, folder / f"{name}.json"]
+        written += _write_demo(folder, name, motion, meta)
     return written
 
 
