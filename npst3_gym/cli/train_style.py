@@ -144,9 +144,6 @@ class Budget:
     def left(self) -> float:
         return math.inf if self.seconds is None else self.seconds - self.elapsed()
 
-    def fraction(self) -> float:
-        return 0.0 if self.seconds is None else min(self.elapsed() / self.seconds, 1.0)
-
 
 def train_style(
     demo: PathLike,
