@@ -31,7 +31,7 @@ from __future__ import annotations
 
 import math
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -50,6 +50,8 @@ JERK_WEIGHT = 0.3
 CHECK_EVERY = 25
 #: TD3 env steps between validations and checkpoints.
 TD3_CHECK_EVERY = 2000
+#: Keys a ``td3_config`` may hold beyond those of the CPU profile (SB3 TD3 arguments).
+TD3_EXTRA_KEYS = frozenset({"n_steps", "optimize_memory_usage", "replay_buffer_class", "replay_buffer_kwargs"})
 #: The full recipe (no budget): as the bundled policies' cards record.
 FULL_EPISODES, FULL_DAGGER_ROUNDS, FULL_DAGGER_EPISODES, FULL_REFINE_STEPS = 256, 6, 96, 1500
 FULL_EPOCHS = (40, 40, 40, 40, 60, 60, 60)
@@ -160,6 +162,7 @@ def train_style(
     seed: int = 0,
     progress: bool = True,
     threads: int = 1,
+    td3_config: Mapping[str, Any] | None = None,
 ) -> Path:
     """Train a style policy for ``demo`` into the folder ``out``; returns the actor file (``out/actor.pt``).
 
@@ -176,6 +179,9 @@ def train_style(
         seed: the training seed (contents, initialisation).
         progress: show a progress bar (ETA, current validation gain).
         threads: torch threads (1: the networks are small; more threads than free cores slow them down).
+        td3_config: method ``td3``: an rl_zoo3 config entry (hyperparameters, ``policy_kwargs``,
+            ``env_wrapper``, ``noise_std``, ``n_timesteps``) to use instead of the default
+            :data:`npst3_gym.sb3.hyperparams.td3.CPU`; keys it leaves out keep the default's values.
     """
     import torch
 
@@ -220,7 +226,7 @@ def train_style(
         )
     validation = Validation.prepare(chosen.window_mm)
     state["validation"] = {"follow": validation.follow, "optimize": validation.optimize, "contents": 16}
-    trainer = _Trainer(run, state, validation, chosen, budget, seed, progress)
+    trainer = _Trainer(run, state, validation, chosen, budget, seed, progress, td3_config)
     try:
         if method == "refine":
             trainer.refine_recipe()
@@ -249,6 +255,7 @@ class _Trainer:
         budget: Budget,
         seed: int,
         bar: bool,
+        td3_config: Mapping[str, Any] | None = None,
     ) -> None:
         from torch.utils.tensorboard import SummaryWriter
         from tqdm.auto import tqdm
@@ -261,6 +268,7 @@ class _Trainer:
             budget,
             seed,
         )
+        self.td3_config = td3_config
         self.writer = SummaryWriter(str(run.file("tb")))
         total = None if budget.seconds is None else round(budget.seconds)
         form = "{l_bar}{bar}| {n:.0f}/{total_fmt} s [{elapsed}<{remaining}{postfix}]" if total else None
@@ -481,18 +489,35 @@ class _Trainer:
         from stable_baselines3.common.noise import NormalActionNoise
 
         from npst3_gym.core.names import ENV_BY_ROBOT
+        from npst3_gym.envs.wrappers import apply_wrappers
         from npst3_gym.sb3.hyperparams.td3 import CPU
         from npst3_gym.sb3.policies import NPST3Policy
 
         state, run, budget = self.state, self.run, self.budget
-        settings = {k: v for k, v in CPU.items() if k not in ("env_wrapper", "callback", "monitor_kwargs", "policy")}
+        config = {**CPU, **dict(self.td3_config or {})}
+        unknown = sorted(set(config) - set(CPU) - TD3_EXTRA_KEYS)
+        if unknown:
+            raise ValueError(
+                f"td3_config: unknown key(s) {unknown}; the keys are those of a zoo TD3 entry {sorted(CPU)}"
+            )
+        if config["policy"] != CPU["policy"]:
+            raise ValueError(f"td3_config: policy must be {CPU['policy']} (the NPST3 policy); got {config['policy']!r}")
+        settings = {k: v for k, v in config.items() if k not in ("env_wrapper", "callback", "monitor_kwargs", "policy")}
         total = int(settings.pop("n_timesteps"))
         if budget.seconds is not None:  # a replay buffer no larger than the run (it is saved with each checkpoint)
             settings["buffer_size"] = int(min(settings["buffer_size"], max(10_000, 300 * budget.seconds)))
         noise_std = float(settings.pop("noise_std"))
         settings.pop("noise_type")
-        state["settings"] = {**settings, "n_timesteps": total, "noise_std": noise_std}
-        env = gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm, action_mode="residual", time_feature=True)
+        state["settings"] = {
+            **settings,
+            "n_timesteps": total,
+            "noise_std": noise_std,
+            "env_wrapper": config["env_wrapper"],
+        }
+        env = apply_wrappers(gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm), config["env_wrapper"])
+        core = env.unwrapped
+        if (core.action_mode, core.time_feature) != ("residual", True):  # type: ignore[attr-defined]
+            raise ValueError("td3_config: env_wrapper must give residual actions and the time feature (EnvOptions)")
         if run.resuming and run.exists("model.zip"):
             model = TD3.load(run.file("model.zip"), env=env, device="cpu")
             if run.exists("replay.pkl"):
@@ -511,6 +536,7 @@ class _Trainer:
                     model.save_replay_buffer(run.file("replay.pkl"))
                     run.save_model("model.zip", self.model)
                     state["td3_steps"] = self.num_timesteps
+                    state["td3_updates"] = int(self.model._n_updates)
                     run.save_torch("checkpoint.pt", {"phase": "td3", "steps": self.num_timesteps})
                     run.save_progress()
                 trainer.tick()

@@ -189,6 +189,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self.content_mm = np.zeros((WINDOW_SAMPLES, 3))
         self._generated = np.zeros((WINDOW_SAMPLES, 3))
         self._n = 0
+        self._content_features = np.empty((0, 0, 0))  # the content prefix features, set by reset()
         self._closed = False
 
     def set_options(self, action_mode: str | None = None, time_feature: bool | None = None) -> None:
@@ -247,7 +248,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         if options and options.get("start") is not None:
             start = _check_start(options["start"])
         self._episode_count += 1
-        self._loss.start(self._prefix_features(self.content_mm), self.content_mm)
+        self._content_features = self._prefix_features(self.content_mm)
+        self._loss.start(self._content_features, self.content_mm)
         self._generated = np.zeros((WINDOW_SAMPLES, 3))
         self._generated[0] = self.body.reset(start)
         self._stream.reset()
@@ -322,6 +324,19 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             return np.zeros(3, dtype=np.float32)
         step = self.content_mm[self._n] - self._generated[self._n - 1]
         return np.clip(step / ACTION_BOUND_MM, -1.0, 1.0).astype(np.float32)
+
+    def follow_rewards(self) -> NDArray[np.float64]:
+        """The 49 step rewards of following this episode's content exactly (kinematically), (49,).
+
+        A function of the content alone (which the observation holds), so subtracting it from the reward
+        (:class:`~npst3_gym.envs.wrappers.RelativeToFollow`) changes every Q value of a state by the same
+        amount and leaves the best policy as it is.
+        """
+        if self._n == 0:
+            raise RuntimeError("call reset() before follow_rewards()")
+        content = self.content_mm
+        terms = np.stack([self._loss(self._content_features[n - 2], content, n) for n in range(2, WINDOW_SAMPLES + 1)])
+        return -(terms @ self._weights)
 
     @property
     def generated_mm(self) -> NDArray[np.float64]:

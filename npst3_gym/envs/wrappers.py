@@ -6,13 +6,20 @@ time_feature: true}``) rather than passing ``env_kwargs``: rl_zoo3 2.9 gives a c
 ``env_kwargs`` to the training env only, so its evaluation env would have another observation
 space (training stops at the first evaluation), while an ``env_wrapper`` reaches the training and
 evaluation envs and those of ``enjoy`` and ``record_video``.
+
+``RelativeToFollow`` gives the reward minus what following the content would have earned at that step
+(a TD3 critic then learns only how much an action beats following, not each content's baseline), and
+``FlatObservation`` makes the observation one Box (for TD3's ``n_steps``).
 """
 
 from __future__ import annotations
 
+import importlib
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
 
 from npst3_gym.envs.core import NPST3Env
 from npst3_gym.envs.spaces import flat_observation_space, flatten_observation
@@ -46,3 +53,55 @@ class FlatObservation(gym.ObservationWrapper[Any, Any, Any]):
 
     def observation(self, observation: Any) -> Any:
         return flatten_observation(observation)
+
+
+class RelativeToFollow(gym.Wrapper[Any, Any, Any, Any]):
+    """The reward minus the reward of following the content exactly at the same step.
+
+    The baseline depends only on the content and the step, both in the observation, so every Q value of a
+    state moves by the same amount and the best policy is unchanged; what the critic must learn shrinks
+    from each content's whole return (spread across contents far wider than between actions) to how much
+    an action beats following. An episode's return is then its gain in return over following (> 0: better
+    than following). ``info["reward"]`` keeps the env's own reward. In a zoo config it comes after
+    ``EnvOptions``.
+    """
+
+    def __init__(self, env: gym.Env[Any, Any]) -> None:
+        super().__init__(env)
+        core = env.unwrapped
+        if not isinstance(core, NPST3Env):
+            raise ValueError(f"RelativeToFollow wraps NPST3 envs only; got {type(core).__name__}")
+        self._core = core
+        self._baseline = np.zeros(0)
+        self._step = 0
+
+    def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
+        observation, info = self.env.reset(**kwargs)
+        self._baseline = self._core.follow_rewards()
+        self._step = 0
+        return observation, info
+
+    def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
+        observation, reward, terminated, truncated, info = self.env.step(action)
+        info["reward"] = float(reward)
+        relative = float(reward) - float(self._baseline[self._step])
+        self._step += 1
+        return observation, relative, terminated, truncated, info
+
+
+def apply_wrappers(
+    env: gym.Env[Any, Any], env_wrapper: Sequence[str | Mapping[str, Any]] | str | None
+) -> gym.Env[Any, Any]:
+    """Wrap ``env`` as an rl_zoo3 config's ``env_wrapper`` entry says: a dotted class name, a one-key mapping
+    ``{dotted name: keyword arguments}``, or a list of them (applied in order)."""
+    if env_wrapper is None:
+        return env
+    for item in [env_wrapper] if isinstance(env_wrapper, (str, Mapping)) else env_wrapper:
+        name, kwargs = (item, {}) if isinstance(item, str) else next(iter(dict(item).items()))
+        module, _, attribute = str(name).rpartition(".")
+        try:
+            wrapper = getattr(importlib.import_module(module), attribute)
+        except (ImportError, AttributeError, ValueError):
+            raise ValueError(f"env_wrapper names {name!r}, which is not an importable class (module.Class)") from None
+        env = wrapper(env, **dict(kwargs or {}))
+    return env

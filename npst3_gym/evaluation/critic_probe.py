@@ -74,6 +74,7 @@ def critic_probe(
     flat = not hasattr(model.observation_space, "spaces")
     space = model.observation_space
     time_feature = space.shape == (FLAT_MOTION_SIZE + 1,) if flat else "step" in space.spaces
+
     def make() -> Any:
         return gym.make(ENV_BY_ROBOT["point"], style=style, action_mode=action_mode, time_feature=time_feature)
 

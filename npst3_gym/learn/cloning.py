@@ -104,9 +104,21 @@ def fit_actor(
 
 
 def rollout_actor(actor: Any, content_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Run the actor (residual mode, time feature) on B contents at once on the point body; (B, 50, 3) mm."""
+    """Run the actor (residual mode, time feature) on B contents at once on the point body; (B, 50, 3) mm.
+
+    An actor trained on the flat observation layout (``FlatObservation``) gets its observations flattened."""
+    run = actor
+    if not hasattr(getattr(actor, "observation_space", None), "spaces"):
+
+        def run(observation: dict[str, torch.Tensor]) -> torch.Tensor:
+            batch = observation["content"].shape[0]
+            parts = [
+                observation[key].reshape(batch, -1) for key in ("content", "generated", "step") if key in observation
+            ]
+            return actor(torch.cat(parts, dim=1))
+
     with torch.no_grad():
-        return rollout(actor, torch.as_tensor(np.asarray(content_mm, dtype=np.float64))).numpy()
+        return rollout(run, torch.as_tensor(np.asarray(content_mm, dtype=np.float64))).numpy()
 
 
 def teacher_labels(

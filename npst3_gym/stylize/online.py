@@ -85,9 +85,7 @@ class OnlineStylizer:
         if point.shape != (3,) or not np.all(np.isfinite(point)):
             raise ValueError(f"a content point must be 3 finite numbers in mm; got {_shown(point_mm)}")
         if float(np.max(np.abs(point))) > MAX_PLAUSIBLE_MM:
-            raise ValueError(
-                f"a content point must be in mm within +-{MAX_PLAUSIBLE_MM:g}; got {_shown(point_mm)}"
-            )
+            raise ValueError(f"a content point must be in mm within +-{MAX_PLAUSIBLE_MM:g}; got {_shown(point_mm)}")
         if self.ticks == 0:
             self._start_window(point, point)
             self.ticks = 1

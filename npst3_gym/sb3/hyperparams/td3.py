@@ -66,3 +66,43 @@ CPU: dict[str, Any] = {
 }
 
 hyperparams: dict[str, dict[str, Any]] = {env_id: dict(CPU) for env_id in ENV_IDS}
+
+
+_FLAT = "npst3_gym.envs.wrappers.FlatObservation"
+_RELATIVE = "npst3_gym.envs.wrappers.RelativeToFollow"
+
+
+def _wrappers(*extra: str) -> list[Any]:
+    return [*CPU["env_wrapper"], *extra]
+
+
+#: The levers of the TD3 study (``zoo_scripts/td3_levers.py``, docs/results.md): each changes the CPU profile
+#: in one way (or combines the ones that won), at equal env steps.
+LEVERS: dict[str, dict[str, Any]] = {
+    "base": {},
+    "relative": {"env_wrapper": _wrappers(_RELATIVE)},
+    "n10": {"n_steps": 10, "env_wrapper": _wrappers(_FLAT)},
+    "n49": {"n_steps": 49, "env_wrapper": _wrappers(_FLAT)},
+    "relative-n10": {"n_steps": 10, "env_wrapper": _wrappers(_RELATIVE, _FLAT)},
+    "relative-n49": {"n_steps": 49, "env_wrapper": _wrappers(_RELATIVE, _FLAT)},
+    "relative-batch1024": {"batch_size": 1024, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative-lr3e-4": {"learning_rate": 3.0e-4, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative-grad4": {"gradient_steps": 4, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative-tnoise0.05": {
+        "target_policy_noise": 0.05,
+        "target_noise_clip": 0.15,
+        "env_wrapper": _wrappers(_RELATIVE),
+    },
+    "relative-noise0.2": {"noise_std": 0.2, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative-actor0.1": {
+        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.1},
+        "env_wrapper": _wrappers(_RELATIVE),
+    },
+}
+
+
+def lever_config(name: str) -> dict[str, Any]:
+    """The CPU profile changed by one lever of :data:`LEVERS` (a full zoo TD3 entry)."""
+    if name not in LEVERS:
+        raise ValueError(f"unknown lever {name!r}; choose one of {sorted(LEVERS)}")
+    return {**CPU, **LEVERS[name]}

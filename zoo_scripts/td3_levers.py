@@ -1,0 +1,94 @@
+"""One TD3 lever at a time: stock SB3 TD3 (train-style's td3 method) with a changed setting, at equal env steps.
+
+    .venv/bin/python zoo_scripts/td3_levers.py --style calm --levers base relative --steps 10000 --out runs/levers
+
+Each run is ``OUT/<style>-<lever>/`` (a train-style folder: the best actor on the validation contents,
+checkpoints every 2000 steps, so a killed study resumes with the same command). After a run the study
+scores the last model's critic with the critic probe and the best actor on the held-out contents, and
+appends one row to ``OUT/levers.csv``: validation gain per 2000 steps, held-out gain, the probe's sign
+agreement and rank correlation, wall-clock and updates/s. The levers are
+:data:`npst3_gym.sb3.hyperparams.td3.LEVERS`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import json
+import time
+from pathlib import Path
+
+import torch
+
+from npst3_gym.sb3.hyperparams.td3 import LEVERS, lever_config
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--style", required=True, help="bundled style name or demonstration file")
+    parser.add_argument("--levers", nargs="+", required=True, choices=sorted(LEVERS))
+    parser.add_argument("--steps", type=int, default=10_000, help="env steps per run")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--out", default="runs/levers")
+    parser.add_argument("--no-probe", action="store_true", help="skip the critic probe")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+
+    from stable_baselines3 import TD3
+
+    from npst3_gym.cli.train_style import held_out_gain, train_style
+    from npst3_gym.evaluation.critic_probe import critic_probe
+    from npst3_gym.sb3.style_policy import load_policy
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    name = Path(args.style).stem
+    for lever in args.levers:
+        folder = out / f"{name}-{lever}-s{args.seed}"
+        config = {**lever_config(lever), "n_timesteps": args.steps}
+        started = time.time()
+        progress = folder / "progress.json"
+        done = progress.exists() and json.loads(progress.read_text()).get("td3_steps", 0) >= args.steps
+        if not done:
+            train_style(
+                args.style,
+                name,
+                out=folder,
+                method="td3",
+                resume=(folder / "checkpoint.pt").exists(),
+                seed=args.seed,
+                progress=False,
+                td3_config=config,
+            )
+        state = json.loads(progress.read_text())
+        policy = load_policy(folder / "actor.pt")
+        row = {
+            "style": name,
+            "lever": lever,
+            "seed": args.seed,
+            "steps": state["td3_steps"],
+            "updates": state.get("td3_updates"),
+            "wall_clock_s": round(state["wall_clock_s"], 1),
+            "updates_per_s": round(state.get("td3_updates", 0) / max(state["wall_clock_s"], 1e-9), 2),
+            "validation_curve": " ".join(f"{p['gain']:.3f}" for p in state["curve"] if p["stage"].startswith("td3")),
+            "best_validation_gain": round(state["best"]["gain"], 3),
+            "held_out_gain": round(held_out_gain(folder / "actor.pt", policy.style_mm), 3),
+        }
+        if not args.no_probe:
+            model = TD3.load(folder / "model.zip", device="cpu")
+            probe = critic_probe(model, policy.style_mm).summary
+            row.update({f"probe_{k}": round(v, 4) for k, v in probe.items() if k != "states"})
+        row["study_s"] = round(time.time() - started, 1)
+        table = out / "levers.csv"
+        new = not table.exists()
+        with table.open("a", newline="") as handle:
+            writer = csv.DictWriter(handle, fieldnames=list(row))
+            if new:
+                writer.writeheader()
+            writer.writerow(row)
+        print(json.dumps(row), flush=True)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
