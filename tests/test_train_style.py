@@ -151,6 +151,35 @@ def test_train_style_cli_resumes_after_a_kill(demo_csv, tmp_path):
     assert "validation gain" in result.stdout
 
 
+@pytest.mark.parametrize(
+    ("method", "config", "message"),
+    [
+        ("td3", {"batch_sise": 64}, "unknown key"),
+        ("td3", {"policy": "MultiInputPolicy"}, "NPST3 policy"),
+        ("refine", {"batch_size": 64}, "for method 'td3'"),
+    ],
+)
+def test_a_bad_td3_config_is_refused_before_any_work(demo_csv, tmp_path, method, config, message):
+    with pytest.raises(ValueError, match=message):
+        train_style(demo_csv, "mine", out=tmp_path / "x", method=method, td3_config=config, progress=False)
+    assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.slow
+def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_reward(demo_csv, tmp_path):
+    from npst3_gym.sb3.hyperparams.td3 import lever_config
+
+    config = {**lever_config("relative-n10"), "n_timesteps": 2000, "learning_starts": 500}
+    actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", td3_config=config, progress=False)
+    progress = json.loads((tmp_path / "td3" / "progress.json").read_text())
+    assert progress["settings"]["n_steps"] == 10 and progress["td3_steps"] == 2000
+    assert progress["settings"]["env_wrapper"][-1] == "npst3_gym.envs.wrappers.FlatObservation"
+    assert 1400 <= progress["td3_updates"] <= 1501  # one gradient step per env step after learning_starts
+    policy = npst3_gym.load_policy(actor)  # the flat-layout actor runs in the Dict env it makes
+    obs, _ = policy.make_env().reset(seed=0)
+    assert policy.predict(obs)[0].shape == (3,)
+
+
 @pytest.mark.slow
 def test_the_td3_method_trains_stock_td3_and_never_keeps_worse_than_following(demo_csv, tmp_path):
     actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", minutes=0.25, progress=False)

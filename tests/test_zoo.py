@@ -299,3 +299,56 @@ def test_run_files_keep_the_tuples_rl_zoo3_writes(tmp_path):
     path.write_text(yaml.dump(OrderedDict([("env_kwargs", {"size": (1, 2)}), ("n_timesteps", 10)])))
     assert "!!python/object/apply:collections.OrderedDict" in path.read_text()
     assert read_run_yaml(path) == {"env_kwargs": {"size": (1, 2)}, "n_timesteps": 10}
+
+
+TINY_CONFIG = """
+NPST3-Point-v0:
+  n_timesteps: 100000
+  policy: npst3_gym.sb3.policies.NPST3Policy
+  policy_kwargs: {preset: cpu}
+  learning_starts: 100
+  batch_size: 16
+  buffer_size: 2000
+  env_wrapper:
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+"""
+
+
+@pytest.mark.slow
+def test_a_killed_zoo_run_resumes_with_its_buffer_step_count_and_folder(tmp_path):
+    import json
+    import time
+
+    (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
+    base = ["-m", "npst3_gym.sb3.zoo", "train", "--algo", "td3", "--env", "NPST3-Point-v0", "-f", "logs"]
+    base += ["-tb", "tb", "--conf-file", "tiny.yml", "--eval-freq", "-1", "--resume-every", "100"]
+    run = tmp_path / "logs" / "td3" / "NPST3-Point-v0_1"
+    state = run / "resume" / "state.json"
+    process = subprocess.Popen([sys.executable, *base], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    deadline = time.time() + 300
+    while time.time() < deadline and not (state.is_file() and json.loads(state.read_text())["num_timesteps"] >= 300):
+        time.sleep(0.2)
+    process.kill()  # as a crash would: no final save
+    process.wait()
+    killed_at = json.loads(state.read_text())["num_timesteps"]
+    assert killed_at >= 300 and not (run / "NPST3-Point-v0.zip").exists()
+
+    _run([*base, "-n", str(killed_at + 200), "--resume", str(run.relative_to(tmp_path))], tmp_path)
+    model = TD3.load(run / "NPST3-Point-v0.zip", device="cpu")
+    assert model.num_timesteps == killed_at + 200
+    # learning_starts ran once, not again after the resume (a checkpoint is taken after the env step and
+    # before that step's gradient update, so one update is lost at the kill)
+    assert model._n_updates == killed_at + 200 - 100 - 1
+    model.load_replay_buffer(run / "resume" / "replay_buffer.pkl")
+    assert model.replay_buffer.size() == killed_at + 200
+    assert sorted(p.name for p in (tmp_path / "logs" / "td3").iterdir()) == ["NPST3-Point-v0_1"]
+    monitor = (run / "0.monitor.csv").read_text().splitlines()
+    assert len([line for line in monitor if line[:1].isdigit() or line.startswith("-")]) >= (killed_at + 200) // 49 - 2
+
+
+def test_resume_refuses_a_folder_without_checkpoints(tmp_path):
+    args = ["-m", "npst3_gym.sb3.zoo", "train", "--algo", "td3", "--env", "NPST3-Point-v0", "--resume", str(tmp_path)]
+    result = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2 and "no resume/model.zip" in result.stderr and "Traceback" not in result.stderr
+    result = subprocess.run([sys.executable, *args[:-2], "--resume-every", "-5"], capture_output=True, text=True)
+    assert result.returncode == 2 and "--resume-every must be >= 0" in result.stderr

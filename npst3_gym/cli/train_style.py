@@ -192,6 +192,10 @@ def train_style(
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
     if minutes is not None and not (isinstance(minutes, (int, float)) and math.isfinite(minutes) and minutes > 0):
         raise ValueError(f"minutes must be a positive number (or None for the full recipe); got {minutes!r}")
+    if td3_config is not None:
+        if method != "td3":
+            raise ValueError(f"td3_config is for method 'td3'; method {method!r} has its own recipe")
+        _td3_config(td3_config)
     if not name or "/" in name:
         raise ValueError(f"name must be a non-empty word without '/'; got {name!r}")
     chosen = style_window(demo, window, marker=marker, joint=joint, max_shrink=max_shrink)
@@ -490,18 +494,10 @@ class _Trainer:
 
         from npst3_gym.core.names import ENV_BY_ROBOT
         from npst3_gym.envs.wrappers import apply_wrappers
-        from npst3_gym.sb3.hyperparams.td3 import CPU
         from npst3_gym.sb3.policies import NPST3Policy
 
         state, run, budget = self.state, self.run, self.budget
-        config = {**CPU, **dict(self.td3_config or {})}
-        unknown = sorted(set(config) - set(CPU) - TD3_EXTRA_KEYS)
-        if unknown:
-            raise ValueError(
-                f"td3_config: unknown key(s) {unknown}; the keys are those of a zoo TD3 entry {sorted(CPU)}"
-            )
-        if config["policy"] != CPU["policy"]:
-            raise ValueError(f"td3_config: policy must be {CPU['policy']} (the NPST3 policy); got {config['policy']!r}")
+        config = _td3_config(self.td3_config)
         settings = {k: v for k, v in config.items() if k not in ("env_wrapper", "callback", "monitor_kwargs", "policy")}
         total = int(settings.pop("n_timesteps"))
         if budget.seconds is not None:  # a replay buffer no larger than the run (it is saved with each checkpoint)
@@ -547,6 +543,19 @@ class _Trainer:
             model.learn(left, callback=Checkpoints(), reset_num_timesteps=False)
         self.score(model, f"td3 step {model.num_timesteps}")
         env.close()
+
+
+def _td3_config(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
+    """The CPU zoo profile with ``td3_config``'s entries, checked."""
+    from npst3_gym.sb3.hyperparams.td3 import CPU
+
+    config = {**CPU, **dict(td3_config or {})}
+    unknown = sorted(set(config) - set(CPU) - TD3_EXTRA_KEYS)
+    if unknown:
+        raise ValueError(f"td3_config: unknown key(s) {unknown}; the keys are those of a zoo TD3 entry {sorted(CPU)}")
+    if config["policy"] != CPU["policy"]:
+        raise ValueError(f"td3_config: policy must be {CPU['policy']} (the NPST3 policy); got {config['policy']!r}")
+    return config
 
 
 def _follow_start(model: Any) -> Any:

@@ -72,3 +72,59 @@ class LossTermsCallback(BaseCallback):
             self.logger.record_mean("npst3/tracking_error_mm", float(np.mean(self._tracking[index])))
         self._terms[index], self._returns[index], self._tracking[index] = [], 0.0, []
         self.episodes += 1
+
+
+#: What :class:`ResumeCheckpoints` writes in its folder.
+RESUME_MODEL, RESUME_BUFFER, RESUME_STATE = "model.zip", "replay_buffer.pkl", "state.json"
+
+
+class ResumeCheckpoints(BaseCallback):
+    """Every ``every`` env steps, the model, its replay buffer and the step count, written atomically to ``folder``.
+
+    What ``python -m npst3_gym.sb3.zoo train ... --resume RUN`` goes on from (a kill loses at most ``every``
+    steps). Each write replaces the last: the replay buffer is pickled at its full ``buffer_size`` (about
+    2.4 KB per transition with the NPST3 observation, so 480 MB for the CPU profile's 200,000).
+    """
+
+    def __init__(self, folder: str, every: int, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if every <= 0:
+            raise ValueError(f"every must be a positive number of env steps; got {every}")
+        self.folder, self.every = folder, int(every)
+        self._last = 0
+
+    def _on_training_start(self) -> None:
+        self._last = self.num_timesteps
+
+    def _on_step(self) -> bool:
+        return True
+
+    def _on_rollout_end(self) -> None:
+        # after the rollout's transitions are in the buffer (on_step comes before they are stored)
+        if self.num_timesteps - self._last >= self.every:
+            self.save()
+
+    def save(self) -> None:
+        """Write the checkpoint now."""
+        import json
+        import os
+        from pathlib import Path
+
+        folder = Path(self.folder)
+        folder.mkdir(parents=True, exist_ok=True)
+        self._last = self.num_timesteps
+
+        def replace(name: str, write: Any) -> None:
+            target = folder / name
+            temp = folder / f".{target.stem}.tmp{target.suffix}"  # SB3 keeps a .zip/.pkl suffix as it is
+            write(temp)
+            os.replace(temp, target)
+
+        # The buffer first: a kill between the two leaves a model no newer than its buffer.
+        if hasattr(self.model, "save_replay_buffer"):
+            replace(RESUME_BUFFER, self.model.save_replay_buffer)  # type: ignore[attr-defined]
+        replace(RESUME_MODEL, self.model.save)
+        state = {"num_timesteps": int(self.num_timesteps)}
+        replace(RESUME_STATE, lambda path: path.write_text(json.dumps(state) + "\n"))
+        if self.verbose:
+            print(f"resume checkpoint at {self.num_timesteps} steps in {folder}")

@@ -10,6 +10,15 @@ supplies the package and the config, so that the short forms work::
     python -m npst3_gym.sb3.zoo record_video --algo td3 --env NPST3-Panda-v0 -f logs/ -n 490
     python -m npst3_gym.sb3.zoo plot_train --algo td3 --env NPST3-Panda-v0 -f logs/ --out curve.png
 
+``train`` also writes a resume checkpoint (model, replay buffer, step count) into ``RUN/resume/`` every
+``--resume-every`` env steps (default 10,000; 0: never), and ``--resume RUN`` (with the same command
+line otherwise) goes on from it in the same run folder: the replay buffer, the step counter (no second
+``learning_starts`` of random steps, ``-n`` stays the total), the monitor log (appended) and the
+TensorBoard run (its newest) continue::
+
+    python -m npst3_gym.sb3.zoo train --algo td3 --env NPST3-Point-v0 -f logs
+    python -m npst3_gym.sb3.zoo train --algo td3 --env NPST3-Point-v0 -f logs --resume logs/td3/NPST3-Point-v0_1
+
 Every other argument goes to rl_zoo3 unchanged. The default config is the Python module
 ``npst3_gym.sb3.hyperparams.td3`` (the CPU profile; ``--conf-file npst3_gym.sb3.hyperparams.td3_paper``
 for the paper's settings, or any YAML file).
@@ -176,6 +185,97 @@ def _plot_train_to_file(out: Path) -> Path:
     return out
 
 
+#: Env steps between resume checkpoints of ``train`` (``--resume-every``).
+RESUME_EVERY = 10_000
+RESUME_FOLDER = "resume"
+
+
+def _pop_option(args: list[str], name: str) -> tuple[str | None, list[str]]:
+    if name not in args:
+        return None, args
+    index = args.index(name)
+    if index + 1 >= len(args):
+        raise ValueError(f"{name} needs a value")
+    return args[index + 1], args[:index] + args[index + 2 :]
+
+
+def _resumable_train(resume: Path | None, every: int) -> None:
+    """rl_zoo3's train with resume checkpoints every ``every`` steps, going on from ``resume`` (a run folder)."""
+    import rl_zoo3.train
+    from rl_zoo3.exp_manager import ExperimentManager
+
+    from npst3_gym.sb3.callbacks import ResumeCheckpoints
+
+    class ResumableExperimentManager(ExperimentManager):  # type: ignore[misc]
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            super().__init__(*args, **kwargs)
+            if resume is not None:  # the same folder: logs, monitor file and checkpoints go on
+                self.save_path = str(resume)
+                self.params_path = f"{self.save_path}/{self.env_name}"
+
+        def _preprocess_hyperparams(self, hyperparams: dict[str, Any]) -> Any:
+            result = super()._preprocess_hyperparams(hyperparams)
+            if resume is not None:
+                self.monitor_kwargs = {**dict(self.monitor_kwargs), "override_existing": False}
+            return result
+
+        def create_callbacks(self) -> None:
+            super().create_callbacks()
+            if every > 0:
+                self.callbacks.append(ResumeCheckpoints(str(Path(self.save_path, RESUME_FOLDER)), every, self.verbose))
+
+        def learn(self, model: Any) -> None:
+            try:
+                if resume is None:
+                    super().learn(model)
+                else:  # -n is the total: only the steps left, on the same counter (rl_zoo3's learn, resumed)
+                    done = model.num_timesteps
+                    print(f"resuming {self.save_path} at {done} env steps (of {self.n_timesteps})")
+                    kwargs: dict[str, Any] = {"callback": self.callbacks}
+                    if self.log_interval > -1:
+                        kwargs["log_interval"] = self.log_interval
+                    elif self.log_interval < -1:
+                        kwargs["log_interval"] = None
+                    try:
+                        model.learn(max(0, self.n_timesteps - done), reset_num_timesteps=False, **kwargs)
+                    except KeyboardInterrupt:
+                        pass
+                    finally:
+                        self.callbacks[0].on_training_end()
+                        model.env.close()
+            finally:
+                for callback in self.callbacks:  # the end of the run (or a Ctrl-C) is a checkpoint too
+                    if isinstance(callback, ResumeCheckpoints):
+                        callback.save()
+
+    rl_zoo3.train.ExperimentManager = ResumableExperimentManager  # type: ignore[misc]
+    rl_zoo3.train.train()
+
+
+def _resume_arguments(rest: list[str]) -> tuple[Path | None, int, list[str]]:
+    """``--resume RUN`` and ``--resume-every N`` taken out of the train arguments (and ``-i`` for rl_zoo3 added)."""
+    resume_text, rest = _pop_option(rest, "--resume")
+    every_text, rest = _pop_option(rest, "--resume-every")
+    try:
+        every = RESUME_EVERY if every_text is None else int(every_text)
+    except ValueError:
+        raise ValueError(f"--resume-every must be a whole number of env steps (0: never); got {every_text!r}") from None
+    if every < 0:
+        raise ValueError(f"--resume-every must be >= 0 (0: never); got {every}")
+    if resume_text is None:
+        return None, every, rest
+    resume = Path(resume_text)
+    model = resume / RESUME_FOLDER / "model.zip"
+    if not model.is_file():
+        raise ValueError(
+            f"--resume {resume}: no {RESUME_FOLDER}/model.zip there; give the run folder an earlier train wrote "
+            f"(logs/td3/<env>_<n>, with resume checkpoints: --resume-every > 0)"
+        )
+    if _option(rest, "-i", "--trained-agent") is not None:
+        raise ValueError("--resume and -i/--trained-agent exclude each other (--resume continues its own model)")
+    return resume, every, [*rest, "--trained-agent", str(model)]
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
@@ -189,11 +289,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     if command not in COMMANDS:
         print(f"npst3_gym.sb3.zoo: unknown command {command!r}; choose one of {', '.join(COMMANDS)}", file=sys.stderr)
         return 2
+    resume, every = None, 0
+    if command == "train":
+        try:
+            resume, every, rest = _resume_arguments(rest)
+        except ValueError as error:
+            print(f"npst3_gym.zoo train: error: {error}", file=sys.stderr)
+            return 2
     sys.argv = [f"rl_zoo3.{command}", *_with_defaults(rest, command)]
     if command == "train":
-        from rl_zoo3.train import train
-
-        train()
+        _resumable_train(resume, every)
     elif command == "enjoy":
         from rl_zoo3.enjoy import enjoy
 
