@@ -238,6 +238,28 @@ def test_rgb_array_frames(env_id):
     env.close()
 
 
+@pytest.mark.parametrize("env_id", ROBOT_IDS)
+def test_robot_frames_have_a_legend_and_filming_leaves_the_motion_unchanged(env_id):
+    """The floor is visual only and the legend is drawn on the image: a filmed episode moves as an unfilmed one."""
+    from npst3_gym.envs.drawing import CONTENT_RGB, GENERATED_RGB
+
+    actions = np.random.default_rng(0).uniform(-1, 1, (49, 3))
+    motions = []
+    for render_mode in ("rgb_array", None):
+        env = gym.make(env_id, render_mode=render_mode, render_width=480, render_height=360)
+        env.reset(seed=0)
+        for action in actions:
+            env.step(action)
+            if render_mode:
+                frame = env.render()
+        motions.append(env.unwrapped.generated_mm)
+        env.close()
+    np.testing.assert_array_equal(motions[0], motions[1])
+    corner = frame[:60, :120].reshape(-1, 3)
+    for rgb in (CONTENT_RGB, GENERATED_RGB):
+        assert (np.abs(corner.astype(int) - rgb).sum(axis=1) < 30).any(), f"no legend entry in {rgb}"
+
+
 def test_bring_your_own_arm():
     env = NPST3Env(
         body={

@@ -57,3 +57,33 @@ def draw_paths(
         _draw_polyline(image, to_px(-path[:, 1], path[:, 0], 0), rgb)  # top view: y to the left, x up
         _draw_polyline(image, to_px(-path[:, 1], path[:, 2], panel), rgb)  # front view seen from the robot's front
     return image
+
+
+def annotate(frame: NDArray[np.uint8], title: str) -> NDArray[np.uint8]:
+    """The frame with a legend (content green, generated red) and a title in its top-left corner.
+
+    Frames narrower than 160 px are returned as they are (no room for text).
+    """
+    height, width = frame.shape[:2]
+    if width < 160 or height < 80:
+        return frame
+    from PIL import Image, ImageDraw
+
+    image = Image.fromarray(frame)
+    draw = ImageDraw.Draw(image)
+    size = max(10, height // 28)
+    try:
+        from PIL import ImageFont
+
+        font: object = ImageFont.load_default(size=size)
+    except (TypeError, OSError):  # Pillow < 10.1: one small bitmap font
+        font = None
+    rows = [(title, (40, 40, 40)), ("content", CONTENT_RGB), ("generated", GENERATED_RGB)]
+    box_width = 16 + size * 6
+    draw.rectangle([2, 2, box_width, 10 + len(rows) * (size + 4)], fill=(255, 255, 255), outline=FRAME_RGB)
+    for index, (text, rgb) in enumerate(rows):
+        y = 6 + index * (size + 4)
+        if index:
+            draw.ellipse([8, y + 2, 8 + size - 4, y + size - 2], fill=rgb)
+        draw.text((8 + (size if index else 0), y), text, fill=rgb if index else (40, 40, 40), font=font)  # type: ignore[arg-type]
+    return np.asarray(image, dtype=np.uint8).copy()

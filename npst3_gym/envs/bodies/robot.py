@@ -59,7 +59,8 @@ class RobotBody(Body):
         solver_iterations: constraint-solver iterations per simulation step.
         gui: open the PyBullet GUI (``render_mode="human"``) instead of DIRECT mode.
         name: the body's name.
-        camera: (distance m, yaw deg, pitch deg) of the rgb_array camera around the home point.
+        camera: (distance m, yaw deg, pitch deg) of the rgb_array camera.
+        camera_aim: where the camera looks, as the fraction of the way from the base to the home end-effector point.
     """
 
     tracks = True
@@ -79,6 +80,7 @@ class RobotBody(Body):
         gui: bool = False,
         name: str = "robot",
         camera: tuple[float, float, float] = (1.2, 50.0, -25.0),
+        camera_aim: float = 0.55,
     ) -> None:
         import pybullet_data
 
@@ -92,6 +94,7 @@ class RobotBody(Body):
         self.scale = float(scale)
         self.ik_iterations = int(ik_iterations)
         self.camera = camera
+        self.camera_aim = float(camera_aim)
         self._p = pybullet
         if gui and not has_display():  # PyBullet's GUI would wait for an X server forever
             warnings.warn(
@@ -104,6 +107,8 @@ class RobotBody(Body):
         # an env dropped without close() still gives its physics server back (~30-80 MB each)
         self._finalizer = weakref.finalize(self, _disconnect, pybullet, self._client)
         self._markers: list[int] = []
+        self._floor: list[int] = []
+        self._base_m = np.asarray(base_position, dtype=np.float64)
         path = Path(urdf)
         search = [path, Path(pybullet_data.getDataPath()) / path]
         found = next((candidate for candidate in search if candidate.is_file()), None)
@@ -257,26 +262,59 @@ class RobotBody(Body):
     def render(
         self, width: int, height: int, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]
     ) -> NDArray[np.uint8]:
+        """A frame of the arm with the content (green) and generated (red) paths, a floor and a legend."""
+        from npst3_gym.envs.drawing import annotate
+
         p, client = self._p, self._client
+        if not self._floor:
+            self._add_floor()
         self._place_markers(content_mm, generated_mm)
         distance, yaw, pitch = self.camera
-        view = p.computeViewMatrixFromYawPitchRoll(
-            list(self.home_ee_m), distance, yaw, pitch, 0.0, 2, physicsClientId=client
-        )
-        projection = p.computeProjectionMatrixFOV(60.0, width / height, 0.05, 10.0, physicsClientId=client)
+        # aimed between the base and the motion frame's centre: the arm and the whole path in view
+        target = (1 - self.camera_aim) * self._base_m + self.camera_aim * np.asarray(self.home_ee_m)
+        view = p.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch, 0.0, 2, physicsClientId=client)
+        projection = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 10.0, physicsClientId=client)
         image = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER, physicsClientId=client)[
             2
         ]
-        return np.asarray(image, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+        frame = np.asarray(image, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
+        return annotate(frame, self.name)
+
+    def _add_floor(self) -> None:
+        """A visual-only checkerboard floor (no collision shape: the dynamics are unchanged), made at frame one."""
+        p, client = self._p, self._client
+        tile = 0.25
+        links = range(-1, p.getNumJoints(self._robot, physicsClientId=client))
+        floor_z = min(p.getAABB(self._robot, link, physicsClientId=client)[0][2] for link in links)
+        shades = [
+            p.createVisualShape(
+                p.GEOM_BOX, halfExtents=[tile / 2, tile / 2, 0.002], rgbaColor=rgba, physicsClientId=client
+            )
+            for rgba in ([0.82, 0.82, 0.80, 1], [0.70, 0.70, 0.68, 1])
+        ]
+        for i in range(-4, 6):
+            for j in range(-5, 5):
+                centre = [self._base_m[0] + (i + 0.5) * tile, self._base_m[1] + (j + 0.5) * tile, floor_z - 0.002]
+                self._floor.append(
+                    p.createMultiBody(
+                        baseMass=0,
+                        baseVisualShapeIndex=shades[(i + j) % 2],
+                        basePosition=centre,
+                        physicsClientId=client,
+                    )
+                )
 
     def _place_markers(self, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]) -> None:
         p, client = self._p, self._client
         count = len(content_mm)
         if not self._markers:
+            radius = 0.009 * min(1.0, 0.5 + self.scale / 2)  # visible at the camera's distance, TEO's paths too
             green = p.createVisualShape(
-                p.GEOM_SPHERE, radius=0.006, rgbaColor=[0.1, 0.7, 0.2, 1], physicsClientId=client
+                p.GEOM_SPHERE, radius=radius, rgbaColor=[0.1, 0.7, 0.2, 1], physicsClientId=client
             )
-            red = p.createVisualShape(p.GEOM_SPHERE, radius=0.007, rgbaColor=[0.9, 0.2, 0.1, 1], physicsClientId=client)
+            red = p.createVisualShape(
+                p.GEOM_SPHERE, radius=1.15 * radius, rgbaColor=[0.9, 0.2, 0.1, 1], physicsClientId=client
+            )
             for shape in [green] * count + [red] * count:
                 self._markers.append(
                     p.createMultiBody(
@@ -354,7 +392,7 @@ def panda_body(**overrides: Any) -> RobotBody:
         "scale": 1.0,
         "held_joints": {9: PANDA_FINGERS_M, 10: PANDA_FINGERS_M},
         "name": "panda",
-        "camera": (1.3, 50.0, -25.0),
+        "camera": (1.6, 50.0, -22.0),
     }
     settings.update(overrides)
     return RobotBody(**settings)
@@ -374,7 +412,8 @@ def teo_body(**overrides: Any) -> RobotBody:
         "home": tuple(math.radians(value) for value in HOME_DEG),
         "scale": 0.5,
         "name": "teo",
-        "camera": (1.0, 60.0, -20.0),
+        "camera": (1.0, 60.0, -15.0),
+        "camera_aim": 0.9,
     }
     settings.update(overrides)
     return RobotBody(**settings)
