@@ -30,3 +30,5 @@ def test_the_probe_scores_each_state_and_a_reversed_critic_scores_the_complement
     reversed_ = critic_probe(model, "happy", contents=contents, states_per_content=2, random_candidates=3)
     np.testing.assert_allclose(result.table["sign_agreement"] + reversed_.table["sign_agreement"], 1.0)
     np.testing.assert_allclose(result.table["rank_correlation"], -reversed_.table["rank_correlation"])
+    np.testing.assert_allclose(result.table["gradient_cosine"], -reversed_.table["gradient_cosine"], atol=1e-6)
+    assert result.table["gradient_cosine"].between(-1, 1).all()

@@ -45,7 +45,7 @@ def main() -> int:
     name = Path(args.style).stem
     for lever in args.levers:
         folder = out / f"{name}-{lever}-s{args.seed}"
-        config = {**lever_config(lever), "n_timesteps": args.steps}
+        config = {**lever_config(lever, args.style), "n_timesteps": args.steps}
         started = time.time()
         progress = folder / "progress.json"
         done = progress.exists() and json.loads(progress.read_text()).get("td3_steps", 0) >= args.steps

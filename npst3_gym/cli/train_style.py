@@ -51,7 +51,15 @@ CHECK_EVERY = 25
 #: TD3 env steps between validations and checkpoints.
 TD3_CHECK_EVERY = 2000
 #: Keys a ``td3_config`` may hold beyond those of the CPU profile (SB3 TD3 arguments).
-TD3_EXTRA_KEYS = frozenset({"n_steps", "optimize_memory_usage", "replay_buffer_class", "replay_buffer_kwargs"})
+TD3_EXTRA_KEYS = frozenset(
+    {
+        "n_steps",
+        "optimize_memory_usage",
+        "replay_buffer_class",
+        "replay_buffer_kwargs",
+        *("init_policy", "critic_warmup"),
+    }
+)
 #: The full recipe (no budget): as the bundled policies' cards record.
 FULL_EPISODES, FULL_DAGGER_ROUNDS, FULL_DAGGER_EPISODES, FULL_REFINE_STEPS = 256, 6, 96, 1500
 FULL_EPOCHS = (40, 40, 40, 40, 60, 60, 60)
@@ -498,17 +506,21 @@ class _Trainer:
 
         state, run, budget = self.state, self.run, self.budget
         config = _td3_config(self.td3_config)
-        settings = {k: v for k, v in config.items() if k not in ("env_wrapper", "callback", "monitor_kwargs", "policy")}
+        ours = ("env_wrapper", "callback", "monitor_kwargs", "policy", "init_policy", "critic_warmup")
+        settings = {k: v for k, v in config.items() if k not in ours}
         total = int(settings.pop("n_timesteps"))
         if budget.seconds is not None:  # a replay buffer no larger than the run (it is saved with each checkpoint)
             settings["buffer_size"] = int(min(settings["buffer_size"], max(10_000, 300 * budget.seconds)))
         noise_std = float(settings.pop("noise_std"))
         settings.pop("noise_type")
+        warmup = int(config.get("critic_warmup", 0))
         state["settings"] = {
             **settings,
             "n_timesteps": total,
             "noise_std": noise_std,
             "env_wrapper": config["env_wrapper"],
+            "init_policy": config.get("init_policy"),
+            "critic_warmup": warmup,
         }
         env = apply_wrappers(gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm), config["env_wrapper"])
         core = env.unwrapped
@@ -520,13 +532,20 @@ class _Trainer:
                 model.load_replay_buffer(run.file("replay.pkl"))
         else:
             noise = NormalActionNoise(np.zeros(3), noise_std * np.ones(3))
-            model = _follow_start(TD3(NPST3Policy, env, seed=self.seed, device="cpu", action_noise=noise, **settings))
+            model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", action_noise=noise, **settings)
+            model = (
+                _follow_start(model) if config.get("init_policy") is None else _start_from(model, config["init_policy"])
+            )
             state["phase"] = "td3"
             self.score(model, "td3 step 0")
         trainer = self
+        actor_optimizer = _scalable_actor_optimizer(model)
+        actor_scale = actor_optimizer.lr_scale
 
         class Checkpoints(BaseCallback):
             def _on_step(self) -> bool:
+                # critic warm-up: the actor stays as it is until the critic has had `warmup` updates
+                actor_optimizer.lr_scale = 0.0 if self.model._n_updates < warmup else actor_scale
                 if self.num_timesteps % TD3_CHECK_EVERY == 0:
                     trainer.score(self.model, f"td3 step {self.num_timesteps}")
                     model.save_replay_buffer(run.file("replay.pkl"))
@@ -556,6 +575,33 @@ def _td3_config(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
     if config["policy"] != CPU["policy"]:
         raise ValueError(f"td3_config: policy must be {CPU['policy']} (the NPST3 policy); got {config['policy']!r}")
     return config
+
+
+def _start_from(model: Any, init_policy: Any) -> Any:
+    """Start a TD3 model's actor (and its target) from a trained policy (a bundled name, an actor file, a folder)."""
+    from npst3_gym.sb3.style_policy import load_policy
+
+    source = load_policy(init_policy)
+    if (source.action_mode, source.time_feature) != ("residual", True):
+        raise ValueError(f"init_policy {init_policy!r}: needs residual actions and the time feature")
+    try:
+        model.policy.actor.load_state_dict(source.actor.state_dict())
+    except RuntimeError:
+        raise ValueError(f"init_policy {init_policy!r}: its actor is another network than the TD3 config's") from None
+    model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
+    return model
+
+
+def _scalable_actor_optimizer(model: Any) -> Any:
+    """The actor's optimizer as a :class:`~npst3_gym.sb3.policies.ScaledAdam` (its rate can be scaled, 0 freezes)."""
+    from npst3_gym.sb3.policies import ScaledAdam
+
+    actor = model.policy.actor
+    if not isinstance(actor.optimizer, ScaledAdam):
+        state, rate = actor.optimizer.state_dict(), actor.optimizer.param_groups[0]["lr"]
+        actor.optimizer = ScaledAdam(actor.parameters(), lr_scale=1.0, lr=rate, **model.policy.optimizer_kwargs)
+        actor.optimizer.load_state_dict(state)
+    return actor.optimizer
 
 
 def _follow_start(model: Any) -> Any:

@@ -9,7 +9,10 @@ to the end); its Q value from the critic. Per state:
 - **sign agreement**: the fraction of candidate pairs that Q and the returns order the same way
   (0.5 is chance);
 - **rank correlation**: Spearman's rho between Q and the returns over the candidates;
-- **actor vs zero**: whether Q and the returns agree on the actor's action against the zero action.
+- **actor vs zero**: whether Q and the returns agree on the actor's action against the zero action;
+- **gradient cosine**: the cosine between the critic's action gradient dQ/da at the actor's action (what
+  the actor's update follows) and the returns' own gradient there (central differences of replays,
+  ``gradient_step`` apart); > 0 means the actor update goes uphill.
 
 These say whether a change to TD3 helped the critic before the policy's gain moves.
 """
@@ -52,6 +55,7 @@ def critic_probe(
     states_per_content: int = 4,
     random_candidates: int = 6,
     seed: int = 0,
+    gradient_step: float = 0.05,
 ) -> ProbeResult:
     """Probe ``model``'s critic (an SB3 TD3 model with an NPST3 policy, Dict or flat observations) for a style.
 
@@ -63,6 +67,7 @@ def critic_probe(
         states_per_content: states sampled along each content's episode (steps 1..48, seeded).
         random_candidates: random actions tried beside the actor's and zero.
         seed: picks the states and the random candidates.
+        gradient_step: the central-difference step of the returns' action gradient (action units, 1 = 30 mm).
     """
     import gymnasium as gym
     import pandas as pd
@@ -95,6 +100,12 @@ def critic_probe(
             action_tensor = torch.as_tensor(action, dtype=torch.float32).reshape(1, -1)
             return float(model.critic.q1_forward(tensor, action_tensor).item())
 
+    def q_gradient(obs: dict[str, Any], action: NDArray[np.float32]) -> NDArray[np.float64]:
+        tensor, _ = model.policy.obs_to_tensor(as_input(obs))
+        action_tensor = torch.as_tensor(action, dtype=torch.float32).reshape(1, -1).requires_grad_(True)
+        (grad,) = torch.autograd.grad(model.critic.q1_forward(tensor, action_tensor).sum(), action_tensor)
+        return grad.numpy().astype(np.float64).ravel()
+
     def replay(content: NDArray[np.float64], prefix: list[NDArray[np.float32]], first: NDArray[np.float32]) -> float:
         obs, _ = replay_env.reset(options={"content": content})
         for action in prefix:
@@ -121,6 +132,16 @@ def critic_probe(
                 pairs = [(i, j) for i in range(len(q)) for j in range(i + 1, len(q)) if g[i] != g[j]]
                 agree = np.mean([np.sign(q[i] - q[j]) == np.sign(g[i] - g[j]) for i, j in pairs]) if pairs else np.nan
                 rho = float(spearmanr(q, g).statistic) if np.ptp(g) > 0 and np.ptp(q) > 0 else np.nan
+                true_gradient = np.zeros(3)
+                for axis in range(3):
+                    step = np.zeros(3, np.float32)
+                    step[axis] = gradient_step
+                    up = replay(content, prefix, np.clip(candidates[0] + step, -1, 1))
+                    down = replay(content, prefix, np.clip(candidates[0] - step, -1, 1))
+                    true_gradient[axis] = (up - down) / (2 * gradient_step)
+                critic_gradient = q_gradient(obs, candidates[0])
+                norms = np.linalg.norm(true_gradient) * np.linalg.norm(critic_gradient)
+                cosine = float(true_gradient @ critic_gradient / norms) if norms > 0 else np.nan
                 rows.append(
                     {
                         "content": index,
@@ -131,6 +152,7 @@ def critic_probe(
                         "return_gain_actor_over_zero": float(g[0] - g[1]),
                         "q_gain_actor_over_zero": float(q[0] - q[1]),
                         "return_spread": float(np.ptp(g)),
+                        "gradient_cosine": cosine,
                     }
                 )
             action = actor(obs)
@@ -146,5 +168,7 @@ def critic_probe(
         "actor_vs_zero_agreement": float(table["actor_vs_zero_agrees"].mean()),
         "mean_return_gain_actor_over_zero": float(table["return_gain_actor_over_zero"].mean()),
         "mean_q_gain_actor_over_zero": float(table["q_gain_actor_over_zero"].mean()),
+        "gradient_cosine": float(table["gradient_cosine"].mean()),
+        "gradient_uphill": float((table["gradient_cosine"] > 0).mean()),
     }
     return ProbeResult(table, summary)

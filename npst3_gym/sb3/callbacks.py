@@ -122,7 +122,7 @@ class ResumeCheckpoints(BaseCallback):
 
         # The buffer first: a kill between the two leaves a model no newer than its buffer.
         if hasattr(self.model, "save_replay_buffer"):
-            replace(RESUME_BUFFER, self.model.save_replay_buffer)  # type: ignore[attr-defined]
+            replace(RESUME_BUFFER, self.model.save_replay_buffer)
         replace(RESUME_MODEL, self.model.save)
         state = {"num_timesteps": int(self.num_timesteps)}
         replace(RESUME_STATE, lambda path: path.write_text(json.dumps(state) + "\n"))

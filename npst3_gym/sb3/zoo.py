@@ -206,7 +206,7 @@ def _resumable_train(resume: Path | None, every: int) -> None:
 
     from npst3_gym.sb3.callbacks import ResumeCheckpoints
 
-    class ResumableExperimentManager(ExperimentManager):  # type: ignore[misc]
+    class ResumableExperimentManager(ExperimentManager):
         def __init__(self, *args: Any, **kwargs: Any) -> None:
             super().__init__(*args, **kwargs)
             if resume is not None:  # the same folder: logs, monitor file and checkpoints go on

@@ -98,11 +98,24 @@ LEVERS: dict[str, dict[str, Any]] = {
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.1},
         "env_wrapper": _wrappers(_RELATIVE),
     },
+    # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
+    "polish": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01},
+        "env_wrapper": _wrappers(_RELATIVE),
+    },
 }
 
 
-def lever_config(name: str) -> dict[str, Any]:
-    """The CPU profile changed by one lever of :data:`LEVERS` (a full zoo TD3 entry)."""
+def lever_config(name: str, style: str | None = None) -> dict[str, Any]:
+    """The CPU profile changed by one lever of :data:`LEVERS` (a full train-style TD3 config); ``style`` fills
+    the polisher's ``init_policy`` (the style's bundled policy)."""
     if name not in LEVERS:
         raise ValueError(f"unknown lever {name!r}; choose one of {sorted(LEVERS)}")
-    return {**CPU, **LEVERS[name]}
+    config = {**CPU, **LEVERS[name]}
+    if config.get("init_policy") == "{style}":
+        if style is None:
+            raise ValueError(f"lever {name!r} starts from the style's bundled policy: give the style")
+        config["init_policy"] = style
+    return config
