@@ -2,12 +2,12 @@
 
     .venv/bin/python zoo_scripts/td3_levers.py --style calm --levers base relative --steps 10000 --out runs/levers
 
-Each run is ``OUT/<style>-<lever>/`` (a train-style folder: the best actor on the validation contents,
-checkpoints every 2000 steps, so a killed study resumes with the same command). After a run the study
-scores the last model's critic with the critic probe and the best actor on the held-out contents, and
-appends one row to ``OUT/levers.csv``: validation gain per 2000 steps, held-out gain, the probe's sign
-agreement and rank correlation, wall-clock and updates/s. The levers are
-:data:`npst3_gym.sb3.hyperparams.td3.LEVERS`.
+Each run is ``OUT/<style>-<lever>-s<seed>/`` (a train-style folder: the best actor on the validation
+contents, checkpoints every 2000 steps, so a killed study resumes with the same command). After a run
+the study scores the last model's critic with the critic probe and the best actor on the held-out
+contents, writes them to ``OUT/<run>/lever_result.json`` (validation gain per 2000 steps, held-out gain,
+the probe's figures, wall-clock, updates/s) and the table of every run in OUT to ``OUT/levers.csv``.
+A finished run is scored again, not retrained. The levers are :data:`npst3_gym.sb3.hyperparams.td3.LEVERS`.
 """
 
 from __future__ import annotations
@@ -79,15 +79,20 @@ def main() -> int:
             probe = critic_probe(model, policy.style_mm).summary
             row.update({f"probe_{k}": round(v, 4) for k, v in probe.items() if k != "states"})
         row["study_s"] = round(time.time() - started, 1)
-        table = out / "levers.csv"
-        new = not table.exists()
-        with table.open("a", newline="") as handle:
-            writer = csv.DictWriter(handle, fieldnames=list(row))
-            if new:
-                writer.writeheader()
-            writer.writerow(row)
+        (folder / "lever_result.json").write_text(json.dumps(row, indent=2) + "\n")
+        _write_table(out)
         print(json.dumps(row), flush=True)
     return 0
+
+
+def _write_table(out: Path) -> None:
+    """``OUT/levers.csv`` from every run's ``lever_result.json`` (runs of other studies in OUT included)."""
+    rows = [json.loads(path.read_text()) for path in sorted(out.glob("*/lever_result.json"))]
+    fields = list(dict.fromkeys(key for row in rows for key in row))
+    with (out / "levers.csv").open("w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=fields)
+        writer.writeheader()
+        writer.writerows(rows)
 
 
 if __name__ == "__main__":

@@ -98,6 +98,7 @@ LEVERS: dict[str, dict[str, Any]] = {
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.1},
         "env_wrapper": _wrappers(_RELATIVE),
     },
+    "relative-gamma0.9": {"gamma": 0.9, "env_wrapper": _wrappers(_RELATIVE)},
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",
