@@ -165,6 +165,23 @@ def test_a_bad_td3_config_is_refused_before_any_work(demo_csv, tmp_path, method,
     assert not (tmp_path / "x").exists()
 
 
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("NPST3-Point-v0:\n  batch_sise: 64\n", "unknown key"),
+        ("- just a list\n", "expected a mapping"),
+        ("key: [unclosed\n", "not a YAML file"),
+    ],
+)
+def test_the_cli_refuses_a_bad_td3_config_in_one_line(demo_csv, tmp_path, capsys, text, message):
+    config = tmp_path / "td3.yml"
+    config.write_text(text)
+    args = ["train-style", "--demo", str(demo_csv), "--name", "x", "--method", "td3", "--out", str(tmp_path / "o")]
+    assert main([*args, "--td3-config", str(config)]) == 2
+    err = capsys.readouterr().err
+    assert message in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
 @pytest.mark.slow
 def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_reward(demo_csv, tmp_path):
     from npst3_gym.sb3.hyperparams.td3 import lever_config

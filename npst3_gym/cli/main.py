@@ -165,6 +165,7 @@ def _train_style(args: argparse.Namespace) -> int:
         resume=args.resume,
         seed=args.seed,
         threads=args.threads,
+        td3_config=None if args.td3_config is None else _read_td3_config(Path(args.td3_config)),
     )
     from npst3_gym.sb3.style_policy import load_policy
 
@@ -178,6 +179,24 @@ def _train_style(args: argparse.Namespace) -> int:
         style_mm = load_policy(actor).style_mm
         print(f"{args.name}: held-out gain over following the content {held_out_gain(actor, style_mm):.3f}")
     return 0
+
+
+def _read_td3_config(path: Path) -> dict[str, Any]:
+    """A TD3 config for ``train-style --method td3``: a YAML mapping of settings, or a zoo config (its
+    NPST3-Point-v0 entry)."""
+    import yaml
+
+    if not path.is_file():
+        raise ValueError(f"--td3-config {path}: no such file")
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (yaml.YAMLError, UnicodeDecodeError) as error:
+        raise ValueError(f"--td3-config {path}: not a YAML file ({str(error).splitlines()[0]})") from None
+    if isinstance(data, dict) and "NPST3-Point-v0" in data:
+        data = data["NPST3-Point-v0"]
+    if not isinstance(data, dict):
+        raise ValueError(f"--td3-config {path}: expected a mapping of TD3 settings (or a zoo config)")
+    return data
 
 
 def _window_index(text: str) -> int:
@@ -307,6 +326,12 @@ def build_parser() -> argparse.ArgumentParser:
     train_style.add_argument("--seed", type=int, default=0)
     train_style.add_argument("--out", required=True, help="output folder")
     train_style.add_argument("--no-held-out", action="store_true", help="skip the held-out evaluation at the end")
+    train_style.add_argument(
+        "--td3-config",
+        default=None,
+        help="method td3: a YAML file of TD3 settings (or a zoo config: its NPST3-Point-v0 entry) replacing the "
+        "CPU profile's (hyperparams/td3.yml)",
+    )
     train_style.set_defaults(handler=_train_style)
 
     styles = commands.add_parser("styles", help="list the bundled styles and policies")

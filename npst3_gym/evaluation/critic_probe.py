@@ -134,10 +134,10 @@ def critic_probe(
                 rho = float(spearmanr(q, g).statistic) if np.ptp(g) > 0 and np.ptp(q) > 0 else np.nan
                 true_gradient = np.zeros(3)
                 for axis in range(3):
-                    step = np.zeros(3, np.float32)
-                    step[axis] = gradient_step
-                    up = replay(content, prefix, np.clip(candidates[0] + step, -1, 1))
-                    down = replay(content, prefix, np.clip(candidates[0] - step, -1, 1))
+                    nudge = np.zeros(3, np.float32)
+                    nudge[axis] = gradient_step
+                    up = replay(content, prefix, np.clip(candidates[0] + nudge, -1, 1))
+                    down = replay(content, prefix, np.clip(candidates[0] - nudge, -1, 1))
                     true_gradient[axis] = (up - down) / (2 * gradient_step)
                 critic_gradient = q_gradient(obs, candidates[0])
                 norms = np.linalg.norm(true_gradient) * np.linalg.norm(critic_gradient)
