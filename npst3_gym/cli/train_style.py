@@ -57,7 +57,9 @@ TD3_EXTRA_KEYS = frozenset(
         "optimize_memory_usage",
         "replay_buffer_class",
         "replay_buffer_kwargs",
-        *("init_policy", "critic_warmup"),
+        "n_envs",
+        "init_policy",
+        "critic_warmup",
     }
 )
 #: The full recipe (no budget): as the bundled policies' cards record.
@@ -498,6 +500,7 @@ class _Trainer:
         import gymnasium as gym
         from stable_baselines3 import TD3
         from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.noise import NormalActionNoise
 
         from npst3_gym.core.names import ENV_BY_ROBOT
@@ -506,7 +509,7 @@ class _Trainer:
 
         state, run, budget = self.state, self.run, self.budget
         config = _td3_config(self.td3_config)
-        ours = ("env_wrapper", "callback", "monitor_kwargs", "policy", "init_policy", "critic_warmup")
+        ours = ("env_wrapper", "callback", "monitor_kwargs", "policy", "init_policy", "critic_warmup", "n_envs")
         settings = {k: v for k, v in config.items() if k not in ours}
         total = int(settings.pop("n_timesteps"))
         if budget.seconds is not None:  # a replay buffer no larger than the run (it is saved with each checkpoint)
@@ -521,11 +524,24 @@ class _Trainer:
             "env_wrapper": config["env_wrapper"],
             "init_policy": config.get("init_policy"),
             "critic_warmup": warmup,
+            "n_envs": int(config.get("n_envs", 1)),
         }
-        env = apply_wrappers(gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm), config["env_wrapper"])
-        core = env.unwrapped
-        if (core.action_mode, core.time_feature) != ("residual", True):  # type: ignore[attr-defined]
+
+        def make_env() -> Any:
+            return apply_wrappers(gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm), config["env_wrapper"])
+
+        probe = make_env()
+        core = probe.unwrapped
+        if (core.action_mode, core.time_feature) != ("residual", True):
             raise ValueError("td3_config: env_wrapper must give residual actions and the time feature (EnvOptions)")
+        probe.close()
+        n_envs = state["settings"]["n_envs"]
+        if n_envs < 1 or TD3_CHECK_EVERY % n_envs:
+            raise ValueError(
+                f"td3_config: n_envs must divide {TD3_CHECK_EVERY} (the steps between checks); got {n_envs}"
+            )
+        # several envs (SB3's DummyVecEnv): n_envs transitions per gradient update with train_freq 1
+        env = make_vec_env(make_env, n_envs=n_envs, seed=self.seed) if n_envs > 1 else make_env()
         if run.resuming and run.exists("model.zip"):
             model = TD3.load(run.file("model.zip"), env=env, device="cpu")
             if run.exists("replay.pkl"):

@@ -99,6 +99,8 @@ LEVERS: dict[str, dict[str, Any]] = {
         "env_wrapper": _wrappers(_RELATIVE),
     },
     "relative-gamma0.9": {"gamma": 0.9, "env_wrapper": _wrappers(_RELATIVE)},
+    # four envs: four transitions (four contents' worth of data) per gradient update; compare at equal updates
+    "relative-envs4": {"n_envs": 4, "env_wrapper": _wrappers(_RELATIVE)},
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",
