@@ -1,0 +1,33 @@
+"""The held-out gain of any trained policy (an rl_zoo3 / SB3 zip, an actor file, a train-style folder).
+
+    .venv/bin/python zoo_scripts/held_out_gain.py --policy logs/td3/NPST3-Point-v0_1/NPST3-Point-v0.zip --style happy
+
+Gain over following the content, as a fraction of what the direct optimiser reaches, on the held-out contents
+(``npst3_gym.evaluation.held_out_contents``: line, sine, circle and 20 random linear and smooth windows; the
+kinematic body) — the figure train-style prints and docs/results.md reports.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import torch
+
+from npst3_gym.cli.train_style import held_out_gain
+from npst3_gym.motions.styles import load_style
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--policy", required=True, help="SB3 zip, actor .pt or train-style folder")
+    parser.add_argument("--style", required=True, help="the style it was trained for (bundled name or demo file)")
+    parser.add_argument("--random", type=int, default=20, help="random linear and smooth contents each")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    gain = held_out_gain(args.policy, load_style(args.style), random=args.random)
+    print(f"{args.policy}: held-out gain over following the content {gain:.3f} ({args.style})")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
