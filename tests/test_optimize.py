@@ -84,3 +84,13 @@ def test_an_objective_replaces_the_episode_loss_and_the_faithful_loss_is_still_r
         episode_terms(result.generated_mm[0], content, load_style("sad"), load_encoder().numpy_features)
     ).sum()
     assert recomputed == pytest.approx(result.episode_loss[0], rel=1e-6)
+
+
+def test_a_single_window_shows_its_iterations_and_the_bar_changes_nothing(capsys):
+    from npst3_gym.stylize.offline import stylize
+
+    content = linear_content(np.random.default_rng(3))
+    quiet = stylize(content, "calm", iterations=5)
+    shown = stylize(content, "calm", iterations=5, progress=True)
+    np.testing.assert_array_equal(quiet, shown)
+    assert "optimising" in capsys.readouterr().err

@@ -247,6 +247,7 @@ def optimize_windows(
     prefix_mm: ArrayLike | None = None,
     prefix_samples: ArrayLike | None = None,
     objective: Callable[[torch.Tensor], torch.Tensor] | None = None,
+    progress: bool = False,
 ) -> OptimizeResult:
     """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
 
@@ -268,6 +269,7 @@ def optimize_windows(
             tensor) giving one loss per window (B,), e.g. :func:`npst3_gym.learn.refine.training_losses`
             (a training loss, to see what its optimum looks like). ``episode_loss`` still reports
             the episode loss of ``weights`` and ``options``.
+        progress: show a progress bar over the iterations (with the mean loss so far).
 
     Returns:
         An :class:`OptimizeResult`; the optimisation starts from following the content, so the
@@ -320,6 +322,9 @@ def optimize_windows(
             return steps
         return torch.where(free, steps, fixed_steps.to(steps.dtype))
 
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=iterations, desc="optimising", unit="it", disable=not progress, leave=False)
     for iteration in range(iterations + 1):
         generated = rollout(start.float(), steps_of(raw))
         loss = loss_fn(generated)
@@ -330,9 +335,12 @@ def optimize_windows(
             best_raw[better] = raw[better]
         if iteration == iterations:
             break
+        bar.update(1)
+        bar.set_postfix(loss=f"{float(best_loss.mean()):.4f}", refresh=False)
         optimizer.zero_grad()
         loss.sum().backward()
         optimizer.step()
+    bar.close()
     with torch.no_grad():
         steps_mm = steps_of(best_raw.double())
         actions = steps_mm / ACTION_BOUND_MM

@@ -68,7 +68,7 @@ def stylize(
         strength: 0 (the content) .. 1 (full style).
         encoder: None (bundled), a path, or an Encoder (the loss's encoder).
         iterations: optimiser iterations per window (``optimize``).
-        progress: show a progress bar over the windows.
+        progress: show a progress bar over the windows (over the iterations when there is one window).
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
@@ -82,8 +82,17 @@ def stylize(
     if method == "optimize":
         from npst3_gym.learn.optimize import optimize_windows
 
+        one_window = _window_layout(len(content))[0] == 1  # no bar over windows: show the iterations instead
+
         def window_stylizer(window: NDArray[np.float64], start: NDArray[np.float64]) -> NDArray[np.float64]:
-            result = optimize_windows(window, style_window, encoder=encoder, iterations=iterations, start_mm=start)
+            result = optimize_windows(
+                window,
+                style_window,
+                encoder=encoder,
+                iterations=iterations,
+                start_mm=start,
+                progress=progress and one_window,
+            )
             return result.generated_mm[0]
 
         stylized = stylize_windows(content, window_stylizer, progress=progress)
