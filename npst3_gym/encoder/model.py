@@ -4,9 +4,14 @@ Architecture (the original's): Conv1d 3→256, kernel 5, 'same' padding, ReLU, M
 features 25×256 (time × channels); Dropout 0.2; decoder Upsample 2 (nearest) + Conv1d 256→3,
 kernel 5, linear. The encoder is fed raw millimetres.
 
-Weights load from three kinds of source (:func:`load_encoder`): the bundled file, a weight file
-of ours (``torch.save`` of tensors and strings only, read with ``weights_only=True``), or a
-Keras 2 ``.h5`` of the original layout (read with h5py; TensorFlow is not needed).
+Weights load from four kinds of source (:func:`load_encoder`): the bundled file, a weight file
+of ours (``torch.save`` of tensors and strings only, read with ``weights_only=True``), a
+safetensors file of ours (see :func:`export_safetensors`), or a Keras 2 ``.h5`` of the original
+layout (read with h5py; TensorFlow is not needed).
+
+The features the environments use are computed in numpy by
+:class:`~npst3_gym.encoder.numpy_encoder.NumpyEncoder` (``Encoder.numpy_encoder()``), which is
+also what :meth:`Encoder.numpy_features` and :meth:`Encoder.streaming` run.
 """
 
 from __future__ import annotations
@@ -22,18 +27,39 @@ import torch
 from numpy.typing import ArrayLike, NDArray
 from torch import nn
 
-from npst3_gym.core.files import PathLike
+from npst3_gym.core.files import PathLike, sha256
 from npst3_gym.core.motion import WINDOW_SAMPLES
+from npst3_gym.encoder.numpy_encoder import (
+    BUNDLED_SAFETENSORS,
+    FEATURE_CHANNELS,
+    FEATURE_STEPS,
+    KERNEL_SIZE,
+    WEIGHTS_FORMAT,
+    NumpyEncoder,
+    StreamingFeatures,
+    bundled_safetensors_path,
+    read_safetensors,
+    save_safetensors,
+)
 
-#: Channels of the feature map.
-FEATURE_CHANNELS: int = 256
-#: Time steps of the feature map (50 samples max-pooled by 2).
-FEATURE_STEPS: int = WINDOW_SAMPLES // 2
-KERNEL_SIZE: int = 5
-#: Marks our weight files, so that a foreign torch file is refused with a clear message.
-WEIGHTS_FORMAT: str = "npst3-gym-encoder/1"
-#: File name of the bundled weights inside the package.
+#: File name of the bundled weights inside the package (torch format; the source of ``encoder.safetensors``).
 BUNDLED_WEIGHTS: str = "encoder.pt"
+
+__all__ = [
+    "BUNDLED_SAFETENSORS",
+    "BUNDLED_WEIGHTS",
+    "FEATURE_CHANNELS",
+    "FEATURE_STEPS",
+    "KERNEL_SIZE",
+    "WEIGHTS_FORMAT",
+    "Encoder",
+    "MotionAutoencoder",
+    "StreamingFeatures",
+    "bundled_weights_path",
+    "export_safetensors",
+    "load_encoder",
+    "save_weights",
+]
 
 
 class MotionAutoencoder(nn.Module):
@@ -86,7 +112,7 @@ class Encoder:
         self.module = module.eval()
         self.source = source
         self.has_decoder = has_decoder
-        self._numpy_cache: tuple[NDArray[np.float64], NDArray[np.float64]] | None = None
+        self._numpy: NumpyEncoder | None = None
 
     def __repr__(self) -> str:
         return f"Encoder(source={self.source!r})"
@@ -113,40 +139,34 @@ class Encoder:
             out = self.module.features(batch).numpy()
         return out[0] if single else out
 
+    def numpy_encoder(self) -> NumpyEncoder:
+        """The encoder's first layer as a torch-free :class:`~npst3_gym.encoder.numpy_encoder.NumpyEncoder`.
+
+        Made once, from the weights at the first call (change the module's weights afterwards and
+        make a new :class:`Encoder`).
+        """
+        if self._numpy is None:
+            bias = self.module.encode_conv.bias
+            assert bias is not None  # built with a bias, like Keras' Conv1D
+            self._numpy = NumpyEncoder(
+                self.module.encode_conv.weight.detach().cpu().double().numpy(),  # (out, in, k)
+                bias.detach().cpu().double().numpy(),
+                source=self.source,
+            )
+        return self._numpy
+
     def numpy_features(self, motion_mm: ArrayLike) -> NDArray[np.float64]:
         """The same features computed in float64 numpy, without a torch call (fast for one window).
 
         The environments use it at every step: a torch call on one small window costs far more
         in dispatch than the arithmetic. Agrees with :meth:`features` to float32 precision.
+        See :meth:`NumpyEncoder.numpy_features`.
         """
-        array = np.asarray(motion_mm, dtype=np.float64)
-        single = array.ndim == 2
-        batch = array[None] if single else array
-        if batch.ndim != 3 or batch.shape[1:] != (WINDOW_SAMPLES, 3):
-            raise ValueError(f"motion_mm must have shape (50, 3) or (B, 50, 3) in mm; got {np.shape(motion_mm)}")
-        kernel, bias = self._numpy_weights()
-        half = KERNEL_SIZE // 2
-        padded = np.zeros((batch.shape[0], WINDOW_SAMPLES + 2 * half, 3))
-        padded[:, half : half + WINDOW_SAMPLES] = batch
-        # im2col: row t holds samples t-2..t+2 ('same' padding), ordered [tap, channel] like the kernel
-        columns = np.concatenate([padded[:, k : k + WINDOW_SAMPLES] for k in range(KERNEL_SIZE)], axis=2)
-        hidden = np.maximum(columns @ kernel + bias, 0.0)
-        out = hidden.reshape(batch.shape[0], FEATURE_STEPS, 2, -1).max(axis=2)
-        return out[0] if single else out
+        return self.numpy_encoder().numpy_features(motion_mm)
 
     def streaming(self) -> StreamingFeatures:
         """A :class:`StreamingFeatures` on these weights, for motions that grow sample by sample."""
-        kernel, bias = self._numpy_weights()
-        return StreamingFeatures(kernel, bias)
-
-    def _numpy_weights(self) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
-        if self._numpy_cache is None:
-            weight = self.module.encode_conv.weight.detach().cpu().double().numpy()  # (out, in, k)
-            bias = self.module.encode_conv.bias
-            assert bias is not None
-            kernel = weight.transpose(2, 1, 0).reshape(KERNEL_SIZE * weight.shape[1], weight.shape[0])
-            self._numpy_cache = (np.ascontiguousarray(kernel), bias.detach().cpu().double().numpy())
-        return self._numpy_cache
+        return self.numpy_encoder().streaming()
 
     def reconstruct(self, motion_mm: ArrayLike) -> NDArray[np.float32]:
         """Autoencoder reconstruction, in mm, with the input's shape (dropout off)."""
@@ -160,66 +180,6 @@ class Encoder:
     def save(self, path: PathLike, metadata: dict[str, Any] | None = None) -> Path:
         """Save the weights to ``path`` in our format (loadable without pickle), with JSON metadata."""
         return save_weights(self.module, path, metadata)
-
-
-class StreamingFeatures:
-    """Encoder features of a zero-padded 50-sample window that grows one sample at a time.
-
-    Appending sample ``i`` changes only the conv rows ``i-2..i+2`` (kernel 5), so each update
-    costs a few hundred multiply-adds per channel instead of a whole window; the result equals
-    :meth:`Encoder.numpy_features` of the zero-padded prefix (to float64 rounding). This is what
-    makes the environments' reward cheap: one small update per step.
-    """
-
-    def __init__(self, kernel: NDArray[np.float64], bias: NDArray[np.float64]) -> None:
-        channels = kernel.shape[1]
-        taps = kernel.reshape(KERNEL_SIZE, 3, channels)  # [tap, input channel, output channel]
-        self._reversed_taps = np.ascontiguousarray(taps[::-1])
-        self._bias = bias
-        self._hidden = np.empty((WINDOW_SAMPLES, channels))
-        self._features = np.empty((FEATURE_STEPS, channels))
-        self.length = 0
-        self.reset()
-
-    def reset(self) -> None:
-        """Back to the all-zero window (no samples)."""
-        self._hidden[:] = self._bias
-        relu = np.maximum(self._bias, 0.0)
-        self._features[:] = relu
-        self.length = 0
-
-    @property
-    def features(self) -> NDArray[np.float64]:
-        """The current features (25, 256) of the padded window (a view; copy to keep)."""
-        return self._features
-
-    def append(self, point_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Add the next sample (3,) in mm; returns the features (25, 256) of the padded window (a view)."""
-        index = self.length
-        if index >= WINDOW_SAMPLES:
-            raise ValueError(f"the window already holds {WINDOW_SAMPLES} samples; call reset()")
-        half = KERNEL_SIZE // 2
-        first_row, last_row = max(0, index - half), min(WINDOW_SAMPLES - 1, index + half)
-        # conv row t sees the new sample through tap index + half - t: a reversed, contiguous run of taps
-        taps = self._reversed_taps[first_row - index + half : last_row - index + half + 1]
-        self._hidden[first_row : last_row + 1] += np.asarray(point_mm, dtype=np.float64) @ taps
-        first, last = first_row // 2, last_row // 2
-        pairs = self._hidden[2 * first : 2 * last + 2].reshape(last - first + 1, 2, -1)
-        self._features[first : last + 1] = np.maximum(pairs.max(axis=1), 0.0)
-        self.length = index + 1
-        return self._features
-
-    def prefix_features(self, motion_mm: NDArray[np.float64], lengths: range) -> NDArray[np.float64]:
-        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths`` (increasing), (L, 25, 256)."""
-        self.reset()
-        wanted = set(lengths)
-        out = []
-        for index in range(max(lengths)):
-            features = self.append(motion_mm[index])
-            if index + 1 in wanted:
-                out.append(features.copy())
-        self.reset()
-        return np.stack(out)
 
 
 def save_weights(module: MotionAutoencoder, path: PathLike, metadata: dict[str, Any] | None = None) -> Path:
@@ -243,13 +203,13 @@ def bundled_weights_path() -> Path:
 
 
 def load_encoder(source: PathLike | Encoder | None = None) -> Encoder:
-    """Load an encoder.
+    """Load an encoder (torch).
 
     Args:
         source: None for the bundled pretrained weights; a path to a weight file of ours
-            (``.pt``, as written by :meth:`Encoder.save`); a path to a Keras ``.h5`` of the
-            original layout (the authors' ``autoencoder.h5`` or ``encoder.h5``); or an
-            :class:`Encoder`, returned as it is.
+            (``.pt``, as written by :meth:`Encoder.save`, or ``.safetensors``, as written by
+            :func:`export_safetensors`); a path to a Keras ``.h5`` of the original layout (the
+            authors' ``autoencoder.h5`` or ``encoder.h5``); or an :class:`Encoder`, returned as it is.
 
     Raises:
         FileNotFoundError: the file does not exist.
@@ -270,7 +230,47 @@ def load_encoder(source: PathLike | Encoder | None = None) -> Encoder:
         raise FileNotFoundError(f"encoder weight file not found: {path}")
     if path.suffix.lower() in (".h5", ".hdf5", ".keras"):
         return _load_keras_h5(path)
+    if path.suffix.lower() == ".safetensors":
+        return _load_safetensors(path)
     return _load_ours(path)
+
+
+def _load_safetensors(path: Path) -> Encoder:
+    tensors, _ = read_safetensors(path)
+    module = MotionAutoencoder()
+    state = module.state_dict()  # the decoder keeps its initial weights when the file has none
+    state.update({name: torch.from_numpy(array.copy()) for name, array in tensors.items()})
+    _load_state(module, state, path)
+    return Encoder(module, source=str(path), has_decoder="decode_conv.weight" in tensors)
+
+
+def export_safetensors(source: PathLike | None = None, target: PathLike | None = None) -> Path:
+    """Write a torch weight file of ours (``.pt``) again as a safetensors file, with the same tensors.
+
+    The safetensors metadata holds our format marker, the torch file's metadata (JSON, under
+    ``"metadata"``), and its name and sha256 (``"exported_from"``, ``"exported_from_sha256"``; for the
+    bundled file that sha256 is the model card's ``weights_sha256``).
+
+    Args:
+        source: the ``.pt`` file; None for the bundled ``npst3_gym/data/encoder.pt``.
+        target: the file to write; None for ``source`` with the suffix ``.safetensors`` (for the
+            bundled file: ``npst3_gym/data/encoder.safetensors``, what the environments load).
+
+    Returns:
+        The path written.
+    """
+    path = bundled_weights_path() if source is None else Path(source)
+    if target is None:
+        target = bundled_safetensors_path() if source is None else path.with_suffix(".safetensors")
+    encoder = _load_ours(path)  # validated: our format, the autoencoder's names and shapes, finite
+    payload = torch.load(path, map_location="cpu", weights_only=True)
+    metadata = {
+        "metadata": str(payload.get("metadata", "{}")),
+        "exported_from": path.name,
+        "exported_from_sha256": sha256(path),
+    }
+    tensors = {name: tensor.detach().cpu().numpy() for name, tensor in encoder.module.state_dict().items()}
+    return save_safetensors(tensors, target, metadata)
 
 
 def _load_ours(path: Path) -> Encoder:

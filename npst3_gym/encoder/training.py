@@ -37,7 +37,7 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike, sha256
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, fit_in_threshold, resample, split_windows
-from npst3_gym.encoder import MotionAutoencoder, bundled_weights_path, load_encoder, save_weights
+from npst3_gym.encoder import MotionAutoencoder, bundled_weights_path, export_safetensors, load_encoder, save_weights
 from npst3_gym.motions.readers import Recording, read_motion
 
 
@@ -443,7 +443,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     )
     parser.add_argument("--fresh", action="store_true", help="ignore an existing checkpoint")
     parser.add_argument("--licence", action="append", default=[], help="a licence line for the model card")
-    parser.add_argument("--install", action="store_true", help="also copy weights and card into the package")
+    parser.add_argument(
+        "--install",
+        action="store_true",
+        help="also copy weights (and their safetensors copy) and card into the package",
+    )
     args = parser.parse_args(argv)
     if args.bundled:
         args.inputs = [str(Path(args.bundled) / pattern) for pattern in BUNDLED_RECIPE["inputs"]]
@@ -488,7 +492,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         target.parent.mkdir(parents=True, exist_ok=True)
         target.write_bytes((Path(args.out) / "encoder.pt").read_bytes())
         (target.parent / "encoder_model_card.json").write_text((Path(args.out) / "model_card.json").read_text())
-        print(f"installed {target}")
+        print(f"installed {target} and {export_safetensors()}")  # the envs load the safetensors copy
     return 0
 
 
