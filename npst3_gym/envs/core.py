@@ -40,6 +40,7 @@ from npst3_gym.core.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, 
 from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, validate_motion
 from npst3_gym.core.names import ROBOTS
 from npst3_gym.core.stepping import ACTION_MODES, commanded_point, observation
+from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.envs.bodies.base import Body
 from npst3_gym.envs.spaces import action_space, observation_space
 from npst3_gym.motions.styles import load_style
@@ -99,7 +100,10 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
     Args:
         style: a bundled style name (``npst3_gym.motions.styles.list_styles()``), a path to a demo file, or
             a (50, 3) array in mm used as given.
-        encoder: None (bundled), a weight-file path, or an :class:`npst3_gym.encoder.Encoder`.
+        encoder: None (the bundled weights, loaded without torch), a weight-file path (``.safetensors``
+            without torch; a ``.pt`` of ours or a Keras ``.h5`` import torch to read it), a
+            :class:`~npst3_gym.encoder.numpy_encoder.NumpyEncoder` or an :class:`npst3_gym.encoder.Encoder`.
+            The env keeps a ``NumpyEncoder`` in ``self.encoder``.
         content: ``"linear"`` (the original's random piecewise-constant velocity), ``"smooth"``
             (a random spline), a fixed (50, 3) array in mm, or a sequence of such arrays cycled
             per episode. ``reset(options={"content": array})`` overrides it for one episode.
@@ -150,8 +154,6 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             render_width,
             render_height,
         )
-        from npst3_gym.encoder import load_encoder
-
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None; got {render_mode!r}")
         if action_mode not in ACTION_MODES:
@@ -170,7 +172,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self._weights = self.weights.as_array()
 
         self.style_mm = _check_window(load_style(style), "style")
-        self.encoder = load_encoder(encoder)
+        self.encoder = load_numpy_encoder(encoder)  # torch-free unless given a .pt / .h5 file or a torch Encoder
         self._content_source = self._parse_content(content)
         self._episode_count = 0
 

@@ -28,6 +28,7 @@ from npst3_gym.core.motion import (
     resample,
     split_windows,
     validate_motion,
+    validate_timestamps,
 )
 from npst3_gym.motions.readers import LengthUnit, Recording, read_motion, read_vicon_log
 
@@ -159,8 +160,26 @@ def bundled_demo(name: str) -> tuple[NDArray[np.float64], dict[str, Any]]:
         raise ValueError(f"unknown style {name!r}; the bundled styles are {known} (or pass a demo file or an array)")
     folder = _bundled_folder()
     metadata = json.loads((folder / f"{name}.json").read_text())
-    motion = read_motion(folder / f"{name}.csv").resampled(RATE_HZ)
+    motion = _read_bundled_csv(folder / f"{name}.csv").resampled(RATE_HZ)
     return motion, metadata
+
+
+#: The header of the bundled demos' CSV files: time (s), then x, y, z (mm).
+_BUNDLED_CSV_HEADER = "t,x,y,z"
+
+
+def _read_bundled_csv(path: Path) -> Recording:
+    """A bundled demo CSV read with numpy, not pandas: the same numbers as :func:`read_motion` gives
+    (tests/test_torch_free.py checks it on every bundled demo), so that an env with a bundled style
+    starts without importing pandas. A file without the bundled header goes to :func:`read_motion`."""
+    with path.open() as lines:
+        header = lines.readline().strip()
+    if header != _BUNDLED_CSV_HEADER:
+        return read_motion(path)
+    table = np.loadtxt(path, delimiter=",", skiprows=1, dtype=np.float64, ndmin=2)
+    positions = validate_motion(table[:, 1:], name=f"positions read from {path}", min_samples=2)
+    times = validate_timestamps(table[:, 0], positions.shape[0], name=f"timestamps in {path}")
+    return Recording(positions, timestamps_s=times, source=str(path))
 
 
 def load_style(
