@@ -14,6 +14,10 @@ CHECK = """
 import numpy as np, npst3_gym, npst3_gym.encoder as e, npst3_gym.motions.styles as s
 assert "site-packages" in npst3_gym.__file__ and "{project}" not in npst3_gym.__file__, npst3_gym.__file__
 encoder = e.load_encoder()
+numpy_encoder = e.load_numpy_encoder()  # the envs' torch-free copy, data/encoder.safetensors
+assert "site-packages" in numpy_encoder.source and numpy_encoder.source.endswith(".safetensors"), numpy_encoder.source
+window = np.linspace(-100, 100, 150).reshape(50, 3)
+assert np.array_equal(numpy_encoder.numpy_features(window), encoder.numpy_features(window))
 assert s.list_styles("synthetic") == ["angry", "calm", "happy", "sad"], s.list_styles()
 assert s.list_styles("paper") == ["paper-angry", "paper-calm", "paper-happy", "paper-sad"], s.list_styles()
 for name in s.list_styles():
