@@ -140,3 +140,29 @@ def test_td3_n_step_returns_with_the_flat_observation_and_the_same_actor_weights
     obs, _ = dict_env.reset(seed=1)
     flat_action = model.predict(flatten_observation(obs), deterministic=True)[0]
     np.testing.assert_allclose(policy.act(obs), flat_action, atol=1e-6)
+
+
+def test_loss_features_are_the_encoders_frozen_and_the_actor_file_keeps_them(tmp_path):
+    import gymnasium as gym
+    import numpy as np
+    import torch
+    from stable_baselines3 import TD3
+
+    from npst3_gym.encoder import load_encoder
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import load_policy, save_policy
+
+    env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
+    kwargs = {"preset": "cpu", "features_extractor_kwargs": {"loss_features": True}}
+    model = TD3(NPST3Policy, env, learning_starts=10, batch_size=8, buffer_size=200, seed=0, policy_kwargs=kwargs)
+    extractor = model.policy.actor.features_extractor
+    assert extractor.loss_features and not any("encoder" in name for name, _ in extractor.named_parameters())
+    before = extractor.encoder_weight.clone()
+    model.learn(40)
+    assert torch.equal(extractor.encoder_weight, before)  # frozen: a buffer, not a parameter
+    obs, _ = env.reset(seed=2)
+    motion = torch.as_tensor(obs["generated"])[None]
+    expected = load_encoder(None).features(np.asarray(obs["generated"], dtype=np.float64) * 300.0) / 300.0
+    np.testing.assert_allclose(extractor._encoder_features(motion)[0].numpy(), expected, atol=1e-6)
+    policy = load_policy(save_policy(model, tmp_path / "lf", action_mode="residual"))
+    np.testing.assert_allclose(policy.act(obs), model.predict(obs, deterministic=True)[0], atol=1e-6)

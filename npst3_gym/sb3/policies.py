@@ -35,7 +35,8 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.td3.policies import MultiInputPolicy
 from torch import nn
 
-from npst3_gym.core.motion import WINDOW_SAMPLES
+from npst3_gym.core.motion import RT_MM, WINDOW_SAMPLES
+from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
 
 NORMALIZATIONS: tuple[str, ...] = ("batch", "layer", "none")
@@ -90,7 +91,15 @@ class TwinConvExtractor(BaseFeaturesExtractor):
             'same' (kernel // 2); a strided one pads nothing (it cuts the motion into patches).
         features_dim: size of the FC layer (the extractor's output).
         normalization: after each conv's ReLU: ``"batch"``, ``"layer"`` or ``"none"``.
+        loss_features: also feed the FC layer what the reward is computed from: the bundled encoder's
+            (frozen) features of both motions, as the per-time-step squared content difference (25) and the
+            generated motion's time Gram matrix (its 325 upper-triangle entries), layer-normalised. The
+            critic then need not learn the encoder; the actor sees the same inputs.
     """
+
+    encoder_weight: torch.Tensor
+    encoder_bias: torch.Tensor
+    upper: torch.Tensor
 
     def __init__(
         self,
@@ -100,6 +109,7 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         strides: Sequence[int] = (5, 1),
         features_dim: int = 256,
         normalization: str = "none",
+        loss_features: bool = False,
     ) -> None:
         super().__init__(observation_space, features_dim)
         self.flat = isinstance(observation_space, spaces.Box) and observation_space.shape in (
@@ -129,7 +139,38 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         )
         with torch.no_grad():
             flat = self.branches["content"](torch.zeros(1, axes, samples)).shape[1]
-        self.linear = nn.Sequential(nn.Linear(2 * flat + int(self.has_step), features_dim), nn.ReLU())
+        self.loss_features = bool(loss_features)
+        extra = 0
+        if self.loss_features:
+            from npst3_gym.encoder.loading import load_numpy_encoder
+
+            encoder = load_numpy_encoder(None)
+            # buffers, not parameters: frozen, and saved with the actor's weights
+            weight = encoder.kernel.reshape(KERNEL_SIZE, 3, encoder.channels).transpose(2, 1, 0)  # (C, 3, k)
+            self.register_buffer("encoder_weight", torch.tensor(weight.copy(), dtype=torch.float32))
+            self.register_buffer("encoder_bias", torch.tensor(encoder.bias, dtype=torch.float32))
+            steps = samples // 2
+            upper = torch.triu_indices(steps, steps)
+            self.register_buffer("upper", upper, persistent=False)
+            extra = steps + int(upper.shape[1])
+            self.loss_norm = nn.LayerNorm(extra)
+        self.linear = nn.Sequential(nn.Linear(2 * flat + int(self.has_step) + extra, features_dim), nn.ReLU())
+
+    def _encoder_features(self, motion_rt: torch.Tensor) -> torch.Tensor:
+        """The bundled encoder's features (B, 25, C) of motions (B, 50, 3) in units of RT (RT = 1: the loss's scale)."""
+        hidden = torch.relu(
+            nn.functional.conv1d(
+                motion_rt.transpose(1, 2) * RT_MM, self.encoder_weight, self.encoder_bias, padding=KERNEL_SIZE // 2
+            )
+        )
+        return nn.functional.max_pool1d(hidden, 2).transpose(1, 2) / RT_MM
+
+    def _loss_inputs(self, content: torch.Tensor, generated: torch.Tensor) -> torch.Tensor:
+        content_features, generated_features = self._encoder_features(content), self._encoder_features(generated)
+        difference = ((generated_features - content_features) ** 2).mean(dim=2)  # (B, 25)
+        gram = generated_features @ generated_features.transpose(1, 2)  # (B, 25, 25)
+        upper = gram[:, self.upper[0], self.upper[1]]
+        return self.loss_norm(torch.cat([difference, upper], dim=1))
 
     @staticmethod
     def _branch(
@@ -159,6 +200,8 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         parts = [self.branches[key](observations[key].transpose(1, 2)) for key in MOTION_KEYS]
         if self.has_step:
             parts.append(observations["step"].reshape(-1, 1))
+        if self.loss_features:
+            parts.append(self._loss_inputs(observations["content"], observations["generated"]))
         return self.linear(torch.cat(parts, dim=1))
 
 

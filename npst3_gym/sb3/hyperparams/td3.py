@@ -101,6 +101,12 @@ LEVERS: dict[str, dict[str, Any]] = {
     "relative-gamma0.9": {"gamma": 0.9, "env_wrapper": _wrappers(_RELATIVE)},
     # four envs: four transitions (four contents' worth of data) per gradient update; compare at equal updates
     "relative-envs4": {"n_envs": 4, "env_wrapper": _wrappers(_RELATIVE)},
+    # what the reward is computed from as inputs: the encoder's features (content difference, Gram) to both networks
+    "loss-features": {"policy_kwargs": {"preset": "cpu", "features_extractor_kwargs": {"loss_features": True}}},
+    "relative-loss-features": {
+        "policy_kwargs": {"preset": "cpu", "features_extractor_kwargs": {"loss_features": True}},
+        "env_wrapper": _wrappers(_RELATIVE),
+    },
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",
