@@ -166,3 +166,59 @@ def test_loss_features_are_the_encoders_frozen_and_the_actor_file_keeps_them(tmp
     np.testing.assert_allclose(extractor._encoder_features(motion)[0].numpy(), expected, atol=1e-6)
     policy = load_policy(save_policy(model, tmp_path / "lf", action_mode="residual"))
     np.testing.assert_allclose(policy.act(obs), model.predict(obs, deterministic=True)[0], atol=1e-6)
+
+
+@pytest.mark.parametrize("flat", [False, True])
+def test_the_afterstate_is_the_envs_next_generated_motion(flat):
+    import gymnasium as gym
+    import numpy as np
+    import torch
+
+    from npst3_gym.envs.spaces import flatten_observation
+    from npst3_gym.sb3.policies import afterstate
+
+    env = gym.make("NPST3-Point-v0", style="calm", action_mode="residual", time_feature=True)
+    obs, _ = env.reset(seed=4)
+    rng = np.random.default_rng(0)
+    for _ in range(48):
+        action = rng.uniform(-1.2, 1.2, 3).astype(np.float32)  # beyond the box too: clipped alike
+        given = flatten_observation(obs) if flat else obs
+        tensor = torch.as_tensor(given)[None] if flat else {k: torch.as_tensor(v)[None] for k, v in given.items()}
+        after = afterstate(tensor, torch.as_tensor(np.clip(action, -1, 1))[None])
+        obs, *_ = env.step(action)
+        if flat:
+            np.testing.assert_allclose(after[0, 150:].numpy(), flatten_observation(obs)[150:], atol=1e-6)
+        else:
+            np.testing.assert_allclose(after["generated"][0].numpy(), obs["generated"], atol=1e-6)
+            np.testing.assert_allclose(after["step"][0].numpy(), obs["step"], atol=1e-6)
+
+
+def test_an_afterstate_critic_passes_the_action_gradient_through_the_next_point():
+    import gymnasium as gym
+    import torch
+    from stable_baselines3 import TD3
+
+    from npst3_gym.sb3.policies import AfterstateCritic, NPST3Policy
+
+    env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
+    model = TD3(
+        NPST3Policy,
+        env,
+        learning_starts=10,
+        batch_size=8,
+        buffer_size=200,
+        seed=0,
+        policy_kwargs={"afterstate_critic": True},
+    )
+    assert isinstance(model.critic, AfterstateCritic) and isinstance(model.critic_target, AfterstateCritic)
+    model.learn(40)
+    obs, _ = env.reset(seed=0)
+    tensor, _ = model.policy.obs_to_tensor(obs)
+    critic = model.critic
+    action = torch.zeros(1, 3, requires_grad=True)
+    features = critic.extract_features(tensor, critic.features_extractor)
+    direct = torch.autograd.grad(critic.q_networks[0](torch.cat([features, action], 1)).sum(), action)[0]
+    through = torch.autograd.grad(critic.q1_forward(tensor, action).sum(), action)[0]
+    assert not torch.allclose(direct, through)  # the next point's features carry part of dQ/da
+    with pytest.raises(ValueError, match="time feature"):
+        TD3(NPST3Policy, gym.make("NPST3-Point-v0"), policy_kwargs={"afterstate_critic": True})

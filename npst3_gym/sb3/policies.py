@@ -31,11 +31,12 @@ from typing import Any
 
 import torch
 from gymnasium import spaces
+from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.td3.policies import MultiInputPolicy
 from torch import nn
 
-from npst3_gym.core.motion import RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
 
@@ -205,6 +206,58 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         return self.linear(torch.cat(parts, dim=1))
 
 
+def afterstate(
+    observations: dict[str, torch.Tensor] | torch.Tensor, actions: torch.Tensor
+) -> dict[str, torch.Tensor] | torch.Tensor:
+    """The observation after a residual action on the kinematic body: the next generated point written in.
+
+    Differentiable with respect to ``actions`` (B, 3). Needs the time feature (the step tells which sample is
+    next) and residual actions (the step is ``clip(content[n] - generated[n-1] + a * AR, +-AR)``, as
+    :mod:`npst3_gym.core.stepping`; on a robot the executed point differs by its tracking error). The content
+    is left as it is (its next sample is not known yet); ``step`` advances by 1/49. Dict or flat layout in, same out.
+    """
+    if isinstance(observations, torch.Tensor):
+        half = FLAT_MOTION_SIZE // 2
+        content = observations[:, :half].reshape(-1, WINDOW_SAMPLES, 3)
+        generated = observations[:, half:FLAT_MOTION_SIZE].reshape(-1, WINDOW_SAMPLES, 3)
+        step = observations[:, FLAT_MOTION_SIZE:]
+    else:
+        content, generated, step = observations["content"], observations["generated"], observations["step"]
+    samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 1  # generated so far, 1..49 before a step
+    rows = torch.arange(generated.shape[0], device=generated.device)
+    index = samples.clamp(max=WINDOW_SAMPLES - 1)
+    previous, target = generated[rows, index - 1], content[rows, index]
+    bound = ACTION_BOUND_MM / RT_MM
+    point = torch.clamp(previous + torch.clamp(target - previous + actions * bound, -bound, bound), -1.0, 1.0)
+    slot = (torch.arange(WINDOW_SAMPLES, device=generated.device)[None, :] == index[:, None]) & (
+        samples < WINDOW_SAMPLES
+    )[:, None]
+    generated = torch.where(slot[..., None], point[:, None, :], generated)
+    step = step + 1.0 / EPISODE_STEPS
+    if isinstance(observations, torch.Tensor):
+        return torch.cat([content.reshape(len(rows), -1), generated.reshape(len(rows), -1), step], dim=1)
+    return {**observations, "generated": generated, "step": step}
+
+
+class AfterstateCritic(ContinuousCritic):
+    """SB3's TD3 critic judging the afterstate: Q(s, a) = q(features(afterstate(s, a)), a).
+
+    The action's consequence (the point it moves to, and with ``loss_features`` the encoder features of the
+    motion with that point) is in the critic's input, so dQ/da flows through the known stepping rule instead
+    of being learned from the action alone. For residual actions with the time feature (:func:`afterstate`).
+    """
+
+    def forward(self, obs: Any, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        with torch.set_grad_enabled(not self.share_features_extractor):
+            features = self.extract_features(afterstate(obs, actions), self.features_extractor)
+        return tuple(q_net(torch.cat([features, actions], dim=1)) for q_net in self.q_networks)
+
+    def q1_forward(self, obs: Any, actions: torch.Tensor) -> torch.Tensor:
+        # unlike SB3's critic, the features keep their graph: the actor's gradient flows through the afterstate
+        features = self.extract_features(afterstate(obs, actions), self.features_extractor)
+        return self.q_networks[0](torch.cat([features, actions], dim=1))
+
+
 class ScaledAdam(torch.optim.Adam):
     """Adam whose step uses ``lr_scale`` x the learning rate that SB3 sets.
 
@@ -247,6 +300,7 @@ class NPST3Policy(MultiInputPolicy):
         normalization: str | None = None,
         final_layer_init: float | str | None = "preset",
         actor_lr_scale: float | None = None,
+        afterstate_critic: bool = False,
         **kwargs: Any,
     ) -> None:
         if preset not in PRESETS:
@@ -259,6 +313,12 @@ class NPST3Policy(MultiInputPolicy):
         kwargs.setdefault("net_arch", settings["net_arch"])
         kwargs.setdefault("features_extractor_class", TwinConvExtractor)
         self.preset = preset
+        self.afterstate_critic = bool(afterstate_critic)
+        has_step = "step" in getattr(observation_space, "spaces", {}) or observation_space.shape == (
+            FLAT_MOTION_SIZE + 1,
+        )
+        if self.afterstate_critic and not has_step:
+            raise ValueError("afterstate_critic needs the time feature (time_feature=True) and residual actions")
         self.final_layer_init = settings["final_layer_init"] if final_layer_init == "preset" else final_layer_init
         self.actor_lr_scale = float(settings["actor_lr_scale"] if actor_lr_scale is None else actor_lr_scale)
         super().__init__(
@@ -280,9 +340,20 @@ class NPST3Policy(MultiInputPolicy):
                 self.actor.parameters(), lr_scale=self.actor_lr_scale, lr=lr_schedule(1), **self.optimizer_kwargs
             )
 
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> ContinuousCritic:
+        if not self.afterstate_critic:
+            return super().make_critic(features_extractor)
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        return AfterstateCritic(**critic_kwargs).to(self.device)
+
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(preset=self.preset, final_layer_init=self.final_layer_init, actor_lr_scale=self.actor_lr_scale)
+        data.update(
+            preset=self.preset,
+            final_layer_init=self.final_layer_init,
+            actor_lr_scale=self.actor_lr_scale,
+            afterstate_critic=self.afterstate_critic,
+        )
         return data
 
 

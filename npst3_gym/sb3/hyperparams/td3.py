@@ -107,6 +107,15 @@ LEVERS: dict[str, dict[str, Any]] = {
         "policy_kwargs": {"preset": "cpu", "features_extractor_kwargs": {"loss_features": True}},
         "env_wrapper": _wrappers(_RELATIVE),
     },
+    # the critic judges the afterstate (the point the action moves to is in its input): dQ/da through the stepping rule
+    "afterstate": {"policy_kwargs": {"preset": "cpu", "afterstate_critic": True}},
+    "afterstate-loss-features": {
+        "policy_kwargs": {
+            "preset": "cpu",
+            "afterstate_critic": True,
+            "features_extractor_kwargs": {"loss_features": True},
+        }
+    },
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",
