@@ -1,4 +1,4 @@
-"""rl_zoo3 for the NPST3 envs without the flags (``python -m npst3_gym.sb3.zoo train|enjoy|record_video|plot_train``).
+"""rl_zoo3 for the NPST3 envs without the flags (``python -m npst3_gym.sb3.zoo train|optimize|best_trial|enjoy|...``).
 
 rl_zoo3 finds a custom env id only if its package is imported (``--gym-packages npst3_gym``, since
 Gymnasium 1.x has no plugin auto-registration), reads its own ``td3.yml`` unless ``--conf-file``
@@ -19,6 +19,17 @@ TensorBoard run (its newest) continue::
     python -m npst3_gym.sb3.zoo train --algo td3 --env NPST3-Point-v0 -f logs
     python -m npst3_gym.sb3.zoo train --algo td3 --env NPST3-Point-v0 -f logs --resume logs/td3/NPST3-Point-v0_1
 
+``optimize`` is ``train --optimize`` with the NPST3 TD3 search space (:mod:`npst3_gym.sb3.search`) in a
+study shared through a storage: by default the journal file ``<-f>/optuna/<env>-<style>.log`` (the processes
+of one machine, and a killed search resumes), or ``--storage postgresql+psycopg://USER@HOST:PORT/DB`` for
+several machines (``pip install npst3-gym[scale]``; ``--heartbeat S``, default 60 s, fails the trials of a dead
+worker). ``best_trial`` prints the config entry of the study's best trial (``--trial N``: that one), or writes
+it to ``--out FILE`` for ``train --conf-file FILE`` (docs/scale.md)::
+
+    python -m npst3_gym.sb3.zoo optimize --algo td3 --env NPST3-Point-v0 --env-kwargs style:"'calm'" -n 20000 \
+        --n-trials 20 --n-evaluations 4 --eval-episodes 5 --pruner median
+    python -m npst3_gym.sb3.zoo best_trial --env NPST3-Point-v0 --env-kwargs style:"'calm'" --out best.yml
+
 Every other argument goes to rl_zoo3 unchanged. The default config is the Python module
 ``npst3_gym.sb3.hyperparams.td3`` (the CPU profile; ``--conf-file npst3_gym.sb3.hyperparams.td3_paper``
 for the paper's settings, or any YAML file).
@@ -27,6 +38,7 @@ for the paper's settings, or any YAML file).
 from __future__ import annotations
 
 import importlib
+import re
 import runpy
 import sys
 from collections.abc import Sequence
@@ -34,7 +46,7 @@ from pathlib import Path
 from typing import Any
 
 DEFAULT_CONFIG = "npst3_gym.sb3.hyperparams.td3"
-COMMANDS = ("train", "enjoy", "record_video", "plot_train")
+COMMANDS = ("train", "optimize", "best_trial", "enjoy", "record_video", "plot_train")
 #: How zoo configs name :class:`npst3_gym.envs.wrappers.EnvOptions` (runs saved before the layered layout: the first).
 ENV_OPTIONS_WRAPPERS = frozenset({"npst3_gym.wrappers.EnvOptions", "npst3_gym.envs.wrappers.EnvOptions"})
 
@@ -46,8 +58,8 @@ def _option(args: list[str], *names: str) -> str | None:
     return None
 
 
-def config_env_kwargs(config: str, env_id: str) -> dict[str, Any]:
-    """The ``env_kwargs`` of ``env_id``'s entry in a zoo config (a YAML/.py path or a module name)."""
+def config_entry(config: str, env_id: str) -> dict[str, Any]:
+    """``env_id``'s entry in a zoo config (a YAML/.py path or a module name), or its ``default`` entry."""
     if config.endswith((".yml", ".yaml")):
         import yaml
 
@@ -58,8 +70,12 @@ def config_env_kwargs(config: str, env_id: str) -> dict[str, Any]:
         entries = scope["hyperparams"]
     else:
         entries = importlib.import_module(config).hyperparams
-    entry = entries.get(env_id, entries.get("default", {}))
-    return dict(entry.get("env_kwargs") or {})
+    return dict(entries.get(env_id, entries.get("default", {})))
+
+
+def config_env_kwargs(config: str, env_id: str) -> dict[str, Any]:
+    """The ``env_kwargs`` of ``env_id``'s entry in a zoo config (a YAML/.py path or a module name)."""
+    return dict(config_entry(config, env_id).get("env_kwargs") or {})
 
 
 def _with_defaults(args: list[str], command: str) -> list[str]:
@@ -92,6 +108,115 @@ def _merge_env_kwargs(args: list[str], defaults: dict[str, Any]) -> list[str]:
     given = {token.split(":", 1)[0] for token in args[start:end]}
     extra = [f"{key}:{value!r}" for key, value in defaults.items() if key not in given]
     return args[:end] + extra + args[end:]
+
+
+def _env_kwarg(args: Sequence[str], key: str) -> Any:
+    """The value of ``key`` in an rl_zoo3 ``--env-kwargs key:value ...`` list (each value a Python literal, as
+    rl_zoo3 reads it: ``style:"'calm'"``), or None."""
+    import ast
+
+    if "--env-kwargs" not in args:
+        return None
+    for token in args[list(args).index("--env-kwargs") + 1 :]:
+        if token.startswith("-"):
+            break
+        name, _, text = token.partition(":")
+        if name == key:
+            try:
+                return ast.literal_eval(text)
+            except (ValueError, SyntaxError):
+                return text
+    return None
+
+
+def _study(args: Sequence[str]) -> tuple[str, str]:
+    """The study name and storage of an optimize/best_trial command line: given, or the defaults
+    (``<env>-<style>``, the journal file ``<log folder>/optuna/<study>.log``)."""
+    import inspect
+
+    from npst3_gym.envs.core import NPST3Env
+    from npst3_gym.sb3.search import default_storage, default_study_name
+
+    study = _option(list(args), "--study-name")
+    if study is None:
+        env_id = _option(list(args), "--env")
+        if env_id is None:
+            raise ValueError("give --env (or --study-name and --storage)")
+        style = _env_kwarg(args, "style")
+        style = inspect.signature(NPST3Env).parameters["style"].default if style is None else style
+        study = default_study_name(env_id, str(style))
+    storage = _option(list(args), "--storage")
+    if storage is None:
+        storage = default_storage(_option(list(args), "-f", "--log-folder") or "logs", study)
+    return study, storage
+
+
+def _optimize_arguments(rest: list[str]) -> tuple[int, list[str]]:
+    """``--heartbeat S`` taken out, and rl_zoo3's train arguments for the search: ``--optimize``, no plots
+    (rl_zoo3 would open them in a browser), ``--seed`` :data:`~npst3_gym.sb3.search.STUDY_SEED`, the study."""
+    from npst3_gym.sb3.search import HEARTBEAT_S, STUDY_SEED
+
+    heartbeat_text, rest = _pop_option(rest, "--heartbeat")
+    try:
+        heartbeat = HEARTBEAT_S if heartbeat_text is None else int(heartbeat_text)
+    except ValueError:
+        raise ValueError(f"--heartbeat must be a whole number of seconds (0: none); got {heartbeat_text!r}") from None
+    if heartbeat < 0:
+        raise ValueError(f"--heartbeat must be >= 0 (0: none); got {heartbeat}")
+    for name in ("--resume", "--resume-every", "-i", "--trained-agent"):
+        if name in rest:
+            raise ValueError(f"{name} is for train; optimize starts every trial from scratch")
+    out = _with_defaults(rest, "train")
+    if not {"-optimize", "--optimize-hyperparameters"} & set(out):
+        out.append("--optimize-hyperparameters")
+    if "--no-optim-plots" not in out:
+        out.append("--no-optim-plots")
+    if _option(out, "--seed") is None:
+        out += ["--seed", str(STUDY_SEED)]
+    study, storage = _study(out)
+    if re.match(r"^[\w+.-]+://[^/@:]*:[^/@]*@", storage):
+        print(
+            "npst3_gym.zoo optimize: warning: the --storage URL holds a password, which rl_zoo3 saves in the study "
+            "(its 'command' attribute); keep it in ~/.pgpass instead (docs/scale.md)",
+            file=sys.stderr,
+        )
+    if _option(out, "--study-name") is None:
+        out += ["--study-name", study]
+    if _option(out, "--storage") is None:
+        out += ["--storage", storage]
+    return heartbeat, out
+
+
+def _best_trial(args: list[str]) -> int:
+    """``best_trial``: the config entry of a study's best trial (or ``--trial N``), as YAML."""
+    import argparse
+
+    import yaml
+
+    from npst3_gym.sb3.search import trial_entry
+
+    parser = argparse.ArgumentParser(prog="python -m npst3_gym.sb3.zoo best_trial", description=_best_trial.__doc__)
+    parser.add_argument("--env", required=True, help="env id (the entry's key, and the default study name)")
+    parser.add_argument("--env-kwargs", nargs="+", default=[], help="as given to optimize (its style names the study)")
+    parser.add_argument("-f", "--log-folder", default="logs", help="optimize's log folder (the default storage)")
+    parser.add_argument("--storage", help="default: <log folder>/optuna/<study>.log")
+    parser.add_argument("--study-name", help="default: <env>-<style>")
+    parser.add_argument("--trial", type=int, help="this trial's number instead of the best trial")
+    parser.add_argument("--conf-file", default=DEFAULT_CONFIG, help="the config whose entry the trial changes")
+    parser.add_argument("--out", type=Path, help="write a zoo config (YAML) there instead of printing it")
+    options = parser.parse_args(args)
+    study, storage = _study(args)
+    entry, trial = trial_entry(storage, study, config_entry(options.conf_file, options.env), options.trial)
+    text = (
+        f"# Optuna study {study} ({storage}), trial {trial.number}: {trial.state.name}, value {trial.value}\n"
+        + yaml.safe_dump({options.env: entry}, sort_keys=False, default_flow_style=None, width=120)
+    )
+    if options.out is None:
+        print(text, end="")
+    else:
+        options.out.write_text(text)
+        print(f"wrote {options.out} (trial {trial.number}, value {trial.value})")
+    return 0
 
 
 def find_model(log_folder: str | Path, env_id: str, algo: str = "td3") -> Path:
@@ -205,6 +330,9 @@ def _resumable_train(resume: Path | None, every: int) -> None:
     from rl_zoo3.exp_manager import ExperimentManager
 
     from npst3_gym.sb3.callbacks import ResumeCheckpoints
+    from npst3_gym.sb3.search import register_converter
+
+    register_converter()  # --storage/--study-name/--trial-id: a trial of the optimize command
 
     class ResumableExperimentManager(ExperimentManager):
         def __init__(self, *args: Any, **kwargs: Any) -> None:
@@ -289,6 +417,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     if command not in COMMANDS:
         print(f"npst3_gym.sb3.zoo: unknown command {command!r}; choose one of {', '.join(COMMANDS)}", file=sys.stderr)
         return 2
+    if command == "best_trial":
+        from sqlalchemy.exc import SQLAlchemyError  # a database storage that cannot be read (Optuna needs it)
+
+        try:
+            return _best_trial(rest)
+        except (ValueError, FileNotFoundError, KeyError, ImportError, SQLAlchemyError) as error:
+            print(f"npst3_gym.zoo best_trial: error: {error}", file=sys.stderr)
+            return 2
+    if command == "optimize":
+        from npst3_gym.sb3.search import optimize
+
+        try:
+            heartbeat, train_args = _optimize_arguments(rest)
+        except ValueError as error:
+            print(f"npst3_gym.zoo optimize: error: {error}", file=sys.stderr)
+            return 2
+        sys.argv = ["rl_zoo3.train", *train_args]
+        optimize(heartbeat)
+        return 0
     resume, every = None, 0
     if command == "train":
         try:

@@ -68,8 +68,10 @@ CPU: dict[str, Any] = {
 hyperparams: dict[str, dict[str, Any]] = {env_id: dict(CPU) for env_id in ENV_IDS}
 
 
-_FLAT = "npst3_gym.envs.wrappers.FlatObservation"
-_RELATIVE = "npst3_gym.envs.wrappers.RelativeToFollow"
+#: The wrappers a lever adds after ``EnvOptions`` (as zoo configs name them): the flat Box observation that
+#: TD3's ``n_steps`` needs (last), and the reward relative to following the content.
+FLAT_OBSERVATION = "npst3_gym.envs.wrappers.FlatObservation"
+RELATIVE_TO_FOLLOW = "npst3_gym.envs.wrappers.RelativeToFollow"
 
 
 def _wrappers(*extra: str) -> list[Any]:
@@ -80,31 +82,31 @@ def _wrappers(*extra: str) -> list[Any]:
 #: in one way (or combines the ones that won), at equal env steps.
 LEVERS: dict[str, dict[str, Any]] = {
     "base": {},
-    "relative": {"env_wrapper": _wrappers(_RELATIVE)},
-    "n10": {"n_steps": 10, "env_wrapper": _wrappers(_FLAT)},
-    "n49": {"n_steps": 49, "env_wrapper": _wrappers(_FLAT)},
-    "relative-n10": {"n_steps": 10, "env_wrapper": _wrappers(_RELATIVE, _FLAT)},
-    "relative-n49": {"n_steps": 49, "env_wrapper": _wrappers(_RELATIVE, _FLAT)},
-    "relative-batch1024": {"batch_size": 1024, "env_wrapper": _wrappers(_RELATIVE)},
-    "relative-lr3e-4": {"learning_rate": 3.0e-4, "env_wrapper": _wrappers(_RELATIVE)},
-    "relative-grad4": {"gradient_steps": 4, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative": {"env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "n10": {"n_steps": 10, "env_wrapper": _wrappers(FLAT_OBSERVATION)},
+    "n49": {"n_steps": 49, "env_wrapper": _wrappers(FLAT_OBSERVATION)},
+    "relative-n10": {"n_steps": 10, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)},
+    "relative-n49": {"n_steps": 49, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)},
+    "relative-batch1024": {"batch_size": 1024, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "relative-lr3e-4": {"learning_rate": 3.0e-4, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "relative-grad4": {"gradient_steps": 4, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
     "relative-tnoise0.05": {
         "target_policy_noise": 0.05,
         "target_noise_clip": 0.15,
-        "env_wrapper": _wrappers(_RELATIVE),
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
     },
-    "relative-noise0.2": {"noise_std": 0.2, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative-noise0.2": {"noise_std": 0.2, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
     "relative-actor0.1": {
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.1},
-        "env_wrapper": _wrappers(_RELATIVE),
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
     },
-    "relative-gamma0.9": {"gamma": 0.9, "env_wrapper": _wrappers(_RELATIVE)},
+    "relative-gamma0.9": {"gamma": 0.9, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",
         "critic_warmup": 2000,
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01},
-        "env_wrapper": _wrappers(_RELATIVE),
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
     },
 }
 

@@ -1,0 +1,301 @@
+"""The NPST3 TD3 search space and Optuna storages of ``python -m npst3_gym.sb3.zoo optimize`` (docs/scale.md).
+
+rl_zoo3's ``train --optimize`` runs the search: it creates the study (``--storage``, ``--study-name``), asks its
+sampler for each trial's hyperparameters (``rl_zoo3.hyperparams_opt.HYPERPARAMS_SAMPLER[algo]``), trains
+``-n`` env steps and evaluates ``--n-evaluations`` times on ``--eval-episodes`` episodes (the mean return of
+the last evaluation is the objective, maximised; ``--pruner median`` stops a trial whose evaluation is below
+the median of the others' at the same step). :func:`optimize` runs it with these changes, all inside this
+process:
+
+- ``HYPERPARAMS_SAMPLER["td3"]`` samples :data:`SPACE` (and ``HYPERPARAMS_CONVERTER["td3"]`` reads it back
+  for ``train --trial-id``, see :func:`register_converter`);
+- the trial's env wrappers are sampled too (``RelativeToFollow``, and ``FlatObservation`` where ``n_steps`` >
+  1): rl_zoo3 builds every trial's envs with the config's one wrapper, and gives every other sampled key to
+  the TD3 constructor, so the sampled wrapper list is kept per trial (per thread, for ``--n-jobs``) and used
+  by that trial's envs;
+- the evaluation env never has ``RelativeToFollow``: every trial is scored on the env's own reward, so that
+  returns compare across trials (within one study: the style is fixed);
+- the sampler is seeded from the OS, not from ``--seed``: workers started with the same ``--seed`` (the
+  wrapper's default is :data:`STUDY_SEED`, so that every trial trains and is evaluated on the same content
+  sequence) would otherwise propose the same parameters;
+- the study's storage is opened by :func:`open_storage` (rl_zoo3 gives a URL string to Optuna): a journal
+  file for a ``.log`` path, as rl_zoo3 does, and otherwise an ``RDBStorage`` with a heartbeat, so that a
+  trial whose worker died is failed by the next worker instead of staying RUNNING for ever.
+"""
+
+from __future__ import annotations
+
+import copy
+import math
+import re
+import threading
+import warnings
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
+
+if TYPE_CHECKING:
+    import optuna
+
+
+@dataclass(frozen=True)
+class FloatRange:
+    """A float searched in ``[low, high]`` (``log``: uniformly in log space)."""
+
+    low: float
+    high: float
+    log: bool = False
+
+
+#: The search space: trial parameter name -> a float range, or the choices of a categorical.
+SPACE: dict[str, FloatRange | tuple[Any, ...]] = {
+    "learning_rate": FloatRange(1e-4, 3e-3, log=True),  # the critic's Adam step size (CPU profile: 1e-3)
+    "actor_lr_scale": FloatRange(0.01, 1.0, log=True),  # the actor's step size / the critic's (CPU: 1)
+    "batch_size": (64, 128, 256, 512, 1024),  # transitions per update (CPU: 256)
+    "tau": FloatRange(0.001, 0.05, log=True),  # Polyak coefficient of the target networks (CPU: 0.005)
+    "noise_std": FloatRange(0.02, 0.4),  # exploration noise std, in units of AR = 30 mm (CPU: 0.1)
+    "target_policy_noise": FloatRange(0.02, 0.3),  # units of AR (CPU: 0.2); its clip is TARGET_NOISE_CLIP x it
+    "gradient_steps": (1, 2, 4),  # updates per env step (CPU: 1)
+    "gamma": (0.9, 0.95, 0.98, 0.99),  # per env step; an episode is 49 steps (CPU: 0.99)
+    "n_steps": (1, 5, 10),  # n-step returns; > 1 adds the FlatObservation wrapper (CPU: 1)
+    "relative": (False, True),  # train on RelativeToFollow's reward (the return over following's)
+}
+#: ``target_noise_clip`` / ``target_policy_noise`` (the CPU profile's 0.5 / 0.2).
+TARGET_NOISE_CLIP = 2.5
+#: The default ``--seed`` of ``optimize``: the training and evaluation envs of every trial draw the same
+#: contents (their RNG seeded with it), so trials are compared on the same episodes.
+STUDY_SEED = 0
+#: The default heartbeat of a database storage (s): a RUNNING trial whose worker has not written for
+#: twice as long is failed by the next worker that starts a trial (``--heartbeat``; 0: none).
+HEARTBEAT_S = 60
+
+
+def suggest(trial: optuna.Trial) -> dict[str, Any]:
+    """A trial's parameters drawn from :data:`SPACE` (the names are :data:`SPACE`'s)."""
+    params: dict[str, Any] = {}
+    for name, domain in SPACE.items():
+        if isinstance(domain, FloatRange):
+            params[name] = trial.suggest_float(name, domain.low, domain.high, log=domain.log)
+        else:
+            params[name] = trial.suggest_categorical(name, list(domain))
+    return params
+
+
+def check_params(params: Mapping[str, Any]) -> dict[str, Any]:
+    """A stored trial's parameters, checked against :data:`SPACE` (each present, a float finite and in its
+    range, a categorical one of its choices): a study from elsewhere yields only values of this space."""
+    checked: dict[str, Any] = {}
+    for name, domain in SPACE.items():
+        if name not in params:
+            raise ValueError(f"trial parameter {name!r} is missing: not a study of this search space")
+        value = params[name]
+        if isinstance(domain, FloatRange):
+            number = float(value)
+            if not (math.isfinite(number) and domain.low <= number <= domain.high):
+                raise ValueError(f"trial parameter {name}={value!r} is outside [{domain.low}, {domain.high}]")
+            checked[name] = number
+        else:
+            if value not in domain or type(value) is not type(domain[0]):
+                raise ValueError(f"trial parameter {name}={value!r} is not one of {list(domain)}")
+            checked[name] = value
+    return checked
+
+
+def lever_wrappers(base: Any, relative: bool, flat: bool) -> list[Any]:
+    """A zoo config's ``env_wrapper`` list without ``RelativeToFollow`` and ``FlatObservation``, then those asked
+    for (``FlatObservation`` last, as TD3's ``n_steps`` needs)."""
+    items = [] if base is None else [base] if isinstance(base, (str, Mapping)) else list(base)
+
+    def name(item: Any) -> str:
+        return str(item if isinstance(item, str) else next(iter(dict(item))))
+
+    kept = [copy.deepcopy(item) for item in items if name(item) not in (RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)]
+    return [*kept, *([RELATIVE_TO_FOLLOW] if relative else []), *([FLAT_OBSERVATION] if flat else [])]
+
+
+def trial_env_wrappers(wrappers: list[Any], eval_env: bool) -> list[Any]:
+    """A trial's wrappers for its training env, or for its evaluation env: without ``RelativeToFollow``, so that
+    every trial is scored on the env's own reward."""
+    return [item for item in wrappers if item != RELATIVE_TO_FOLLOW] if eval_env else list(wrappers)
+
+
+def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:
+    """The zoo config keys a trial sets (YAML-ready), on top of the config entry ``base``: its ``policy_kwargs``
+    (preset kept, ``actor_lr_scale`` set) and its ``env_wrapper`` (the levers replaced) are merged."""
+    p = check_params(params)
+    policy_kwargs = base.get("policy_kwargs") or {}
+    if not isinstance(policy_kwargs, Mapping):
+        raise ValueError(f"the config's policy_kwargs must be a mapping to add actor_lr_scale; got {policy_kwargs!r}")
+    return {
+        "learning_rate": p["learning_rate"],
+        "batch_size": p["batch_size"],
+        "tau": p["tau"],
+        "gamma": p["gamma"],
+        "gradient_steps": p["gradient_steps"],
+        "noise_type": "normal",
+        "noise_std": p["noise_std"],
+        "target_policy_noise": p["target_policy_noise"],
+        "target_noise_clip": TARGET_NOISE_CLIP * p["target_policy_noise"],
+        "n_steps": p["n_steps"],
+        "policy_kwargs": {**dict(policy_kwargs), "actor_lr_scale": p["actor_lr_scale"]},
+        "env_wrapper": lever_wrappers(base.get("env_wrapper"), relative=p["relative"], flat=p["n_steps"] > 1),
+    }
+
+
+def _slug(text: str) -> str:
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text).strip("_.") or "study"
+
+
+def default_study_name(env_id: str, style: str) -> str:
+    """``<env id>-<style>`` (a style file: its stem), e.g. ``NPST3-Point-v0-calm``: one study per env and style."""
+    return f"{_slug(env_id)}-{_slug(Path(str(style)).stem)}"
+
+
+def default_storage(log_folder: str | Path, study_name: str) -> str:
+    """The embedded storage of a study: the journal file ``<log folder>/optuna/<study>.log``."""
+    return str(Path(log_folder, "optuna", f"{study_name}.log"))
+
+
+def open_storage(storage: str, heartbeat_s: int | None = None) -> optuna.storages.BaseStorage:
+    """An Optuna storage: a path ending in ``.log`` is a journal file (JSON lines, appended under a file lock:
+    the processes of one machine share it; its folder is made), anything else a database URL
+    (``sqlite:///file.db``, ``postgresql+psycopg://user@host:port/db``) with a heartbeat every
+    ``heartbeat_s`` seconds (None or 0: none; the journal file has no heartbeat)."""
+    import optuna
+
+    if storage.endswith(".log"):
+        Path(storage).parent.mkdir(parents=True, exist_ok=True)
+        from optuna.storages.journal import JournalFileBackend
+
+        return optuna.storages.JournalStorage(JournalFileBackend(storage))
+    if not heartbeat_s:
+        return optuna.storages.RDBStorage(storage)
+    with warnings.catch_warnings():  # the heartbeat is "experimental" in Optuna 5.1
+        warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+        return optuna.storages.RDBStorage(storage, heartbeat_interval=heartbeat_s)
+
+
+def load_study(storage: str, study_name: str) -> optuna.Study:
+    """An existing study (a journal file that does not exist is an error, not a new empty study)."""
+    import optuna
+
+    if storage.endswith(".log") and not Path(storage).is_file():
+        raise FileNotFoundError(f"no study journal {storage} (run optimize first, or give --storage)")
+    return optuna.load_study(study_name=study_name, storage=open_storage(storage))
+
+
+def trial_entry(
+    storage: str, study_name: str, base: Mapping[str, Any], trial_number: int | None = None
+) -> tuple[dict[str, Any], optuna.trial.FrozenTrial]:
+    """A full zoo config entry: ``base`` with the best trial's (or trial ``trial_number``'s) hyperparameters."""
+    study = load_study(storage, study_name)
+    if trial_number is None:
+        trial = study.best_trial
+    else:
+        trials = {trial.number: trial for trial in study.trials}
+        if trial_number not in trials:
+            raise ValueError(f"study {study_name} has no trial {trial_number} (it has {len(trials)})")
+        trial = trials[trial_number]
+    return {**copy.deepcopy(dict(base)), **trial_hyperparams(trial.params, base)}, trial
+
+
+def register_converter() -> None:
+    """rl_zoo3's ``train --storage S --study-name N --trial-id K`` reads a trial of this space (on the CPU
+    profile's policy preset and env wrappers) instead of failing on rl_zoo3's own TD3 parameter names."""
+    from rl_zoo3 import hyperparams_opt
+
+    def convert(sampled_params: dict[str, Any]) -> dict[str, Any]:
+        return trial_hyperparams(sampled_params, CPU)
+
+    hyperparams_opt.HYPERPARAMS_CONVERTER["td3"] = convert
+
+
+def optimize(heartbeat_s: int | None) -> None:
+    """rl_zoo3's ``train`` (``sys.argv`` holds its arguments, ``--optimize`` among them) with this search space,
+    the sampled wrappers, the plain-reward evaluation env, an OS-seeded sampler and :func:`open_storage`."""
+    import numpy as np
+    import optuna
+    import rl_zoo3.train
+    from rl_zoo3 import hyperparams_opt
+    from rl_zoo3.exp_manager import ExperimentManager
+    from rl_zoo3.utils import get_wrapper_class
+    from stable_baselines3.common.noise import NormalActionNoise
+
+    local = threading.local()  # the running trial's wrappers (Optuna runs --n-jobs trials in threads)
+
+    class SearchExperimentManager(ExperimentManager):
+        def __init__(self, *args: Any, **kwargs: Any) -> None:
+            self.config_entry: dict[str, Any] = {}
+            super().__init__(*args, **kwargs)
+            hyperparams_opt.HYPERPARAMS_SAMPLER["td3"] = self.sample_td3
+
+        @property
+        def env_wrapper(self) -> Any:
+            return getattr(local, "env_wrapper", None) or self._config_env_wrapper
+
+        @env_wrapper.setter
+        def env_wrapper(self, value: Any) -> None:
+            self._config_env_wrapper = value
+
+        def read_hyperparameters(self) -> tuple[dict[str, Any], dict[str, Any]]:
+            hyperparams, saved = super().read_hyperparameters()
+            self.config_entry = copy.deepcopy(dict(hyperparams))
+            return hyperparams, saved
+
+        def sample_td3(
+            self, trial: optuna.Trial, n_actions: int, n_envs: int, additional_args: dict[Any, Any]
+        ) -> dict[str, Any]:
+            """rl_zoo3's sampler call: the TD3 keyword arguments of a trial (its wrappers kept for its envs)."""
+            base = {**self.config_entry, "policy_kwargs": self._hyperparams.get("policy_kwargs") or {}}
+            hyperparams = trial_hyperparams(suggest(trial), base)
+            local.wrappers = hyperparams.pop("env_wrapper")
+            std = hyperparams.pop("noise_std")
+            del hyperparams["noise_type"]
+            hyperparams["action_noise"] = NormalActionNoise(np.zeros(n_actions), std * np.ones(n_actions))
+            return hyperparams
+
+        def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False) -> Any:
+            wrappers = getattr(local, "wrappers", None)
+            if wrappers is None:
+                return super().create_envs(n_envs, eval_env=eval_env, no_log=no_log)
+            local.env_wrapper = get_wrapper_class({"env_wrapper": trial_env_wrappers(wrappers, eval_env)})
+            try:
+                return super().create_envs(n_envs, eval_env=eval_env, no_log=no_log)
+            finally:
+                local.env_wrapper = None
+
+        def objective(self, trial: optuna.Trial) -> float:
+            try:
+                return float(super().objective(trial))
+            finally:
+                local.wrappers = None
+
+        def _create_sampler(self, sampler_method: str) -> Any:
+            seed, self.seed = self.seed, None  # type: ignore[assignment]
+            try:
+                return super()._create_sampler(sampler_method)
+            finally:
+                self.seed = seed
+
+        def hyperparameters_optimization(self) -> None:
+            if self.storage is None:
+                raise ValueError("optimize needs a storage (the zoo wrapper gives one)")
+            storage = open_storage(self.storage, heartbeat_s)
+            print(f"Optuna study {self.study_name} in {self.storage}")
+            create = optuna.create_study
+
+            def create_study(*args: Any, **kwargs: Any) -> optuna.Study:
+                return create(*args, **{**kwargs, "storage": storage})
+
+            optuna.create_study = create_study  # rl_zoo3 would give Optuna the URL (no heartbeat)
+            try:
+                super().hyperparameters_optimization()
+            finally:
+                optuna.create_study = create
+
+    register_converter()
+    rl_zoo3.train.ExperimentManager = SearchExperimentManager  # type: ignore[misc]
+    rl_zoo3.train.train()

@@ -1,0 +1,414 @@
+"""The optimize command's search space and storages (docs/scale.md): the journal file of one machine, shared by two
+worker processes and resumed, and a real PostgreSQL server shared by two workers, one of them killed mid-trial."""
+
+from __future__ import annotations
+
+import math
+import os
+import pwd
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import pytest
+import yaml
+
+from conftest import PROJECT
+from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
+from npst3_gym.sb3.search import (
+    SPACE,
+    TARGET_NOISE_CLIP,
+    FloatRange,
+    check_params,
+    default_storage,
+    default_study_name,
+    lever_wrappers,
+    trial_env_wrappers,
+    trial_hyperparams,
+)
+
+ENV_OPTIONS = CPU["env_wrapper"][0]
+#: The CPU profile at a tiny scale: 100 random steps, then TD3 updates; a trial is ``-n`` steps.
+TINY_CONFIG = """
+NPST3-Point-v0:
+  n_timesteps: 100000
+  policy: npst3_gym.sb3.policies.NPST3Policy
+  policy_kwargs: {preset: cpu}
+  learning_starts: 100
+  buffer_size: 2000
+  env_wrapper:
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+"""
+STUDY = "NPST3-Point-v0-calm"
+#: One tiny trial: 150 env steps (50 updates x gradient_steps), one evaluation of one 49-step episode.
+OPTIMIZE = ["-m", "npst3_gym.sb3.zoo", "optimize", "--algo", "td3", "--env", "NPST3-Point-v0"]
+OPTIMIZE += ["--env-kwargs", "style:'calm'", "-n", "150", "--n-evaluations", "1", "--eval-episodes", "1"]
+OPTIMIZE += ["--conf-file", "tiny.yml", "-f", "logs"]
+PARAMS = {
+    "learning_rate": 3e-4,
+    "actor_lr_scale": 0.1,
+    "batch_size": 512,
+    "tau": 0.01,
+    "noise_std": 0.2,
+    "target_policy_noise": 0.1,
+    "gradient_steps": 2,
+    "gamma": 0.95,
+    "n_steps": 5,
+    "relative": True,
+}
+
+
+def _env() -> dict[str, str]:
+    """This checkout's npst3_gym first (not an installed one), one thread per BLAS/torch pool."""
+    path = os.pathsep.join(filter(None, [str(PROJECT), os.environ.get("PYTHONPATH")]))
+    return {**os.environ, "PYTHONPATH": path, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
+
+
+def _run(args: list[str], cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
+    result = subprocess.run(
+        [sys.executable, *args], cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout
+    )
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    return result
+
+
+def _workers(args: list[str], cwd: Path, count: int) -> None:
+    """``count`` worker processes of the same command at once, each to its end."""
+    processes = [
+        subprocess.Popen(
+            [sys.executable, *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
+        )
+        for _ in range(count)
+    ]
+    for process in processes:
+        output, _ = process.communicate(timeout=300)
+        assert process.returncode == 0, output[-4000:]
+
+
+def _finished(study):
+    import optuna
+
+    return study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+
+
+def _distinct(trials) -> bool:
+    return len({tuple(sorted(trial.params.items())) for trial in trials}) == len(trials)
+
+
+# ----------------------------------------------------------------------------- the search space
+
+
+def test_a_trial_sets_the_cpu_profile_keys_and_its_wrappers():
+    changes = trial_hyperparams(PARAMS, CPU)
+    assert changes["policy_kwargs"] == {"preset": "cpu", "actor_lr_scale": 0.1}
+    assert changes["target_noise_clip"] == pytest.approx(TARGET_NOISE_CLIP * 0.1)
+    assert changes["noise_type"] == "normal" and changes["noise_std"] == 0.2 and changes["n_steps"] == 5
+    assert changes["env_wrapper"] == [ENV_OPTIONS, RELATIVE_TO_FOLLOW, FLAT_OBSERVATION]
+    assert trial_hyperparams({**PARAMS, "n_steps": 1, "relative": False}, CPU)["env_wrapper"] == [ENV_OPTIONS]
+    # a config that already has the levers gets them replaced, not doubled; FlatObservation stays last
+    assert lever_wrappers([ENV_OPTIONS, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW], relative=True, flat=True) == [
+        ENV_OPTIONS,
+        RELATIVE_TO_FOLLOW,
+        FLAT_OBSERVATION,
+    ]
+    # the evaluation env scores every trial on the env's own reward
+    assert trial_env_wrappers(changes["env_wrapper"], eval_env=True) == [ENV_OPTIONS, FLAT_OBSERVATION]
+    assert trial_env_wrappers(changes["env_wrapper"], eval_env=False) == changes["env_wrapper"]
+    assert set(PARAMS) == set(SPACE)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"learning_rate": 0.5}, "outside"),
+        ({"tau": math.nan}, "outside"),
+        ({"n_steps": True}, "not one of"),  # True == 1, but not an int of the space
+        ({"batch_size": 100}, "not one of"),
+        ({"relative": "os.system"}, "not one of"),
+        ({"gamma": None}, "not one of"),
+    ],
+)
+def test_a_stored_trial_outside_the_space_is_refused(change, message):
+    with pytest.raises(ValueError, match=message):
+        check_params({**PARAMS, **change})
+    with pytest.raises(ValueError, match="missing"):
+        check_params({key: value for key, value in PARAMS.items() if key != "gamma"})
+
+
+def test_the_space_holds_the_cpu_profile():
+    for name, domain in SPACE.items():
+        if name in CPU:
+            value = CPU[name]
+            assert domain.low <= value <= domain.high if isinstance(domain, FloatRange) else value in domain, name
+
+
+def test_optimize_defaults_a_study_per_env_and_style_in_a_journal_file():
+    from npst3_gym.sb3.zoo import _optimize_arguments, _option
+
+    heartbeat, args = _optimize_arguments(["--algo", "td3", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'"])
+    assert heartbeat == 60
+    assert "--optimize-hyperparameters" in args and "--no-optim-plots" in args and _option(args, "--seed") == "0"
+    assert _option(args, "--study-name") == STUDY == default_study_name("NPST3-Point-v0", "calm")
+    assert _option(args, "--storage") == default_storage("logs", STUDY) == f"logs/optuna/{STUDY}.log"
+    assert _option(args, "--num-threads") == "1" and _option(args, "--gym-packages") == "npst3_gym"
+    given = ["--env", "NPST3-TEO-v0", "-f", "f", "--seed", "3", "--heartbeat", "0", "--storage", "sqlite:///s.db"]
+    heartbeat, args = _optimize_arguments(given)
+    assert heartbeat == 0 and _option(args, "--seed") == "3" and _option(args, "--storage") == "sqlite:///s.db"
+    assert _option(args, "--study-name") == "NPST3-TEO-v0-happy"  # the env's default style
+    assert default_study_name("NPST3-Panda-v0", "/data/my demo.csv") == "NPST3-Panda-v0-my_demo"
+    for bad in (["--heartbeat", "-1"], ["--heartbeat", "x"], ["--resume", "logs/td3/NPST3-Point-v0_1"]):
+        with pytest.raises(ValueError):
+            _optimize_arguments(["--env", "NPST3-Point-v0", *bad])
+
+
+def test_a_password_in_the_storage_url_is_warned_about(capsys):
+    from npst3_gym.sb3.zoo import _optimize_arguments
+
+    _optimize_arguments(["--env", "NPST3-Point-v0", "--storage", "postgresql+psycopg://npst3@db:5432/npst3"])
+    assert capsys.readouterr().err == ""
+    _optimize_arguments(["--env", "NPST3-Point-v0", "--storage", "postgresql+psycopg://npst3:pw@db:5432/npst3"])
+    assert "~/.pgpass" in capsys.readouterr().err
+
+
+def test_the_old_dotted_path_runs_optimize_and_best_trial(tmp_path):
+    for command, message in (
+        (["optimize", "--env", "NPST3-Point-v0", "--heartbeat", "-1"], "--heartbeat must be >= 0"),
+        (["best_trial", "--env", "NPST3-Point-v0", "-f", str(tmp_path)], "no study journal"),
+    ):
+        done = subprocess.run(
+            [sys.executable, "-m", "npst3_gym.zoo", *command], env=_env(), capture_output=True, text=True, timeout=120
+        )
+        assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_the_search_module_imports_no_torch_rl_zoo3_or_optuna():
+    code = "import sys, npst3_gym.sb3.search, npst3_gym.sb3.zoo\n"
+    code += "print(sorted({'torch', 'rl_zoo3', 'optuna'} & set(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", code], env=_env(), capture_output=True, text=True, timeout=120)
+    assert done.stdout.strip() == "[]", done.stderr
+
+
+def _study_of_two_trials(storage: str):
+    """A study of this space with two finished trials, made in this process (no training)."""
+    import optuna
+
+    from npst3_gym.sb3.search import open_storage, suggest
+
+    study = optuna.create_study(study_name=STUDY, storage=open_storage(storage), direction="maximize")
+    study.optimize(lambda trial: float(suggest(trial)["learning_rate"]), n_trials=2)
+    return study
+
+
+def test_best_trial_writes_the_config_entry_of_the_best_trial(tmp_path, capsys):
+    from npst3_gym.sb3.zoo import main
+
+    storage = default_storage(tmp_path / "logs", STUDY)
+    study = _study_of_two_trials(storage)
+    out = tmp_path / "best.yml"
+    args = ["best_trial", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'", "-f", str(tmp_path / "logs")]
+    assert main([*args, "--out", str(out)]) == 0
+    assert "wrote" in capsys.readouterr().out
+    entry = yaml.safe_load(out.read_text())["NPST3-Point-v0"]
+    assert entry == {**CPU, **trial_hyperparams(study.best_trial.params, CPU)}
+    assert main([*args, "--trial", "0"]) == 0
+    assert (
+        yaml.safe_load(capsys.readouterr().out)["NPST3-Point-v0"]["learning_rate"]
+        == study.trials[0].params["learning_rate"]
+    )
+    assert main([*args, "--trial", "7"]) == 2
+
+
+def test_best_trial_refuses_a_study_outside_the_space(tmp_path, capsys):
+    import optuna
+
+    from npst3_gym.sb3.search import open_storage
+    from npst3_gym.sb3.zoo import main
+
+    storage = default_storage(tmp_path, STUDY)
+    study = optuna.create_study(study_name=STUDY, storage=open_storage(storage), direction="maximize")
+    study.add_trial(
+        optuna.trial.create_trial(
+            params={**PARAMS, "learning_rate": 0.9},
+            distributions={
+                name: optuna.distributions.FloatDistribution(0.0, 1.0)
+                if isinstance(value, float)
+                else optuna.distributions.CategoricalDistribution([value])
+                for name, value in {**PARAMS, "learning_rate": 0.9}.items()
+            },
+            value=1.0,
+        )
+    )
+    assert main(["best_trial", "--env", "NPST3-Point-v0", "--storage", storage, "--study-name", STUDY]) == 2
+    assert "learning_rate=0.9 is outside" in capsys.readouterr().err
+
+
+# ----------------------------------------------------------------------------- one machine: the journal file
+
+
+@pytest.mark.slow
+def test_two_workers_share_the_journal_study_and_a_second_run_resumes_it(tmp_path):
+    """Two processes (one trial each) on the default journal file, then a third run (two trials in two threads)
+    goes on with the same study."""
+    import optuna
+
+    from npst3_gym.sb3.search import load_study, open_storage
+
+    (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
+    _workers([*OPTIMIZE, "--n-trials", "1"], tmp_path, count=2)
+    storage = str(tmp_path / default_storage("logs", STUDY))
+    trials = _finished(load_study(storage, STUDY))
+    assert len(trials) == 2 and _distinct(trials)  # the same --seed, but each worker samples its own
+
+    done = _run([*OPTIMIZE, "--n-trials", "2", "--n-jobs", "2"], tmp_path)  # two trials at once, in threads
+    assert "Number of finished trials:  4" in done.stdout
+    study = load_study(storage, STUDY)
+    assert len(_finished(study)) == 4 and _distinct(_finished(study))
+    assert optuna.get_all_study_names(open_storage(storage)) == [STUDY]
+
+
+@pytest.mark.slow
+def test_the_best_trial_and_a_trial_id_train_with_their_hyperparameters(tmp_path):
+    from stable_baselines3 import TD3
+
+    from npst3_gym.sb3.zoo import find_model
+
+    storage = default_storage(tmp_path / "logs", STUDY)
+    study = _study_of_two_trials(storage)
+    (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
+    best = ["-m", "npst3_gym.sb3.zoo", "best_trial", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'"]
+    _run([*best, "--conf-file", "tiny.yml", "--out", "best.yml"], tmp_path)
+    train = ["-m", "npst3_gym.sb3.zoo", "train", "--algo", "td3", "--env", "NPST3-Point-v0", "--env-kwargs"]
+    train += ["style:'calm'", "-n", "120", "--eval-freq", "-1", "--resume-every", "0"]
+    _run([*train, "--conf-file", "best.yml", "-f", "a"], tmp_path)
+    # rl_zoo3's own way: the trial's hyperparameters on the default config (trial 0 cannot: rl_zoo3 tests `if trial_id`)
+    _run([*train, "-f", "b", "--storage", storage, "--study-name", STUDY, "--trial-id", "1"], tmp_path)
+    for folder, trial in (("a", study.best_trial), ("b", study.trials[1])):
+        model = TD3.load(find_model(tmp_path / folder, "NPST3-Point-v0"), device="cpu")
+        assert model.lr_schedule(1.0) == trial.params["learning_rate"]
+        assert model.batch_size == trial.params["batch_size"]
+        assert model.n_steps == trial.params["n_steps"] and model.gamma == trial.params["gamma"]
+        assert model.policy.actor_lr_scale == trial.params["actor_lr_scale"]
+
+
+# ----------------------------------------------------------------------------- several machines: PostgreSQL
+
+
+def _postgres_binary(name: str) -> str | None:
+    found = shutil.which(name)
+    if found:
+        return found
+    candidates = sorted(Path("/usr/lib/postgresql").glob(f"*/bin/{name}"))
+    return str(candidates[-1]) if candidates else None
+
+
+def _free_port() -> int:
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        return int(probe.getsockname()[1])
+
+
+@pytest.fixture(scope="module")
+def postgres_url():
+    """A throwaway PostgreSQL cluster on 127.0.0.1 (trust auth) with a database ``npst3``: its URL. The server
+    runs as ``nobody`` where the tests run as root (initdb refuses root), and is stopped and deleted after."""
+    pytest.importorskip("psycopg", reason="needs psycopg 3 (pip install npst3-gym[scale])")
+    import psycopg
+
+    initdb, pg_ctl = _postgres_binary("initdb"), _postgres_binary("pg_ctl")
+    if initdb is None or pg_ctl is None:
+        pytest.skip("needs the PostgreSQL server binaries initdb and pg_ctl")
+    as_user: list[str] = []
+    folder = Path(tempfile.mkdtemp(prefix="npst3-pg-"))
+    if os.geteuid() == 0:
+        runuser = shutil.which("runuser")
+        try:
+            nobody = pwd.getpwnam("nobody")
+        except KeyError:
+            nobody = None
+        if runuser is None or nobody is None:
+            shutil.rmtree(folder)
+            pytest.skip("as root, needs runuser and the unprivileged user nobody to run the PostgreSQL server")
+        os.chown(folder, nobody.pw_uid, nobody.pw_gid)
+        as_user = [runuser, "-u", "nobody", "--"]
+    data, port = folder / "data", _free_port()
+    options = f"-p {port} -k {folder} -c listen_addresses=127.0.0.1 -c fsync=off"
+    started = False
+    try:
+        for command in (
+            [initdb, "-D", str(data), "-U", "postgres", "--auth=trust", "-E", "UTF8", "--no-instructions"],
+            [pg_ctl, "-D", str(data), "-l", str(folder / "server.log"), "-w", "-t", "60", "-o", options, "start"],
+        ):
+            done = subprocess.run([*as_user, *command], capture_output=True, text=True, timeout=120)
+            assert done.returncode == 0, done.stdout + done.stderr
+        started = True
+        with psycopg.connect(f"host=127.0.0.1 port={port} user=postgres dbname=postgres", autocommit=True) as db:
+            db.execute("CREATE DATABASE npst3")
+        yield f"postgresql+psycopg://postgres@127.0.0.1:{port}/npst3"
+    finally:
+        if started:
+            subprocess.run([*as_user, pg_ctl, "-D", str(data), "-m", "fast", "-w", "stop"], capture_output=True)
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def postgres_study(postgres_url, tmp_path_factory):
+    """The study after two workers ran two tiny trials each against the server: (URL, folder, trials)."""
+    from npst3_gym.sb3.search import load_study
+
+    folder = tmp_path_factory.mktemp("pg_workers")
+    (folder / "tiny.yml").write_text(TINY_CONFIG)
+    # the tables and the study made once, before the workers (several creating them at once can collide)
+    optuna_cli = Path(sys.executable).with_name("optuna")
+    if not optuna_cli.is_file():
+        pytest.skip(f"needs Optuna's command line {optuna_cli}")
+    create = [str(optuna_cli), "create-study", "--skip-if-exists", "--storage", postgres_url]
+    done = subprocess.run([*create, "--study-name", STUDY, "--direction", "maximize"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    _workers([*OPTIMIZE, "--n-trials", "2", "--storage", postgres_url, "--study-name", STUDY], folder, count=2)
+    return postgres_url, folder, _finished(load_study(postgres_url, STUDY))
+
+
+@pytest.mark.slow
+def test_two_workers_on_postgresql_share_one_study(postgres_study):
+    _, _, trials = postgres_study
+    assert len(trials) == 4 and _distinct(trials)
+    assert all(math.isfinite(trial.value) for trial in trials)
+
+
+@pytest.mark.slow
+def test_a_killed_postgresql_worker_leaves_the_study_intact_and_its_trial_is_failed_later(postgres_study):
+    import optuna
+
+    from npst3_gym.sb3.search import load_study
+
+    url, folder, before = postgres_study
+    worker = [*OPTIMIZE, "--n-trials", "1", "--storage", url, "--study-name", STUDY, "--heartbeat", "1"]
+    killed = [*worker, "-n", "5000"]  # a long trial, to be killed in it
+    process = subprocess.Popen([sys.executable, *killed], cwd=folder, env=_env(), stdout=subprocess.DEVNULL)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and not load_study(url, STUDY).get_trials(
+            states=(optuna.trial.TrialState.RUNNING,)
+        ):
+            time.sleep(0.5)
+        time.sleep(2.0)  # in its training
+    finally:
+        process.send_signal(signal.SIGKILL)  # as a crash or a lost machine: no clean-up
+        process.wait()
+    study = load_study(url, STUDY)
+    running = study.get_trials(states=(optuna.trial.TrialState.RUNNING,))
+    assert len(running) == 1
+    after = _finished(study)
+    assert [(t.number, t.params, t.value) for t in after] == [(t.number, t.params, t.value) for t in before]
+
+    time.sleep(2.5)  # past the grace period (2 x the 1-s heartbeat) since the killed worker's last heartbeat
+    _run(worker, folder)
+    study = load_study(url, STUDY)
+    assert study.trials[running[0].number].state == optuna.trial.TrialState.FAIL
+    assert len(_finished(study)) == len(before) + 1
