@@ -53,6 +53,8 @@ OPTIMIZE += ["--conf-file", "tiny.yml", "-f", "logs"]
 PARAMS = {
     "learning_rate": 3e-4,
     "actor_lr_scale": 0.1,
+    "afterstate_critic": True,
+    "loss_features": False,
     "batch_size": 512,
     "tau": 0.01,
     "noise_std": 0.2,
@@ -106,7 +108,12 @@ def _distinct(trials) -> bool:
 
 def test_a_trial_sets_the_cpu_profile_keys_and_its_wrappers():
     changes = trial_hyperparams(PARAMS, CPU)
-    assert changes["policy_kwargs"] == {"preset": "cpu", "actor_lr_scale": 0.1}
+    assert changes["policy_kwargs"] == {
+        "preset": "cpu",
+        "actor_lr_scale": 0.1,
+        "afterstate_critic": True,
+        "features_extractor_kwargs": {"loss_features": False},
+    }
     assert changes["target_noise_clip"] == pytest.approx(TARGET_NOISE_CLIP * 0.1)
     assert changes["noise_type"] == "normal" and changes["noise_std"] == 0.2 and changes["n_steps"] == 5
     assert changes["env_wrapper"] == [ENV_OPTIONS, RELATIVE_TO_FOLLOW, FLAT_OBSERVATION]

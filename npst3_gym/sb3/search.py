@@ -62,6 +62,8 @@ SPACE: dict[str, FloatRange | tuple[Any, ...]] = {
     "gamma": (0.9, 0.95, 0.98, 0.99),  # per env step; an episode is 49 steps (CPU: 0.99)
     "n_steps": (1, 5, 10),  # n-step returns; > 1 adds the FlatObservation wrapper (CPU: 1)
     "relative": (False, True),  # train on RelativeToFollow's reward (the return over following's)
+    "afterstate_critic": (False, True),  # the critic judges the afterstate (NPST3Policy's afterstate_critic)
+    "loss_features": (False, True),  # the encoder's features as inputs (TwinConvExtractor's loss_features)
 }
 #: ``target_noise_clip`` / ``target_policy_noise`` (the CPU profile's 0.5 / 0.2).
 TARGET_NOISE_CLIP = 2.5
@@ -124,7 +126,8 @@ def trial_env_wrappers(wrappers: list[Any], eval_env: bool) -> list[Any]:
 
 def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:
     """The zoo config keys a trial sets (YAML-ready), on top of the config entry ``base``: its ``policy_kwargs``
-    (preset kept, ``actor_lr_scale`` set) and its ``env_wrapper`` (the levers replaced) are merged."""
+    (preset kept; ``actor_lr_scale``, ``afterstate_critic`` and ``loss_features`` set) and its ``env_wrapper``
+    (the levers replaced) are merged."""
     p = check_params(params)
     policy_kwargs = base.get("policy_kwargs") or {}
     if not isinstance(policy_kwargs, Mapping):
@@ -140,7 +143,15 @@ def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dic
         "target_policy_noise": p["target_policy_noise"],
         "target_noise_clip": TARGET_NOISE_CLIP * p["target_policy_noise"],
         "n_steps": p["n_steps"],
-        "policy_kwargs": {**dict(policy_kwargs), "actor_lr_scale": p["actor_lr_scale"]},
+        "policy_kwargs": {
+            **dict(policy_kwargs),
+            "actor_lr_scale": p["actor_lr_scale"],
+            "afterstate_critic": p["afterstate_critic"],
+            "features_extractor_kwargs": {
+                **dict(policy_kwargs.get("features_extractor_kwargs") or {}),
+                "loss_features": p["loss_features"],
+            },
+        },
         "env_wrapper": lever_wrappers(base.get("env_wrapper"), relative=p["relative"], flat=p["n_steps"] > 1),
     }
 
