@@ -64,3 +64,13 @@ def test_run_evaluation_writes_each_episode_as_it_finishes(untrained_policy, tmp
     written = pd.read_csv(partial)
     assert len(written) == len(result.episodes) == 6
     assert list(written["method"]) == [e.method for e in result.episodes]
+
+
+def test_a_regenerated_report_keeps_the_sections_other_scripts_wrote(tmp_path):
+    from npst3_gym.evaluation.reports import sections_starting_with
+
+    report = tmp_path / "results.md"
+    assert sections_starting_with(report, "## Stock TD3") == ""
+    report.write_text("# R\n\nintro\n\n## A\n\na\n\n## Stock TD3: levers\n\nt\n\n## Stock TD3, by hand\n\nh\n\n## B\n\nb\n")
+    kept = sections_starting_with(report, "## Stock TD3")
+    assert kept == "## Stock TD3: levers\n\nt\n\n## Stock TD3, by hand\n\nh\n"

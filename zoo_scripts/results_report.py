@@ -34,12 +34,14 @@ from npst3_gym.evaluation import (
     velocity_variants,
     write_evaluation,
 )
-from npst3_gym.evaluation.reports import budget_section, markdown_table
+from npst3_gym.evaluation.reports import budget_section, markdown_table, sections_starting_with
 from npst3_gym.motions.styles import list_styles
 from npst3_gym.sb3.style_policy import bundled_policy_path, list_policies
 from npst3_gym.stylize.plots import plot_stylized, save
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The sections zoo_scripts/td3_report.py writes (and a hand-written one after them), kept on regeneration.
+TD3_PREFIX = "## Stock TD3"
 DOCS = ROOT / "docs"
 #: Training runs summarised as curves: (recipe label, glob under --runs for TD3 monitor files or progress.json).
 RUN_GLOBS: tuple[tuple[str, str], ...] = (
@@ -275,6 +277,8 @@ def main() -> int:
     tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
     extra = _paper_section(paper, result.classifier) + budget_section(docs).splitlines() + [""]
     text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args, extra)
+    carried = sections_starting_with(docs / "results.md", TD3_PREFIX)  # written by zoo_scripts/td3_report.py
+    text = text.rstrip("\n") + "\n\n" + carried if carried else text
     (docs / "results.md").write_text(text)
     print(text)
     return 0

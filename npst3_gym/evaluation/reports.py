@@ -27,6 +27,18 @@ def write_markdown_section(path: PathLike, heading: str, section: str, *, title:
     file.write_text(text)
 
 
+def sections_starting_with(path: PathLike, prefix: str) -> str:
+    """The ``## `` sections of the Markdown file ``path`` whose heading starts with ``prefix`` (each up to the
+    next ``## ``), joined; "" when there are none or no file. A generated report keeps with it the sections
+    other scripts write (e.g. the TD3 study's)."""
+    file = Path(path)
+    if not file.is_file():
+        return ""
+    parts = ("\n" + file.read_text()).split("\n## ")
+    kept = ["## " + part.rstrip("\n") + "\n" for part in parts[1:] if ("## " + part).startswith(prefix)]
+    return "\n".join(kept)
+
+
 def markdown_table(frame: Any, formats: dict[str, str] | None = None) -> str:
     """A pandas frame as a Markdown table; floats with ``formats[column]`` (default ``.3f``), NaN blank."""
     import pandas as pd
