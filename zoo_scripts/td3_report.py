@@ -65,17 +65,26 @@ def main() -> int:
     table.drop(columns=["validation_curve"], errors="ignore").to_csv(args.csv, index=False, float_format="%.4f")
 
     styles = list(dict.fromkeys(table["style"]))
-    figure, axes = plt.subplots(1, len(styles), figsize=(5.5 * len(styles), 4), squeeze=False)
+    figure, axes = plt.subplots(1, len(styles), figsize=(5.5 * len(styles) + 2.5, 4.2), squeeze=False)
+    levers = sorted({lever for _, lever in curves})
+    colours = {lever: plt.get_cmap("tab20")(index % 20) for index, lever in enumerate(levers)}
     for axis, style in zip(axes[0], styles, strict=True):
         for (curve_style, lever), (steps, gains) in sorted(curves.items()):
             if curve_style == style:
-                axis.plot(steps, gains, marker="o", markersize=3, label=lever)
+                dashed = "--" if lever.startswith("relative") else "-"
+                axis.plot(steps, gains, dashed, marker="o", markersize=3, label=lever, color=colours[lever])
         axis.axhline(0.0, color="grey", linewidth=0.8, linestyle="--")
         axis.set_title(f"{style}: stock TD3, one lever at a time")
         axis.set_xlabel("env steps")
         axis.set_ylabel("validation gain over following")
-        axis.legend(fontsize=7, ncol=2)
-    figure.tight_layout()
+    handles, labels = [], []
+    for axis in axes[0]:
+        for handle, label in zip(*axis.get_legend_handles_labels(), strict=True):
+            if label not in labels:
+                handles.append(handle)
+                labels.append(label)
+    figure.legend(handles, labels, loc="center right", fontsize=8, title="lever")
+    figure.tight_layout(rect=(0, 0, 1 - 2.3 / figure.get_figwidth(), 1))
     figure.savefig(args.figure, dpi=110)
     plt.close(figure)
 
