@@ -15,6 +15,7 @@ SB3 averages the recorded values over the episodes between two log dumps.
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -104,11 +105,17 @@ class ResumeCheckpoints(BaseCallback):
         if self.num_timesteps - self._last >= self.every:
             self.save()
 
+    def save_if_new(self) -> None:
+        """Write the checkpoint unless the last one is of the current step (the end of a run)."""
+        if self.model is not None and (
+            self.model.num_timesteps != self._last or not Path(self.folder, RESUME_STATE).is_file()
+        ):
+            self.save()
+
     def save(self) -> None:
         """Write the checkpoint now."""
         import json
         import os
-        from pathlib import Path
 
         folder = Path(self.folder)
         folder.mkdir(parents=True, exist_ok=True)

@@ -374,7 +374,7 @@ def _resumable_train(resume: Path | None, every: int) -> None:
             finally:
                 for callback in self.callbacks:  # the end of the run (or a Ctrl-C) is a checkpoint too
                     if isinstance(callback, ResumeCheckpoints):
-                        callback.save()
+                        callback.save_if_new()
 
     rl_zoo3.train.ExperimentManager = ResumableExperimentManager  # type: ignore[misc]
     rl_zoo3.train.train()
