@@ -153,6 +153,8 @@ def critic_probe(
                         "q_gain_actor_over_zero": float(q[0] - q[1]),
                         "return_spread": float(np.ptp(g)),
                         "gradient_cosine": cosine,
+                        **{f"return_gradient_{axis}": float(v) for axis, v in zip("xyz", true_gradient, strict=True)},
+                        **{f"q_gradient_{axis}": float(v) for axis, v in zip("xyz", critic_gradient, strict=True)},
                     }
                 )
             action = actor(obs)
