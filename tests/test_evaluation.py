@@ -71,6 +71,8 @@ def test_a_regenerated_report_keeps_the_sections_other_scripts_wrote(tmp_path):
 
     report = tmp_path / "results.md"
     assert sections_starting_with(report, "## Stock TD3") == ""
-    report.write_text("# R\n\nintro\n\n## A\n\na\n\n## Stock TD3: levers\n\nt\n\n## Stock TD3, by hand\n\nh\n\n## B\n\nb\n")
+    report.write_text(
+        "# R\n\nintro\n\n## A\n\na\n\n## Stock TD3: levers\n\nt\n\n## Stock TD3, by hand\n\nh\n\n## B\n\nb\n"
+    )
     kept = sections_starting_with(report, "## Stock TD3")
     assert kept == "## Stock TD3: levers\n\nt\n\n## Stock TD3, by hand\n\nh\n"

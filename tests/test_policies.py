@@ -7,7 +7,7 @@ from stable_baselines3 import TD3
 
 import npst3_gym
 from conftest import PROJECT
-from npst3_gym.sb3.hyperparams import td3, td3_paper
+from npst3_gym.sb3.hyperparams import td3, td3_loss_features, td3_paper
 from npst3_gym.sb3.policies import NPST3Policy, ScaledAdam, TwinConvExtractor
 
 
@@ -98,7 +98,14 @@ def test_saved_policy_reloads_with_its_preset(tmp_path):
     np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0])
 
 
-@pytest.mark.parametrize(("path", "module"), [("hyperparams/td3.yml", td3), ("hyperparams/td3_paper.yml", td3_paper)])
+@pytest.mark.parametrize(
+    ("path", "module"),
+    [
+        ("hyperparams/td3.yml", td3),
+        ("hyperparams/td3_paper.yml", td3_paper),
+        ("hyperparams/td3_loss_features.yml", td3_loss_features),
+    ],
+)
 def test_yaml_and_module_configs_agree(path, module):
     assert yaml.safe_load((PROJECT / path).read_text()) == module.hyperparams
     assert set(module.hyperparams) == set(npst3_gym.ENV_IDS)

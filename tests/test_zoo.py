@@ -54,7 +54,8 @@ def _check_run(folder, env_id, robot=False):
 
 
 @pytest.mark.slow
-def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path):
+@pytest.mark.parametrize("config", ["td3.yml", "td3_loss_features.yml"])
+def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path, config):
     _run(
         [
             "-m",
@@ -66,7 +67,7 @@ def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path):
             "--gym-packages",
             "npst3_gym",
             "--conf-file",
-            str(PROJECT / "hyperparams" / "td3.yml"),
+            str(PROJECT / "hyperparams" / config),
             "-n",
             "300",
             "-tb",

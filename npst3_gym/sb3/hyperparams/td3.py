@@ -67,6 +67,14 @@ CPU: dict[str, Any] = {
 
 hyperparams: dict[str, dict[str, Any]] = {env_id: dict(CPU) for env_id in ENV_IDS}
 
+#: The CPU profile with the critic levers of the TD3 study: the afterstate critic and the loss features
+#: (docs/results.md, "Stock TD3"): the only configuration with which TD3 from scratch beat following on calm
+#: within 10,000 steps; about a third of the CPU profile's updates per second.
+LOSS_FEATURES: dict[str, Any] = {
+    **CPU,
+    "policy_kwargs": {"preset": "cpu", "afterstate_critic": True, "features_extractor_kwargs": {"loss_features": True}},
+}
+
 
 #: The wrappers a lever adds after ``EnvOptions`` (as zoo configs name them): the flat Box observation that
 #: TD3's ``n_steps`` needs (last), and the reward relative to following the content.
