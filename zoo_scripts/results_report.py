@@ -218,7 +218,7 @@ def _videos(result: EvaluationResult, robots: list[str], folder: Path) -> list[P
     for episode in result.episodes:
         if episode.method == "policy" and episode.content == "line" and episode.robot in robots:
             target = folder / f"{episode.style}_{episode.robot}.mp4"
-            video = playback(episode.generated_mm, episode.robot, video=target, fps=10, width=320, height=240).video
+            video = playback(episode.generated_mm, episode.robot, video=target).video  # 12.5 fps, 480 x 360
             if video is not None:
                 written.append(video)
     return written
