@@ -156,13 +156,7 @@ def _optimize_arguments(rest: list[str]) -> tuple[int, list[str]]:
     (rl_zoo3 would open them in a browser), ``--seed`` :data:`~npst3_gym.sb3.search.STUDY_SEED`, the study."""
     from npst3_gym.sb3.search import HEARTBEAT_S, STUDY_SEED
 
-    heartbeat_text, rest = _pop_option(rest, "--heartbeat")
-    try:
-        heartbeat = HEARTBEAT_S if heartbeat_text is None else int(heartbeat_text)
-    except ValueError:
-        raise ValueError(f"--heartbeat must be a whole number of seconds (0: none); got {heartbeat_text!r}") from None
-    if heartbeat < 0:
-        raise ValueError(f"--heartbeat must be >= 0 (0: none); got {heartbeat}")
+    heartbeat, rest = _pop_count(rest, "--heartbeat", HEARTBEAT_S, "seconds")
     for name in ("--resume", "--resume-every", "-i", "--trained-agent"):
         if name in rest:
             raise ValueError(f"{name} is for train; optimize starts every trial from scratch")
@@ -324,6 +318,18 @@ def _pop_option(args: list[str], name: str) -> tuple[str | None, list[str]]:
     return args[index + 1], args[:index] + args[index + 2 :]
 
 
+def _pop_count(args: list[str], name: str, default: int, unit: str) -> tuple[int, list[str]]:
+    """A whole number >= 0 (0: never) given as ``name N``, taken out of ``args``; ``default`` without it."""
+    text, args = _pop_option(args, name)
+    try:
+        value = default if text is None else int(text)
+    except ValueError:
+        raise ValueError(f"{name} must be a whole number of {unit} (0: never); got {text!r}") from None
+    if value < 0:
+        raise ValueError(f"{name} must be >= 0 (0: never); got {value}")
+    return value, args
+
+
 def _resumable_train(resume: Path | None, every: int) -> None:
     """rl_zoo3's train with resume checkpoints every ``every`` steps, going on from ``resume`` (a run folder)."""
     import rl_zoo3.train
@@ -383,13 +389,7 @@ def _resumable_train(resume: Path | None, every: int) -> None:
 def _resume_arguments(rest: list[str]) -> tuple[Path | None, int, list[str]]:
     """``--resume RUN`` and ``--resume-every N`` taken out of the train arguments (and ``-i`` for rl_zoo3 added)."""
     resume_text, rest = _pop_option(rest, "--resume")
-    every_text, rest = _pop_option(rest, "--resume-every")
-    try:
-        every = RESUME_EVERY if every_text is None else int(every_text)
-    except ValueError:
-        raise ValueError(f"--resume-every must be a whole number of env steps (0: never); got {every_text!r}") from None
-    if every < 0:
-        raise ValueError(f"--resume-every must be >= 0 (0: never); got {every}")
+    every, rest = _pop_count(rest, "--resume-every", RESUME_EVERY, "env steps")
     if resume_text is None:
         return None, every, rest
     resume = Path(resume_text)
