@@ -158,20 +158,41 @@ def test_the_space_holds_the_cpu_profile():
 def test_optimize_defaults_a_study_per_env_and_style_in_a_journal_file():
     from npst3_gym.sb3.zoo import _optimize_arguments, _option
 
-    heartbeat, args = _optimize_arguments(["--algo", "td3", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'"])
-    assert heartbeat == 60
+    heartbeat, fixed, args = _optimize_arguments(
+        ["--algo", "td3", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'"]
+    )
+    assert heartbeat == 60 and fixed == {}
     assert "--optimize-hyperparameters" in args and "--no-optim-plots" in args and _option(args, "--seed") == "0"
     assert _option(args, "--study-name") == STUDY == default_study_name("NPST3-Point-v0", "calm")
     assert _option(args, "--storage") == default_storage("logs", STUDY) == f"logs/optuna/{STUDY}.log"
     assert _option(args, "--num-threads") == "1" and _option(args, "--gym-packages") == "npst3_gym"
     given = ["--env", "NPST3-TEO-v0", "-f", "f", "--seed", "3", "--heartbeat", "0", "--storage", "sqlite:///s.db"]
-    heartbeat, args = _optimize_arguments(given)
+    heartbeat, _, args = _optimize_arguments(given)
     assert heartbeat == 0 and _option(args, "--seed") == "3" and _option(args, "--storage") == "sqlite:///s.db"
     assert _option(args, "--study-name") == "NPST3-TEO-v0-happy"  # the env's default style
     assert default_study_name("NPST3-Panda-v0", "/data/my demo.csv") == "NPST3-Panda-v0-my_demo"
     for bad in (["--heartbeat", "-1"], ["--heartbeat", "x"], ["--resume", "logs/td3/NPST3-Point-v0_1"]):
         with pytest.raises(ValueError):
             _optimize_arguments(["--env", "NPST3-Point-v0", *bad])
+
+
+def test_fix_pins_trial_parameters_and_refuses_what_is_not_in_the_space():
+    from npst3_gym.sb3.zoo import _optimize_arguments
+
+    given = ["--env", "NPST3-Point-v0", "--fix", "batch_size=256", "-n", "100", "--fix", "relative=True"]
+    _, fixed, args = _optimize_arguments([*given, "--fix", "tau=0.01"])
+    assert fixed == {"batch_size": 256, "relative": True, "tau": 0.01} and "--fix" not in args and "-n" in args
+    for bad, message in (
+        ("batch_size=100", "choose one of"),
+        ("tau=1", "outside"),
+        ("tau=x", "not a number"),
+        ("seed=3", "NAME one of"),
+        ("gamma", "NAME=VALUE"),
+    ):
+        with pytest.raises(ValueError, match=message):
+            _optimize_arguments(["--env", "NPST3-Point-v0", "--fix", bad])
+    with pytest.raises(ValueError, match="twice"):
+        _optimize_arguments(["--env", "NPST3-Point-v0", "--fix", "tau=0.01", "--fix", "tau=0.02"])
 
 
 def test_a_password_in_the_storage_url_is_warned_about(capsys):
@@ -272,10 +293,15 @@ def test_two_workers_share_the_journal_study_and_a_second_run_resumes_it(tmp_pat
     trials = _finished(load_study(storage, STUDY))
     assert len(trials) == 2 and _distinct(trials)  # the same --seed, but each worker samples its own
 
-    done = _run([*OPTIMIZE, "--n-trials", "2", "--n-jobs", "2"], tmp_path)  # two trials at once, in threads
+    # two trials at once, in threads, with two parameters pinned
+    done = _run(
+        [*OPTIMIZE, "--n-trials", "2", "--n-jobs", "2", "--fix", "batch_size=64", "--fix", "relative=true"], tmp_path
+    )
     assert "Number of finished trials:  4" in done.stdout
     study = load_study(storage, STUDY)
     assert len(_finished(study)) == 4 and _distinct(_finished(study))
+    pinned = [trial.params for trial in _finished(study) if trial.number >= 2]
+    assert [(params["batch_size"], params["relative"]) for params in pinned] == [(64, True), (64, True)]
     assert optuna.get_all_study_names(open_storage(storage)) == [STUDY]
 
 

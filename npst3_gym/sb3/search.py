@@ -86,6 +86,33 @@ def suggest(trial: optuna.Trial) -> dict[str, Any]:
     return params
 
 
+def parse_fixed(items: list[str]) -> dict[str, Any]:
+    """``--fix NAME=VALUE`` items as the trial parameters they pin (e.g. ``batch_size=256``, ``relative=true``):
+    each a name of :data:`SPACE` given once, a float in its range or one of a categorical's choices."""
+    fixed: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        if not sep or name not in SPACE:
+            raise ValueError(f"--fix {item!r}: give NAME=VALUE with NAME one of {', '.join(SPACE)}")
+        if name in fixed:
+            raise ValueError(f"--fix {name} is given twice")
+        domain = SPACE[name]
+        if isinstance(domain, FloatRange):
+            try:
+                value: Any = float(text)
+            except ValueError:
+                raise ValueError(f"--fix {item!r}: {text!r} is not a number") from None
+            if not (math.isfinite(value) and domain.low <= value <= domain.high):
+                raise ValueError(f"--fix {item!r}: outside the space's [{domain.low}, {domain.high}]")
+        else:
+            by_text = {str(choice).lower(): choice for choice in domain}
+            if text.lower() not in by_text:
+                raise ValueError(f"--fix {item!r}: choose one of {', '.join(str(c).lower() for c in domain)}")
+            value = by_text[text.lower()]
+        fixed[name] = value
+    return fixed
+
+
 def check_params(params: Mapping[str, Any]) -> dict[str, Any]:
     """A stored trial's parameters, checked against :data:`SPACE` (each present, a float finite and in its
     range, a categorical one of its choices): a study from elsewhere yields only values of this space."""
@@ -224,9 +251,11 @@ def register_converter() -> None:
     hyperparams_opt.HYPERPARAMS_CONVERTER["td3"] = convert
 
 
-def optimize(heartbeat_s: int | None) -> None:
+def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) -> None:
     """rl_zoo3's ``train`` (``sys.argv`` holds its arguments, ``--optimize`` among them) with this search space,
-    the sampled wrappers, the plain-reward evaluation env, an OS-seeded sampler and :func:`open_storage`."""
+    the sampled wrappers, the plain-reward evaluation env, an OS-seeded sampler and :func:`open_storage`.
+    ``fixed`` (from :func:`parse_fixed`) pins some parameters of every trial of this worker (Optuna's
+    ``PartialFixedSampler``): they are stored in each trial's parameters like sampled ones."""
     import numpy as np
     import optuna
     import rl_zoo3.train
@@ -287,9 +316,10 @@ def optimize(heartbeat_s: int | None) -> None:
         def _create_sampler(self, sampler_method: str) -> Any:
             seed, self.seed = self.seed, None  # type: ignore[assignment]
             try:
-                return super()._create_sampler(sampler_method)
+                sampler = super()._create_sampler(sampler_method)
             finally:
                 self.seed = seed
+            return optuna.samplers.PartialFixedSampler(dict(fixed), sampler) if fixed else sampler
 
         def hyperparameters_optimization(self) -> None:
             if self.storage is None:

@@ -23,8 +23,9 @@ TensorBoard run (its newest) continue::
 study shared through a storage: by default the journal file ``<-f>/optuna/<env>-<style>.log`` (the processes
 of one machine, and a killed search resumes), or ``--storage postgresql+psycopg://USER@HOST:PORT/DB`` for
 several machines (``pip install npst3-gym[scale]``; ``--heartbeat S``, default 60 s, fails the trials of a dead
-worker). ``best_trial`` prints the config entry of the study's best trial (``--trial N``: that one), or writes
-it to ``--out FILE`` for ``train --conf-file FILE`` (docs/scale.md)::
+worker); ``--fix NAME=VALUE`` (repeatable) pins a parameter of the space for this worker's trials.
+``best_trial`` prints the config entry of the study's best trial (``--trial N``: that one), or writes it to
+``--out FILE`` for ``train --conf-file FILE`` (docs/scale.md)::
 
     python -m npst3_gym.sb3.zoo optimize --algo td3 --env NPST3-Point-v0 --env-kwargs style:"'calm'" -n 20000 \
         --n-trials 20 --n-evaluations 4 --eval-episodes 5 --pruner median
@@ -151,12 +152,20 @@ def _study(args: Sequence[str]) -> tuple[str, str]:
     return study, storage
 
 
-def _optimize_arguments(rest: list[str]) -> tuple[int, list[str]]:
-    """``--heartbeat S`` taken out, and rl_zoo3's train arguments for the search: ``--optimize``, no plots
-    (rl_zoo3 would open them in a browser), ``--seed`` :data:`~npst3_gym.sb3.search.STUDY_SEED`, the study."""
-    from npst3_gym.sb3.search import HEARTBEAT_S, STUDY_SEED
+def _optimize_arguments(rest: list[str]) -> tuple[int, dict[str, Any], list[str]]:
+    """``--heartbeat S`` and every ``--fix NAME=VALUE`` taken out (the pinned trial parameters), and rl_zoo3's
+    train arguments for the search: ``--optimize``, no plots (rl_zoo3 would open them in a browser), ``--seed``
+    :data:`~npst3_gym.sb3.search.STUDY_SEED`, the study."""
+    from npst3_gym.sb3.search import HEARTBEAT_S, STUDY_SEED, parse_fixed
 
     heartbeat, rest = _pop_count(rest, "--heartbeat", HEARTBEAT_S, "seconds")
+    fix_items: list[str] = []
+    while "--fix" in rest:
+        value, rest = _pop_option(rest, "--fix")
+        if value is None:
+            raise ValueError("--fix needs NAME=VALUE")
+        fix_items.append(value)
+    fixed = parse_fixed(fix_items)
     for name in ("--resume", "--resume-every", "-i", "--trained-agent"):
         if name in rest:
             raise ValueError(f"{name} is for train; optimize starts every trial from scratch")
@@ -178,7 +187,7 @@ def _optimize_arguments(rest: list[str]) -> tuple[int, list[str]]:
         out += ["--study-name", study]
     if _option(out, "--storage") is None:
         out += ["--storage", storage]
-    return heartbeat, out
+    return heartbeat, fixed, out
 
 
 def _best_trial(args: list[str]) -> int:
@@ -429,12 +438,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         from npst3_gym.sb3.search import optimize
 
         try:
-            heartbeat, train_args = _optimize_arguments(rest)
+            heartbeat, fixed, train_args = _optimize_arguments(rest)
         except ValueError as error:
             print(f"npst3_gym.zoo optimize: error: {error}", file=sys.stderr)
             return 2
         sys.argv = ["rl_zoo3.train", *train_args]
-        optimize(heartbeat)
+        optimize(heartbeat, fixed)
         return 0
     resume, every = None, 0
     if command == "train":
