@@ -33,7 +33,7 @@ def _motion_text() -> st.SearchStrategy[bytes]:
     token = st.one_of(
         st.sampled_from(["t", "x", "y", "z", "X", "name", "ts", "HIERARCHY", "ROOT", "MOTION", "Frames:", "nan"]),
         st.floats(allow_nan=True, allow_infinity=True).map(repr),
-        st.integers(-10**9, 10**9).map(str),
+        st.integers(-(10**9), 10**9).map(str),
         st.text(max_size=4),
     )
     line = st.lists(token, max_size=6).flatmap(

@@ -120,8 +120,13 @@ def test_an_actor_card_missing_a_key_is_named(tmp_path, untrained_policy):
 
 @pytest.mark.parametrize(
     ("name", "payload"),
-    [("empty.csv", b""), ("noise.csv", bytes(range(256)) * 4), ("noise.log", bytes(range(255, -1, -1)) * 4),
-     ("bad.bvh.gz", b"not gzip at all"), ("cut.bvh.gz", None)],
+    [
+        ("empty.csv", b""),
+        ("noise.csv", bytes(range(256)) * 4),
+        ("noise.log", bytes(range(255, -1, -1)) * 4),
+        ("bad.bvh.gz", b"not gzip at all"),
+        ("cut.bvh.gz", None),
+    ],
 )
 def test_unreadable_motion_files_are_named_in_one_valueerror(tmp_path, name, payload):
     import gzip

@@ -70,4 +70,3 @@ def test_old_module_paths_run_with_python_m():
         [sys.executable, "-m", "npst3_gym.zoo", "--help"], capture_output=True, text=True, check=True
     )
     assert "npst3_gym.sb3.zoo" in result.stdout
-

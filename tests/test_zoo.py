@@ -170,8 +170,21 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
     assert list((tmp_path / "videos").glob("*.mp4"))
     assert "MoviePy - Building video" not in recorded.stdout + recorded.stderr and "frame_index" not in recorded.stderr
     plotted = _run(
-        ["-m", "npst3_gym.sb3.zoo", "plot_train", "--algo", "td3", "--env", "NPST3-Panda-v0", "-f", "logs",
-         "-w", "2", "--out", "curve.png"],
+        [
+            "-m",
+            "npst3_gym.sb3.zoo",
+            "plot_train",
+            "--algo",
+            "td3",
+            "--env",
+            "NPST3-Panda-v0",
+            "-f",
+            "logs",
+            "-w",
+            "2",
+            "--out",
+            "curve.png",
+        ],
         tmp_path,
     )
     assert (tmp_path / "curve.png").stat().st_size > 0 and "wrote curve.png" in plotted.stdout

@@ -135,3 +135,21 @@ class ResumeCheckpoints(BaseCallback):
         replace(RESUME_STATE, lambda path: path.write_text(json.dumps(state) + "\n"))
         if self.verbose:
             print(f"resume checkpoint at {self.num_timesteps} steps in {folder}")
+
+
+class RewardCriticSetup(BaseCallback):
+    """Gives a reward critic (``NPST3Policy(reward_critic=True)``) the training env's style, encoder and loss
+    weights before the first step; does nothing for other critics. Name it in a zoo config beside the others::
+
+        callback:
+        - npst3_gym.sb3.callbacks.LossTermsCallback
+        - npst3_gym.sb3.callbacks.RewardCriticSetup
+    """
+
+    def _on_training_start(self) -> None:
+        from npst3_gym.sb3.reward_critic import configure_reward_critic
+
+        configure_reward_critic(self.model, self.training_env)
+
+    def _on_step(self) -> bool:
+        return True

@@ -288,7 +288,9 @@ class NPST3Policy(MultiInputPolicy):
     Name it in a zoo config as ``policy: npst3_gym.sb3.policies.NPST3Policy`` with
     ``policy_kwargs: {preset: paper}``. Extra keywords: ``normalization`` (overrides the
     preset's), ``final_layer_init`` (uniform +-value for the last actor and critic layers, or
-    None), ``actor_lr_scale`` (the actor's learning rate / the critic's).
+    None), ``actor_lr_scale`` (the actor's learning rate / the critic's), ``afterstate_critic``
+    (:class:`AfterstateCritic`), ``reward_critic`` (:class:`~npst3_gym.sb3.reward_critic.RewardCritic`: the
+    known step reward plus a learned afterstate value; configure it from the env before training).
     """
 
     def __init__(
@@ -301,6 +303,7 @@ class NPST3Policy(MultiInputPolicy):
         final_layer_init: float | str | None = "preset",
         actor_lr_scale: float | None = None,
         afterstate_critic: bool = False,
+        reward_critic: bool = False,
         **kwargs: Any,
     ) -> None:
         if preset not in PRESETS:
@@ -317,8 +320,10 @@ class NPST3Policy(MultiInputPolicy):
         has_step = "step" in getattr(observation_space, "spaces", {}) or observation_space.shape == (
             FLAT_MOTION_SIZE + 1,
         )
-        if self.afterstate_critic and not has_step:
-            raise ValueError("afterstate_critic needs the time feature (time_feature=True) and residual actions")
+        self.reward_critic = bool(reward_critic)
+        for name, wanted in (("afterstate_critic", self.afterstate_critic), ("reward_critic", self.reward_critic)):
+            if wanted and not has_step:
+                raise ValueError(f"{name} needs the time feature (time_feature=True) and residual actions")
         self.final_layer_init = settings["final_layer_init"] if final_layer_init == "preset" else final_layer_init
         self.actor_lr_scale = float(settings["actor_lr_scale"] if actor_lr_scale is None else actor_lr_scale)
         super().__init__(
@@ -341,9 +346,13 @@ class NPST3Policy(MultiInputPolicy):
             )
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> ContinuousCritic:
-        if not self.afterstate_critic:
+        if not (self.afterstate_critic or self.reward_critic):
             return super().make_critic(features_extractor)
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        if self.reward_critic:
+            from npst3_gym.sb3.reward_critic import RewardCritic  # it builds on this module's afterstate()
+
+            return RewardCritic(**critic_kwargs).to(self.device)
         return AfterstateCritic(**critic_kwargs).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
@@ -353,6 +362,7 @@ class NPST3Policy(MultiInputPolicy):
             final_layer_init=self.final_layer_init,
             actor_lr_scale=self.actor_lr_scale,
             afterstate_critic=self.afterstate_critic,
+            reward_critic=self.reward_critic,
         )
         return data
 

@@ -126,6 +126,12 @@ LEVERS: dict[str, dict[str, Any]] = {
             "features_extractor_kwargs": {"loss_features": True},
         }
     },
+    # the critic computes the known step reward exactly and learns only the rest (npst3_gym.sb3.reward_critic)
+    "reward-critic": {"policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    "reward-critic-gamma0.9": {"gamma": 0.9, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    "reward-critic-loss-features": {
+        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}
+    },
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",

@@ -1,0 +1,199 @@
+"""A TD3 critic that knows the step reward: Q(s, a) = r(s, a) + U(afterstate(s, a), a).
+
+The NPST3 reward of a step is a known, differentiable function of the observation before it and the
+afterstate (:func:`~npst3_gym.sb3.policies.afterstate`): the content known so far, the generated motion with
+the action's point written in, and the style (fixed for a policy). :class:`RewardCritic` computes that reward
+exactly (:class:`KnownReward`, the env's loss in torch) and learns only the rest, U ≈ γ·V(next state). The
+actor's gradient dQ/da then holds the exact gradient of the immediate reward, instead of one learned from
+returns whose spread between actions is smaller than a critic's fitting error (docs/results.md, "Stock TD3").
+
+SB3's TD3 is unchanged: its target r + γ·Q'(s', a') and its losses are the stock ones; only the critic's
+function is structured. The known reward is the env's own: the critic refuses ``RelativeToFollow`` (its
+reward is another function) and loss options other than the original code's zero padding and time Gram.
+The style, encoder and weights come from the training env (:func:`configure_reward_critic`, or the
+:class:`~npst3_gym.sb3.callbacks.RewardCriticSetup` callback of a zoo config), are saved with the model
+and restored by ``TD3.load``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import torch
+from stable_baselines3.common.policies import ContinuousCritic
+from torch import nn
+
+from npst3_gym.core.losses import TERMS, prefix_windows
+from npst3_gym.core.motion import EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
+from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
+from npst3_gym.envs.core import NPST3Env
+from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
+from npst3_gym.sb3.policies import afterstate
+
+_BUFFERS = ("encoder_weight", "encoder_bias", "style_grams", "style_steps", "weights", "absolute_velocity")
+
+
+def _motions(observations: dict[str, torch.Tensor] | torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """content (B, 50, 3), generated (B, 50, 3), step (B, 1) of a Dict or flat observation batch."""
+    if isinstance(observations, torch.Tensor):
+        half = FLAT_MOTION_SIZE // 2
+        return (
+            observations[:, :half].reshape(-1, WINDOW_SAMPLES, 3),
+            observations[:, half:FLAT_MOTION_SIZE].reshape(-1, WINDOW_SAMPLES, 3),
+            observations[:, FLAT_MOTION_SIZE:],
+        )
+    return observations["content"], observations["generated"], observations["step"]
+
+
+class KnownReward(nn.Module):
+    """The env's step reward in torch, from an observation batch and its afterstate batch, (B,).
+
+    Empty until :meth:`configure` (from the training env); a forward pass before that is an error. Its
+    buffers are saved with the critic and sized back from a saved state dict on load.
+    """
+
+    encoder_weight: torch.Tensor
+    encoder_bias: torch.Tensor
+    style_grams: torch.Tensor
+    style_steps: torch.Tensor
+    weights: torch.Tensor
+    absolute_velocity: torch.Tensor
+
+    def __init__(self) -> None:
+        super().__init__()
+        for name in _BUFFERS:
+            self.register_buffer(name, torch.zeros(0))
+
+    @property
+    def configured(self) -> bool:
+        """Whether the style, encoder and weights are set."""
+        return self.style_grams.numel() > 0
+
+    def configure(self, env: Any) -> None:
+        """Take the style, encoder, loss weights and options from an NPST3 env (or a wrapper of one)."""
+        core = env.unwrapped
+        if not isinstance(core, NPST3Env):
+            raise ValueError(f"the reward critic needs an NPST3 env; got {type(core).__name__}")
+        if (core.loss_options.padding, core.loss_options.gram) != ("zeros", "time"):
+            raise ValueError(
+                "the reward critic computes the original code's loss (padding='zeros', gram='time'); "
+                f"this env has {core.loss_options}"
+            )
+        encoder = core.encoder
+        weight = encoder.kernel.reshape(KERNEL_SIZE, 3, encoder.channels).transpose(2, 1, 0)  # (C, 3, k)
+        lengths = np.arange(2, WINDOW_SAMPLES + 1)
+        style = encoder.numpy_features(prefix_windows(core.style_mm, lengths, "zeros")) / RT_MM  # (49, 25, C)
+        steps = np.diff(core.style_mm, axis=0) / RT_MM
+        absolute = core.loss_options.velocity == "absolute"
+        values = {
+            "encoder_weight": weight,
+            "encoder_bias": encoder.bias,
+            "style_grams": style @ style.transpose(0, 2, 1),
+            "style_steps": np.abs(steps) if absolute else steps,
+            "weights": core.weights.as_array(),
+            "absolute_velocity": np.array([float(absolute)]),
+        }
+        device = self.style_grams.device
+        for name, value in values.items():
+            setattr(self, name, torch.tensor(np.ascontiguousarray(value), dtype=torch.float32, device=device))
+
+    def _load_from_state_dict(self, state_dict: Mapping[str, Any], prefix: str, *args: Any, **kwargs: Any) -> None:
+        for name in _BUFFERS:  # the buffers' sizes come from the env: take them from what is loaded
+            if prefix + name in state_dict:
+                setattr(self, name, torch.empty_like(state_dict[prefix + name], device=self.style_grams.device))
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)  # type: ignore[arg-type]
+
+    def features(self, motion_rt: torch.Tensor) -> torch.Tensor:
+        """Encoder features / RT (B, 25, C) of motions (B, 50, 3) in units of RT (the loss's scale)."""
+        hidden = torch.relu(
+            nn.functional.conv1d(
+                motion_rt.transpose(1, 2) * RT_MM, self.encoder_weight, self.encoder_bias, padding=KERNEL_SIZE // 2
+            )
+        )
+        return nn.functional.max_pool1d(hidden, 2).transpose(1, 2) / RT_MM
+
+    def terms(self, observations: Any, after: Any) -> torch.Tensor:
+        """The five unweighted terms (B, 5) of the step from ``observations`` to ``after`` (its afterstate)."""
+        if not self.configured:
+            raise RuntimeError(
+                "the reward critic has no style yet: call npst3_gym.sb3.reward_critic.configure_reward_critic(model, "
+                "env) after making the model, or add the callback npst3_gym.sb3.callbacks.RewardCriticSetup"
+            )
+        content, _, step = _motions(observations)
+        _, generated, _ = _motions(after)
+        rows = torch.arange(content.shape[0], device=content.device)
+        samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 2  # generated after the step, 2..50
+        samples = samples.clamp(2, WINDOW_SAMPLES)
+        g, c = self.features(generated), self.features(content)  # the content holds content[0:samples]
+        content_term = ((g - c) ** 2).mean(dim=(1, 2))
+        gram = g @ g.transpose(1, 2)
+        style_term = ((gram - self.style_grams[samples - 2]) ** 2).mean(dim=(1, 2))
+        last, previous = generated[rows, samples - 1], generated[rows, samples - 2]
+        move = last - previous
+        move = torch.where(self.absolute_velocity > 0, move.abs(), move)
+        position_term = ((last - content[rows, samples - 1]) ** 2).mean(dim=1)
+        terms = {
+            "content": content_term,
+            "style": style_term,
+            "velocity": ((move - self.style_steps[samples - 2]) ** 2).mean(dim=1),
+            "position": position_term,
+            "end_position": torch.where(samples == WINDOW_SAMPLES, position_term, torch.zeros_like(position_term)),
+        }
+        return torch.stack([terms[name] for name in TERMS], dim=1)
+
+    def forward(self, observations: Any, after: Any) -> torch.Tensor:
+        return -(self.terms(observations, after) @ self.weights)
+
+
+class RewardCritic(ContinuousCritic):
+    """SB3's TD3 critic with the known step reward: Q(s, a) = r(s, a) + q(features(afterstate(s, a)), a).
+
+    For residual actions with the time feature (as the afterstate critic). The learned part q fits what TD3's
+    target leaves after the reward, γ·Q'(s', a'); the exact reward's gradient reaches the actor through the
+    afterstate.
+    """
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        self.known_reward = KnownReward()
+
+    def forward(self, obs: Any, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        after = afterstate(obs, actions)
+        reward = self.known_reward(obs, after).unsqueeze(1)
+        with torch.set_grad_enabled(not self.share_features_extractor):
+            features = self.extract_features(after, self.features_extractor)
+        return tuple(reward + q_net(torch.cat([features, actions], dim=1)) for q_net in self.q_networks)
+
+    def q1_forward(self, obs: Any, actions: torch.Tensor) -> torch.Tensor:
+        after = afterstate(obs, actions)
+        features = self.extract_features(after, self.features_extractor)
+        return self.known_reward(obs, after).unsqueeze(1) + self.q_networks[0](torch.cat([features, actions], dim=1))
+
+
+def configure_reward_critic(model: Any, env: Any) -> bool:
+    """Give a TD3 model's reward critic (and its target) the style, encoder and weights of ``env`` (an NPST3 env,
+    a wrapper of one, or an SB3 VecEnv of them: its first env, all checked to share the style); False where
+    the model has no reward critic. Refuses ``RelativeToFollow``, whose reward the critic does not compute."""
+    from npst3_gym.envs.wrappers import RelativeToFollow
+
+    critics = [getattr(model.policy, name, None) for name in ("critic", "critic_target")]
+    if not all(isinstance(critic, RewardCritic) for critic in critics):
+        return False
+    if hasattr(env, "env_is_wrapped"):  # an SB3 VecEnv
+        if any(env.env_is_wrapped(RelativeToFollow)):
+            raise ValueError("the reward critic computes the env's own reward: drop the RelativeToFollow wrapper")
+        cores = env.get_attr("unwrapped")
+        if any(not np.array_equal(core.style_mm, cores[0].style_mm) for core in cores):
+            raise ValueError("the reward critic needs one style: the envs of this VecEnv have different styles")
+        env = cores[0]
+    else:
+        wrapper = env
+        while hasattr(wrapper, "env"):
+            if isinstance(wrapper, RelativeToFollow):
+                raise ValueError("the reward critic computes the env's own reward: drop the RelativeToFollow wrapper")
+            wrapper = wrapper.env
+    for critic in critics:
+        critic.known_reward.configure(env)
+    return True

@@ -1,0 +1,110 @@
+"""The reward critic (``NPST3Policy(reward_critic=True)``): its known reward is the env's, it is saved with the model,
+and it refuses what it cannot compute."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch
+from stable_baselines3 import TD3
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import DummyVecEnv
+
+import npst3_gym  # noqa: F401 - registers the envs
+from npst3_gym.envs.wrappers import EnvOptions, FlatObservation, RelativeToFollow
+from npst3_gym.sb3.callbacks import RewardCriticSetup
+from npst3_gym.sb3.policies import NPST3Policy, afterstate
+from npst3_gym.sb3.reward_critic import RewardCritic, configure_reward_critic
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")  # small networks: more threads than free cores is slow
+
+
+def _env(**kwargs):
+    return EnvOptions(gym.make("NPST3-Point-v0", **kwargs), action_mode="residual", time_feature=True)
+
+
+def _model(env, **kwargs):
+    policy_kwargs = {"reward_critic": True, **kwargs.pop("policy_kwargs", {})}
+    return TD3(NPST3Policy, env, policy_kwargs=policy_kwargs, buffer_size=200, batch_size=8, device="cpu", **kwargs)
+
+
+def _style(seed: int) -> np.ndarray:
+    """A style no bundled policy was made for: a random smooth 3-D path within +-150 mm."""
+    rng = np.random.default_rng(seed)
+    return np.cumsum(rng.normal(0.0, 6.0, (50, 3)), axis=0).clip(-150, 150)
+
+
+@pytest.mark.parametrize(
+    ("env_kwargs", "flat"),
+    [
+        ({"style": "calm", "content": "smooth"}, False),
+        (
+            {"style": _style(1), "loss_options": {"velocity": "signed"}, "weights": {"style": 3.0, "velocity": 0.5}},
+            True,
+        ),
+    ],
+)
+def test_the_known_reward_is_the_envs_step_reward(env_kwargs, flat):
+    env = _env(**env_kwargs)
+    if flat:
+        env = FlatObservation(env)
+    model = _model(env)
+    assert configure_reward_critic(model, env) and isinstance(model.critic, RewardCritic)
+    known = model.critic.known_reward
+    obs, _ = env.reset(seed=2)
+    rng = np.random.default_rng(0)
+    for _ in range(49):  # to the end of the window, where the end-position term joins
+        action = rng.uniform(-1, 1, 3).astype(np.float32)
+        tensor, _ = model.policy.obs_to_tensor(obs)
+        predicted = float(known(tensor, afterstate(tensor, torch.as_tensor(action)[None])))
+        obs, reward, terminated, _, _ = env.step(action)
+        assert predicted == pytest.approx(reward, rel=1e-4, abs=1e-7)  # float32 against the env's float64
+    assert terminated
+
+
+def test_the_actor_gets_the_exact_reward_gradient():
+    env = _env(style="sad")
+    model = _model(env)
+    configure_reward_critic(model, env)
+    obs, _ = env.reset(seed=0)
+    for _ in range(10):
+        obs, *_ = env.step(np.zeros(3, np.float32))
+    tensor, _ = model.policy.obs_to_tensor(obs)
+    action = torch.zeros(1, 3, requires_grad=True)
+    critic = model.critic
+    known = torch.autograd.grad(critic.known_reward(tensor, afterstate(tensor, action)).sum(), action)[0]
+    total = torch.autograd.grad(critic.q1_forward(tensor, action).sum(), action)[0]
+    assert known.abs().sum() > 0 and not torch.allclose(known, total)  # the reward's part plus the learned part
+
+
+def test_a_saved_reward_critic_keeps_its_style_and_an_unset_one_says_what_to_do(tmp_path):
+    env = _env(style=_style(2))
+    model = _model(env, learning_starts=20)
+    model.learn(60, callback=RewardCriticSetup())  # the callback configures it from the training env
+    model.save(tmp_path / "model.zip")
+    loaded = TD3.load(tmp_path / "model.zip", device="cpu")
+    obs, _ = env.reset(seed=1)
+    tensor, _ = model.policy.obs_to_tensor(obs)
+    action = torch.full((1, 3), 0.3)
+    for critic, twin in ((model.critic, loaded.critic), (model.critic_target, loaded.critic_target)):
+        torch.testing.assert_close(critic(tensor, action), twin(tensor, action))
+    with pytest.raises(RuntimeError, match="RewardCriticSetup"):
+        _model(_env()).critic(tensor, action)
+
+
+def test_what_the_reward_critic_cannot_compute_is_refused():
+    with pytest.raises(ValueError, match="RelativeToFollow"):
+        env = RelativeToFollow(_env())
+        configure_reward_critic(_model(env), env)
+    vec = make_vec_env(lambda: RelativeToFollow(_env()), n_envs=2)
+    with pytest.raises(ValueError, match="RelativeToFollow"):
+        configure_reward_critic(_model(vec), vec)
+    env = _env(loss_options={"padding": "last"})
+    with pytest.raises(ValueError, match="padding='zeros'"):
+        configure_reward_critic(_model(env), env)
+    mixed = DummyVecEnv([lambda: _env(style="calm"), lambda: _env(style="sad")])
+    with pytest.raises(ValueError, match="one style"):
+        configure_reward_critic(_model(mixed), mixed)
+    with pytest.raises(ValueError, match="time feature"):
+        _model(gym.make("NPST3-Point-v0"))
+    plain = _env()
+    assert not configure_reward_critic(TD3(NPST3Policy, plain, buffer_size=10, device="cpu"), plain)
