@@ -182,7 +182,7 @@ def test_the_afterstate_is_the_envs_next_generated_motion(flat):
     import torch
 
     from npst3_gym.envs.spaces import flatten_observation
-    from npst3_gym.sb3.policies import afterstate
+    from npst3_gym.sb3.critics import afterstate
 
     env = gym.make("NPST3-Point-v0", style="calm", action_mode="residual", time_feature=True)
     obs, _ = env.reset(seed=4)
@@ -205,7 +205,8 @@ def test_an_afterstate_critic_passes_the_action_gradient_through_the_next_point(
     import torch
     from stable_baselines3 import TD3
 
-    from npst3_gym.sb3.policies import AfterstateCritic, NPST3Policy
+    from npst3_gym.sb3.critics import AfterstateCritic
+    from npst3_gym.sb3.policies import NPST3Policy
 
     env = gym.make("NPST3-Point-v0", action_mode="residual", time_feature=True)
     model = TD3(

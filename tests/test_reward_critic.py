@@ -12,8 +12,8 @@ from stable_baselines3.common.vec_env import DummyVecEnv
 import npst3_gym  # noqa: F401 - registers the envs
 from npst3_gym.envs.wrappers import EnvOptions, FlatObservation, RelativeToFollow
 from npst3_gym.sb3.callbacks import RewardCriticSetup
-from npst3_gym.sb3.policies import NPST3Policy, afterstate
-from npst3_gym.sb3.reward_critic import RewardCritic, configure_reward_critic
+from npst3_gym.sb3.critics import RewardCritic, afterstate, configure_reward_critic
+from npst3_gym.sb3.policies import NPST3Policy
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")  # small networks: more threads than free cores is slow
 

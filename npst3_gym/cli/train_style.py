@@ -554,7 +554,7 @@ class _Trainer:
             )
             state["phase"] = "td3"
             self.score(model, "td3 step 0")
-        from npst3_gym.sb3.reward_critic import configure_reward_critic
+        from npst3_gym.sb3.critics import configure_reward_critic
 
         configure_reward_critic(model, env)  # a reward critic's style: the run's (a no-op for other critics)
         trainer = self

@@ -147,7 +147,7 @@ class RewardCriticSetup(BaseCallback):
     """
 
     def _on_training_start(self) -> None:
-        from npst3_gym.sb3.reward_critic import configure_reward_critic
+        from npst3_gym.sb3.critics import configure_reward_critic
 
         configure_reward_critic(self.model, self.training_env)
 

@@ -36,9 +36,10 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 from stable_baselines3.td3.policies import MultiInputPolicy
 from torch import nn
 
-from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
+from npst3_gym.sb3.critics import AfterstateCritic, RewardCritic, encoder_features
 
 NORMALIZATIONS: tuple[str, ...] = ("batch", "layer", "none")
 MOTION_KEYS: tuple[str, ...] = ("content", "generated")
@@ -159,12 +160,7 @@ class TwinConvExtractor(BaseFeaturesExtractor):
 
     def _encoder_features(self, motion_rt: torch.Tensor) -> torch.Tensor:
         """The bundled encoder's features (B, 25, C) of motions (B, 50, 3) in units of RT (RT = 1: the loss's scale)."""
-        hidden = torch.relu(
-            nn.functional.conv1d(
-                motion_rt.transpose(1, 2) * RT_MM, self.encoder_weight, self.encoder_bias, padding=KERNEL_SIZE // 2
-            )
-        )
-        return nn.functional.max_pool1d(hidden, 2).transpose(1, 2) / RT_MM
+        return encoder_features(motion_rt, self.encoder_weight, self.encoder_bias)
 
     def _loss_inputs(self, content: torch.Tensor, generated: torch.Tensor) -> torch.Tensor:
         content_features, generated_features = self._encoder_features(content), self._encoder_features(generated)
@@ -206,58 +202,6 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         return self.linear(torch.cat(parts, dim=1))
 
 
-def afterstate(
-    observations: dict[str, torch.Tensor] | torch.Tensor, actions: torch.Tensor
-) -> dict[str, torch.Tensor] | torch.Tensor:
-    """The observation after a residual action on the kinematic body: the next generated point written in.
-
-    Differentiable with respect to ``actions`` (B, 3). Needs the time feature (the step tells which sample is
-    next) and residual actions (the step is ``clip(content[n] - generated[n-1] + a * AR, +-AR)``, as
-    :mod:`npst3_gym.core.stepping`; on a robot the executed point differs by its tracking error). The content
-    is left as it is (its next sample is not known yet); ``step`` advances by 1/49. Dict or flat layout in, same out.
-    """
-    if isinstance(observations, torch.Tensor):
-        half = FLAT_MOTION_SIZE // 2
-        content = observations[:, :half].reshape(-1, WINDOW_SAMPLES, 3)
-        generated = observations[:, half:FLAT_MOTION_SIZE].reshape(-1, WINDOW_SAMPLES, 3)
-        step = observations[:, FLAT_MOTION_SIZE:]
-    else:
-        content, generated, step = observations["content"], observations["generated"], observations["step"]
-    samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 1  # generated so far, 1..49 before a step
-    rows = torch.arange(generated.shape[0], device=generated.device)
-    index = samples.clamp(max=WINDOW_SAMPLES - 1)
-    previous, target = generated[rows, index - 1], content[rows, index]
-    bound = ACTION_BOUND_MM / RT_MM
-    point = torch.clamp(previous + torch.clamp(target - previous + actions * bound, -bound, bound), -1.0, 1.0)
-    slot = (torch.arange(WINDOW_SAMPLES, device=generated.device)[None, :] == index[:, None]) & (
-        samples < WINDOW_SAMPLES
-    )[:, None]
-    generated = torch.where(slot[..., None], point[:, None, :], generated)
-    step = step + 1.0 / EPISODE_STEPS
-    if isinstance(observations, torch.Tensor):
-        return torch.cat([content.reshape(len(rows), -1), generated.reshape(len(rows), -1), step], dim=1)
-    return {**observations, "generated": generated, "step": step}
-
-
-class AfterstateCritic(ContinuousCritic):
-    """SB3's TD3 critic judging the afterstate: Q(s, a) = q(features(afterstate(s, a)), a).
-
-    The action's consequence (the point it moves to, and with ``loss_features`` the encoder features of the
-    motion with that point) is in the critic's input, so dQ/da flows through the known stepping rule instead
-    of being learned from the action alone. For residual actions with the time feature (:func:`afterstate`).
-    """
-
-    def forward(self, obs: Any, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
-        with torch.set_grad_enabled(not self.share_features_extractor):
-            features = self.extract_features(afterstate(obs, actions), self.features_extractor)
-        return tuple(q_net(torch.cat([features, actions], dim=1)) for q_net in self.q_networks)
-
-    def q1_forward(self, obs: Any, actions: torch.Tensor) -> torch.Tensor:
-        # unlike SB3's critic, the features keep their graph: the actor's gradient flows through the afterstate
-        features = self.extract_features(afterstate(obs, actions), self.features_extractor)
-        return self.q_networks[0](torch.cat([features, actions], dim=1))
-
-
 class ScaledAdam(torch.optim.Adam):
     """Adam whose step uses ``lr_scale`` x the learning rate that SB3 sets.
 
@@ -289,7 +233,7 @@ class NPST3Policy(MultiInputPolicy):
     ``policy_kwargs: {preset: paper}``. Extra keywords: ``normalization`` (overrides the
     preset's), ``final_layer_init`` (uniform +-value for the last actor and critic layers, or
     None), ``actor_lr_scale`` (the actor's learning rate / the critic's), ``afterstate_critic``
-    (:class:`AfterstateCritic`), ``reward_critic`` (:class:`~npst3_gym.sb3.reward_critic.RewardCritic`: the
+    (:class:`AfterstateCritic`), ``reward_critic`` (:class:`~npst3_gym.sb3.critics.RewardCritic`: the
     known step reward plus a learned afterstate value; configure it from the env before training).
     """
 
@@ -350,8 +294,6 @@ class NPST3Policy(MultiInputPolicy):
             return super().make_critic(features_extractor)
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
         if self.reward_critic:
-            from npst3_gym.sb3.reward_critic import RewardCritic  # it builds on this module's afterstate()
-
             return RewardCritic(**critic_kwargs).to(self.device)
         return AfterstateCritic(**critic_kwargs).to(self.device)
 

@@ -126,7 +126,7 @@ LEVERS: dict[str, dict[str, Any]] = {
             "features_extractor_kwargs": {"loss_features": True},
         }
     },
-    # the critic computes the known step reward exactly and learns only the rest (npst3_gym.sb3.reward_critic)
+    # the critic computes the known step reward exactly and learns only the rest (npst3_gym.sb3.critics)
     "reward-critic": {"policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     "reward-critic-gamma0.9": {"gamma": 0.9, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     "reward-critic-loss-features": {

@@ -1,4 +1,8 @@
-"""A TD3 critic that knows the step reward: Q(s, a) = r(s, a) + U(afterstate(s, a), a).
+"""TD3 critics that use what is known about a step: the afterstate critic, and the reward critic
+Q(s, a) = r(s, a) + U(afterstate(s, a), a).
+
+:func:`afterstate` writes an action's next point into the observation (the known stepping rule);
+:class:`AfterstateCritic` judges that afterstate.
 
 The NPST3 reward of a step is a known, differentiable function of the observation before it and the
 afterstate (:func:`~npst3_gym.sb3.policies.afterstate`): the content known so far, the generated motion with
@@ -26,13 +30,19 @@ from stable_baselines3.common.policies import ContinuousCritic
 from torch import nn
 
 from npst3_gym.core.losses import TERMS, prefix_windows
-from npst3_gym.core.motion import EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.core import NPST3Env
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
-from npst3_gym.sb3.policies import afterstate
 
 _BUFFERS = ("encoder_weight", "encoder_bias", "style_grams", "style_steps", "weights", "absolute_velocity")
+
+
+def encoder_features(motion_rt: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
+    """Encoder features / RT (B, 25, C) of motions (B, 50, 3) in units of RT (the loss's scale), from the conv's
+    ``weight`` (C, 3, 5) and ``bias`` (C,) (torch layout)."""
+    hidden = torch.relu(nn.functional.conv1d(motion_rt.transpose(1, 2) * RT_MM, weight, bias, padding=KERNEL_SIZE // 2))
+    return nn.functional.max_pool1d(hidden, 2).transpose(1, 2) / RT_MM
 
 
 def _motions(observations: dict[str, torch.Tensor] | torch.Tensor) -> tuple[torch.Tensor, ...]:
@@ -45,6 +55,52 @@ def _motions(observations: dict[str, torch.Tensor] | torch.Tensor) -> tuple[torc
             observations[:, FLAT_MOTION_SIZE:],
         )
     return observations["content"], observations["generated"], observations["step"]
+
+
+def afterstate(
+    observations: dict[str, torch.Tensor] | torch.Tensor, actions: torch.Tensor
+) -> dict[str, torch.Tensor] | torch.Tensor:
+    """The observation after a residual action on the kinematic body: the next generated point written in.
+
+    Differentiable with respect to ``actions`` (B, 3). Needs the time feature (the step tells which sample is
+    next) and residual actions (the step is ``clip(content[n] - generated[n-1] + a * AR, +-AR)``, as
+    :mod:`npst3_gym.core.stepping`; on a robot the executed point differs by its tracking error). The content
+    is left as it is (its next sample is not known yet); ``step`` advances by 1/49. Dict or flat layout in, same out.
+    """
+    content, generated, step = _motions(observations)
+    samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 1  # generated so far, 1..49 before a step
+    rows = torch.arange(generated.shape[0], device=generated.device)
+    index = samples.clamp(max=WINDOW_SAMPLES - 1)
+    previous, target = generated[rows, index - 1], content[rows, index]
+    bound = ACTION_BOUND_MM / RT_MM
+    point = torch.clamp(previous + torch.clamp(target - previous + actions * bound, -bound, bound), -1.0, 1.0)
+    slot = (torch.arange(WINDOW_SAMPLES, device=generated.device)[None, :] == index[:, None]) & (
+        samples < WINDOW_SAMPLES
+    )[:, None]
+    generated = torch.where(slot[..., None], point[:, None, :], generated)
+    step = step + 1.0 / EPISODE_STEPS
+    if isinstance(observations, torch.Tensor):
+        return torch.cat([content.reshape(len(rows), -1), generated.reshape(len(rows), -1), step], dim=1)
+    return {**observations, "generated": generated, "step": step}
+
+
+class AfterstateCritic(ContinuousCritic):
+    """SB3's TD3 critic judging the afterstate: Q(s, a) = q(features(afterstate(s, a)), a).
+
+    The action's consequence (the point it moves to, and with ``loss_features`` the encoder features of the
+    motion with that point) is in the critic's input, so dQ/da flows through the known stepping rule instead
+    of being learned from the action alone. For residual actions with the time feature (:func:`afterstate`).
+    """
+
+    def forward(self, obs: Any, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
+        with torch.set_grad_enabled(not self.share_features_extractor):
+            features = self.extract_features(afterstate(obs, actions), self.features_extractor)
+        return tuple(q_net(torch.cat([features, actions], dim=1)) for q_net in self.q_networks)
+
+    def q1_forward(self, obs: Any, actions: torch.Tensor) -> torch.Tensor:
+        # unlike SB3's critic, the features keep their graph: the actor's gradient flows through the afterstate
+        features = self.extract_features(afterstate(obs, actions), self.features_extractor)
+        return self.q_networks[0](torch.cat([features, actions], dim=1))
 
 
 class KnownReward(nn.Module):
@@ -103,22 +159,13 @@ class KnownReward(nn.Module):
         for name in _BUFFERS:  # the buffers' sizes come from the env: take them from what is loaded
             if prefix + name in state_dict:
                 setattr(self, name, torch.empty_like(state_dict[prefix + name], device=self.style_grams.device))
-        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)  # type: ignore[arg-type]
-
-    def features(self, motion_rt: torch.Tensor) -> torch.Tensor:
-        """Encoder features / RT (B, 25, C) of motions (B, 50, 3) in units of RT (the loss's scale)."""
-        hidden = torch.relu(
-            nn.functional.conv1d(
-                motion_rt.transpose(1, 2) * RT_MM, self.encoder_weight, self.encoder_bias, padding=KERNEL_SIZE // 2
-            )
-        )
-        return nn.functional.max_pool1d(hidden, 2).transpose(1, 2) / RT_MM
+        super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def terms(self, observations: Any, after: Any) -> torch.Tensor:
         """The five unweighted terms (B, 5) of the step from ``observations`` to ``after`` (its afterstate)."""
         if not self.configured:
             raise RuntimeError(
-                "the reward critic has no style yet: call npst3_gym.sb3.reward_critic.configure_reward_critic(model, "
+                "the reward critic has no style yet: call npst3_gym.sb3.critics.configure_reward_critic(model, "
                 "env) after making the model, or add the callback npst3_gym.sb3.callbacks.RewardCriticSetup"
             )
         content, _, step = _motions(observations)
@@ -126,7 +173,11 @@ class KnownReward(nn.Module):
         rows = torch.arange(content.shape[0], device=content.device)
         samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 2  # generated after the step, 2..50
         samples = samples.clamp(2, WINDOW_SAMPLES)
-        g, c = self.features(generated), self.features(content)  # the content holds content[0:samples]
+        weight, bias = self.encoder_weight, self.encoder_bias
+        g, c = (
+            encoder_features(generated, weight, bias),
+            encoder_features(content, weight, bias),
+        )  # the content holds content[0:samples]
         content_term = ((g - c) ** 2).mean(dim=(1, 2))
         gram = g @ g.transpose(1, 2)
         style_term = ((gram - self.style_grams[samples - 2]) ** 2).mean(dim=(1, 2))
@@ -179,7 +230,8 @@ def configure_reward_critic(model: Any, env: Any) -> bool:
     from npst3_gym.envs.wrappers import RelativeToFollow
 
     critics = [getattr(model.policy, name, None) for name in ("critic", "critic_target")]
-    if not all(isinstance(critic, RewardCritic) for critic in critics):
+    reward_critics = [critic for critic in critics if isinstance(critic, RewardCritic)]
+    if len(reward_critics) < len(critics):
         return False
     if hasattr(env, "env_is_wrapped"):  # an SB3 VecEnv
         if any(env.env_is_wrapped(RelativeToFollow)):
@@ -194,6 +246,6 @@ def configure_reward_critic(model: Any, env: Any) -> bool:
             if isinstance(wrapper, RelativeToFollow):
                 raise ValueError("the reward critic computes the env's own reward: drop the RelativeToFollow wrapper")
             wrapper = wrapper.env
-    for critic in critics:
+    for critic in reward_critics:
         critic.known_reward.configure(env)
     return True
