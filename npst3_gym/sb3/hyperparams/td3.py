@@ -132,12 +132,19 @@ LEVERS: dict[str, dict[str, Any]] = {
     "reward-critic-loss-features": {
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}
     },
+    # the same, the actor held still for the first 2,000 updates while the learned part of the critic settles
+    "reward-critic-warmup": {"critic_warmup": 2000, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
     "polish": {
         "init_policy": "{style}",
         "critic_warmup": 2000,
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01},
         "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
+    },
+    "reward-critic-polish": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01, "reward_critic": True},
     },
 }
 
