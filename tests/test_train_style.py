@@ -165,6 +165,15 @@ def test_a_bad_td3_config_is_refused_before_any_work(demo_csv, tmp_path, method,
     assert not (tmp_path / "x").exists()
 
 
+def test_every_lever_of_the_td3_study_is_a_config_train_style_takes():
+    from npst3_gym.cli.train_style import _td3_config
+    from npst3_gym.sb3.hyperparams.td3 import LEVERS, lever_config
+
+    for name in LEVERS:
+        config = _td3_config(lever_config(name, "calm"))
+        assert config.get("init_policy") in (None, "calm"), name  # "{style}" filled in
+
+
 @pytest.mark.parametrize(
     ("text", "message"),
     [
