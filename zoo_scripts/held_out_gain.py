@@ -15,6 +15,7 @@ import torch
 
 from npst3_gym.cli.train_style import held_out_gain
 from npst3_gym.motions.styles import load_style
+from npst3_gym.sb3.style_policy import load_policy
 
 
 def main() -> int:
@@ -22,9 +23,15 @@ def main() -> int:
     parser.add_argument("--policy", required=True, help="SB3 zip, actor .pt or train-style folder")
     parser.add_argument("--style", required=True, help="the style it was trained for (bundled name or demo file)")
     parser.add_argument("--random", type=int, default=20, help="random linear and smooth contents each")
+    parser.add_argument(
+        "--action-mode",
+        choices=("absolute", "residual"),
+        help="for a zip with no rl_zoo3 config beside it (e.g. an optimize trial's best_model.zip)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
-    gain = held_out_gain(args.policy, load_style(args.style), random=args.random)
+    policy = load_policy(args.policy, action_mode=args.action_mode)
+    gain = held_out_gain(policy, load_style(args.style), random=args.random)
     print(f"{args.policy}: held-out gain over following the content {gain:.3f} ({args.style})")
     return 0
 

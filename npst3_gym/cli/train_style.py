@@ -30,6 +30,7 @@ env steps). ``load_policy(out)`` loads the result.
 from __future__ import annotations
 
 import math
+import os
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -664,13 +665,17 @@ def _curve_png(curve: list[dict[str, Any]], path: Path, state: dict[str, Any]) -
     plt.close(figure)
 
 
-def held_out_gain(actor_file: PathLike, style_mm: NDArray[np.float64], *, random: int = 20) -> float:
-    """The policy's gain over following the content on the held-out contents (kinematic body)."""
+def held_out_gain(policy: Any, style_mm: NDArray[np.float64], *, random: int = 20) -> float:
+    """The policy's gain over following the content on the held-out contents (kinematic body).
+
+    ``policy``: what :func:`~npst3_gym.sb3.style_policy.load_policy` takes (an actor file, a train-style folder,
+    an SB3 zip, a loaded StylePolicy)."""
     import pandas as pd
 
     from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
 
-    episodes = evaluate_style("style", str(actor_file), held_out_contents(random=random), style_mm=style_mm)
+    source = policy if not isinstance(policy, (str, os.PathLike)) else str(policy)
+    episodes = evaluate_style("style", source, held_out_contents(random=random), style_mm=style_mm)
     return float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
 
 
