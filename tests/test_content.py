@@ -21,6 +21,17 @@ def test_linear_content_is_the_originals_piecewise_constant_velocity():
     assert changes <= 5  # velocity changes with probability 0.02 per step
 
 
+def test_linear_content_clips_each_sample_to_the_frame_as_it_goes():
+    """Once an axis reaches +-RT it stays there until its velocity turns, as in the original's loop."""
+    window = linear_content(np.random.default_rng(3), max_step_mm=25.0, change_probability=0.0)
+    velocity = window[1]
+    expected = np.zeros((50, 3))
+    for index in range(1, 50):
+        expected[index] = np.clip(expected[index - 1] + velocity, -RT_MM, RT_MM)
+    assert np.abs(expected).max() == RT_MM  # the frame is reached: the clipping path runs
+    np.testing.assert_array_equal(window, expected)
+
+
 def test_smooth_content_is_seeded_and_bounded():
     a = smooth_content(np.random.default_rng(1))
     _check(a)

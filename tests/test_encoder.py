@@ -166,3 +166,30 @@ def test_streaming_features_equal_padded_prefix_features(encoder):
     prefixes = stream.prefix_features(motion, range(2, 51))
     expected = encoder.numpy_features(np.stack([pad(motion[:n]) for n in range(2, 51)]))
     np.testing.assert_allclose(prefixes, expected, rtol=1e-12, atol=1e-9)
+
+
+def test_a_batch_of_streams_equals_one_stream_per_window(encoder):
+    motions = np.random.default_rng(8).normal(size=(3, 50, 3)) * 100
+    batch, single = encoder.streaming(3), encoder.streaming()
+    for n in range(1, 51):
+        batch.append(motions[:, n - 1])
+    assert batch.features.shape == (3, 25, 256) and batch.rows.shape == (25, 3, 256)
+    for motion, features in zip(motions, batch.features, strict=True):
+        single.reset()
+        for point in motion:
+            single.append(point)
+        np.testing.assert_allclose(features, single.features, rtol=1e-12, atol=1e-9)
+
+
+def test_changed_rows_hold_every_row_an_append_changes(encoder):
+    from npst3_gym.encoder.numpy_encoder import CHANGED_ROWS, changed_rows
+
+    motion = np.random.default_rng(9).normal(size=(50, 3)) * 100
+    stream = encoder.streaming()
+    before = stream.features.copy()
+    for index, point in enumerate(motion):
+        after = stream.append(point).copy()
+        moved = np.flatnonzero(np.any(after != before, axis=1))
+        first = changed_rows(index)
+        assert moved.size and first <= moved.min() and moved.max() < first + CHANGED_ROWS
+        before = after

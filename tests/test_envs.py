@@ -102,6 +102,46 @@ def test_envs_pickle_and_close_twice(env_id):
     clone.close()
 
 
+@pytest.mark.parametrize("padding", ["zeros", "last"])
+@pytest.mark.parametrize("gram", ["time", "channel"])
+@pytest.mark.parametrize("velocity", ["absolute", "signed"])
+def test_step_rewards_equal_the_whole_episode_loss(padding, gram, velocity):
+    """The step-by-step reward (row-by-row updates for the original options) is the loss of the whole episode."""
+    from npst3_gym.core.losses import LossOptions, episode_terms, reward
+
+    options = LossOptions(padding=padding, gram=gram, velocity=velocity)
+    env = NPST3Env(style="calm", loss_options=options, action_mode="residual")
+    env.reset(seed=5)
+    rewards, terms = [], []
+    for action in np.random.default_rng(5).uniform(-1, 1, (49, 3)):
+        _, step_reward, _, _, info = env.step(action)
+        rewards.append(step_reward)
+        terms.append([info["loss_terms"][t] for t in TERMS])
+    generated, content = info["generated_mm"], env.content_mm
+    expected = episode_terms(generated, content, env.style_mm, env.encoder.numpy_features, options)
+    np.testing.assert_allclose(terms, expected, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(rewards, reward(expected), rtol=1e-9)
+    follow = episode_terms(content, content, env.style_mm, env.encoder.numpy_features, options)
+    np.testing.assert_allclose(env.follow_rewards(), reward(follow), rtol=1e-9)
+
+
+def test_observation_and_position_errors_are_those_of_the_motion_so_far():
+    from npst3_gym.core.stepping import observation
+
+    env = NPST3Env(content="smooth", time_feature=True)
+    obs, _ = env.reset(seed=2)
+    for n, action in enumerate(np.random.default_rng(2).uniform(-1, 1, (49, 3)), start=2):
+        previous = obs
+        obs, _, _, _, info = env.step(action)
+        expected = observation(env.content_mm, info["generated_mm"], n, time_feature=True)
+        for key in ("content", "generated", "step"):
+            np.testing.assert_array_equal(obs[key], expected[key])
+        errors = np.linalg.norm(info["generated_mm"] - env.content_mm[:n], axis=1)
+        assert info["position_error_mm"] == pytest.approx(errors[-1], rel=1e-12)
+        assert info["mean_position_error_mm"] == pytest.approx(errors.mean(), rel=1e-12)
+    assert not np.array_equal(previous["generated"], obs["generated"])  # each step returns its own arrays
+
+
 def test_observation_layout_content_one_step_ahead():
     content = np.cumsum(np.full((50, 3), 2.0), axis=0) - 2.0
     env = gym.make("NPST3-Point-v0", content=content, time_feature=True)

@@ -30,11 +30,16 @@ def linear_content(
     is drawn. Positions are clipped to +-RT.
     """
     velocity = rng.uniform(-max_step_mm, max_step_mm, 3)
-    points = np.zeros((samples, 3))
-    for index in range(1, samples):
+    velocities = np.zeros((samples, 3))
+    for index in range(1, samples):  # the draws in the original's order, so that a seed gives its content
         if rng.random() < change_probability:
             velocity = rng.uniform(-max_step_mm, max_step_mm, 3)
-        points[index] = np.clip(points[index - 1] + velocity, -RT_MM, RT_MM)
+        velocities[index] = velocity
+    points = np.cumsum(velocities, axis=0)  # adds in sample order, as the original's loop does
+    if np.max(np.abs(points)) > RT_MM:  # clipping changes the later samples: the original's loop
+        points[0] = 0.0
+        for index in range(1, samples):
+            points[index] = np.clip(points[index - 1] + velocities[index], -RT_MM, RT_MM)
     return points
 
 

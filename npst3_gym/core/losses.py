@@ -45,6 +45,16 @@ VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
 
+def _sums_of_squares(values: NDArray[np.float64]) -> NDArray[np.float64]:
+    """Sum of squares over the last axis: (..., K) → (...)."""
+    if _VECDOT is not None:  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
+        return np.asarray(_VECDOT(values, values))
+    return np.einsum("...k,...k->...", values, values)
+
+
+_VECDOT = getattr(np, "vecdot", None)
+
+
 @dataclass(frozen=True)
 class LossWeights:
     """Weights of the five terms; the defaults are the paper's (100, 1, 0.1, 1, 20)."""
@@ -317,6 +327,114 @@ class EpisodeLoss:
         position = float(offset @ offset) / 3.0
         end_position = position if n == WINDOW_SAMPLES else 0.0
         return np.array([content, style, velocity, position, end_position])
+
+
+class StreamingEpisodeLoss:
+    """The five terms of B episodes that advance together, from features updated row by row.
+
+    The fast path of the environments for the original code's options (time Gram, zero padding):
+    one appended sample changes at most ``changed`` consecutive feature rows (3 for the encoder),
+    so the content difference is summed once for the rows that no longer change plus the changed
+    rows, and the 25 x 25 time Gram is updated in the changed rows and columns only. The terms
+    equal :class:`EpisodeLoss`'s to float64 rounding (a test checks 1e-9). Rows beyond the samples
+    must be those of the all-zero window in both feature maps, and features of motions that saw
+    the same samples bit-identical, for a content term of exactly 0 when following.
+
+    Features come time-major, (25, B, C) raw encoder features, as
+    :attr:`npst3_gym.encoder.numpy_encoder.StreamingFeatures.rows` holds them.
+
+    Args:
+        style_features: (49, 25, C) raw features of the zero-padded prefixes ``style[0:n]``, n = 2..50.
+        style_mm: (50, 3) style window in mm.
+        batch: episodes B.
+        velocity: the velocity term's variant (:class:`LossOptions`).
+        changed: feature rows one sample can change.
+    """
+
+    def __init__(
+        self,
+        style_features: ArrayLike,
+        style_mm: ArrayLike,
+        batch: int,
+        velocity: VelocityKind = "absolute",
+        changed: int = 3,
+        rt_mm: float = RT_MM,
+    ) -> None:
+        if velocity not in VELOCITY_KINDS:
+            raise ValueError(f"velocity must be one of {VELOCITY_KINDS}; got {velocity!r}")
+        features = np.asarray(style_features, dtype=np.float64)
+        self.rt_mm = rt_mm
+        self.size = batch
+        self._changed = changed
+        rows, channels = features.shape[1:]
+        # The Grams of raw features, divided by RT^4 at the end: saves dividing the features every step.
+        self._style_grams = gram_matrix(features, "time", rt_mm=1.0)  # (49, 25, 25)
+        self._style_scale = 1.0 / (rt_mm**4 * rows * rows)
+        style_steps = np.diff(np.asarray(style_mm, dtype=np.float64), axis=0)
+        self._style_steps_mm = np.abs(style_steps) if velocity == "absolute" else style_steps
+        self._absolute = velocity == "absolute"
+        self._content_scale = 1.0 / (rt_mm * rt_mm * rows * channels)
+        self._point_scale = 1.0 / (3.0 * rt_mm * rt_mm)  # mean over the 3 axes of (mm / RT)^2
+        self._gram = np.zeros((batch, rows, rows))
+        self._diff = np.zeros((batch, changed, channels))
+        self._points = np.zeros((batch, 2, 3))  # velocity miss and position offset (mm)
+        self._settled_sum = np.zeros(batch)
+        self._settled = 0
+        #: Distance (mm) of each episode's newest generated sample from the content's, (B,), after :meth:`step`.
+        self.position_error_mm = np.zeros(batch)
+
+    def start(self, generated_rows: NDArray[np.float64]) -> None:
+        """A new set of episodes, from the (25, B, C) features of their first generated sample."""
+        features = generated_rows.transpose(1, 0, 2)
+        self._gram = features @ features.transpose(0, 2, 1)
+        self._settled_sum = np.zeros(self.size)
+        self._settled = 0
+
+    def step(
+        self,
+        generated_rows: NDArray[np.float64],
+        content_rows: NDArray[np.float64],
+        generated_mm: NDArray[np.float64],
+        content_mm: NDArray[np.float64],
+        n: int,
+        first: int,
+    ) -> NDArray[np.float64]:
+        """Terms (B, 5) at ``n`` generated samples of each episode (2..50).
+
+        Args:
+            generated_rows, content_rows: (25, B, C) raw features of the zero-padded generated motions
+                and content prefixes ``content[0:n]``.
+            generated_mm, content_mm: (B, >= n, 3) motions in mm.
+            n: generated samples so far.
+            first: the first of the feature rows that the n-th sample changed (rows before it are final).
+        """
+        while self._settled < first:  # a row that no longer changes: its content error is counted once
+            self._settled_sum += _sums_of_squares(generated_rows[self._settled] - content_rows[self._settled])
+            self._settled += 1
+        rows = slice(first, first + self._changed)
+        changed = generated_rows[rows].transpose(1, 0, 2)  # (B, changed, C)
+        diff = self._diff
+        np.subtract(changed, content_rows[rows].transpose(1, 0, 2), out=diff)
+        terms = np.zeros((self.size, len(TERMS)))
+        terms[:, 0] = (self._settled_sum + _sums_of_squares(diff.reshape(self.size, -1))) * self._content_scale
+        block = changed @ generated_rows.transpose(1, 2, 0)  # (B, changed, 25)
+        self._gram[:, rows, :] = block
+        self._gram[:, :, rows] = block.transpose(0, 2, 1)
+        error = self._gram - self._style_grams[n - 2]
+        terms[:, 1] = _sums_of_squares(error.reshape(self.size, -1)) * self._style_scale
+        points = self._points
+        newest = generated_mm[:, n - 1]
+        np.subtract(newest, generated_mm[:, n - 2], out=points[:, 0])
+        if self._absolute:
+            np.abs(points[:, 0], out=points[:, 0])
+        points[:, 0] -= self._style_steps_mm[n - 2]
+        np.subtract(newest, content_mm[:, n - 1], out=points[:, 1])
+        squares = _sums_of_squares(points)  # (B, 2)
+        terms[:, 2:4] = squares * self._point_scale
+        self.position_error_mm = np.sqrt(squares[:, 1])
+        if n == WINDOW_SAMPLES:
+            terms[:, 4] = terms[:, 3]
+        return terms
 
 
 def reward(terms: ArrayLike, weights: LossWeights | Mapping[str, float] | None = None) -> NDArray[np.float64]:

@@ -19,16 +19,19 @@ def commanded_point(
 ) -> NDArray[np.float64]:
     """The point (mm) to command after ``previous_mm`` for an action in [-1, 1]^3 (clipped to it).
 
+    Works on one step (3,) or on a batch (B, 3) alike.
+
     ``absolute``: previous + a * AR. ``residual``: previous + clip(content_next - previous + a * AR, +-AR),
     so a zero action follows the content. The result is kept inside +-RT.
     """
-    a = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
+    # np.minimum(np.maximum()) is np.clip without its Python-level dispatch: this runs every env step
+    a = np.minimum(np.maximum(np.asarray(action, dtype=np.float64), -1.0), 1.0)
     step_mm = a * ACTION_BOUND_MM
     if action_mode == "residual":
-        step_mm = np.clip(content_next_mm - previous_mm + step_mm, -ACTION_BOUND_MM, ACTION_BOUND_MM)
+        step_mm = np.minimum(np.maximum(content_next_mm - previous_mm + step_mm, -ACTION_BOUND_MM), ACTION_BOUND_MM)
     elif action_mode != "absolute":
         raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
-    return np.clip(previous_mm + step_mm, -RT_MM, RT_MM)
+    return np.minimum(np.maximum(previous_mm + step_mm, -RT_MM), RT_MM)
 
 
 def observation(

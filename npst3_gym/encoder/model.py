@@ -164,9 +164,9 @@ class Encoder:
         """
         return self.numpy_encoder().numpy_features(motion_mm)
 
-    def streaming(self) -> StreamingFeatures:
-        """A :class:`StreamingFeatures` on these weights, for motions that grow sample by sample."""
-        return self.numpy_encoder().streaming()
+    def streaming(self, batch: int | None = None) -> StreamingFeatures:
+        """A :class:`StreamingFeatures` on these weights: one motion (or ``batch`` motions) growing sample by sample."""
+        return self.numpy_encoder().streaming(batch)
 
     def reconstruct(self, motion_mm: ArrayLike) -> NDArray[np.float32]:
         """Autoencoder reconstruction, in mm, with the input's shape (dropout off)."""

@@ -114,73 +114,123 @@ class NumpyEncoder:
         out = hidden.reshape(batch.shape[0], FEATURE_STEPS, 2, -1).max(axis=2)
         return out[0] if single else out
 
-    def streaming(self) -> StreamingFeatures:
-        """A :class:`StreamingFeatures` on these weights, for motions that grow sample by sample."""
-        return StreamingFeatures(self.kernel, self.bias)
+    def streaming(self, batch: int | None = None) -> StreamingFeatures:
+        """A :class:`StreamingFeatures` on these weights: one motion (or ``batch`` motions) growing sample by sample."""
+        return StreamingFeatures(self.kernel, self.bias, batch)
+
+
+#: Feature rows that one appended sample can change (conv kernel 5 → conv rows i-2..i+2 → ≤ 3 pooled rows).
+CHANGED_ROWS: int = 3
+
+
+def changed_rows(index: int) -> int:
+    """First of the :data:`CHANGED_ROWS` feature rows that hold every row changed by appending sample ``index``.
+
+    Rows before it no longer change (their conv rows saw their last sample); rows after it are
+    still those of the all-zero window.
+    """
+    return min(max(0, (index - KERNEL_SIZE // 2) // 2), FEATURE_STEPS - CHANGED_ROWS)
 
 
 class StreamingFeatures:
-    """Encoder features of a zero-padded 50-sample window that grows one sample at a time.
+    """Encoder features of zero-padded 50-sample windows that grow one sample at a time.
 
-    Appending sample ``i`` changes only the conv rows ``i-2..i+2`` (kernel 5), so each update
-    costs a few hundred multiply-adds per channel instead of a whole window; the result equals
+    Appending sample ``i`` changes only the conv rows ``i-2..i+2`` (kernel 5), i.e. at most
+    :data:`CHANGED_ROWS` feature rows from :func:`changed_rows` on, so each update costs a few
+    hundred multiply-adds per channel instead of a whole window; the result equals
     :meth:`NumpyEncoder.numpy_features` of the zero-padded prefix (to float64 rounding). This is what
-    makes the environments' reward cheap: one small update per step.
+    makes the environments' reward cheap: one small update per step. Two streams given the same
+    samples hold bit-identical features (the environments rely on it: following the content gives
+    a content loss of exactly 0).
 
     Args:
         kernel: the conv kernel in im2col layout (15, C) (:attr:`NumpyEncoder.kernel`).
         bias: the conv bias (C,).
+        batch: None for one window (``append`` takes (3,), ``features`` is (25, C)), or B windows
+            growing together (``append`` takes (B, 3), ``features`` is (B, 25, C)).
     """
 
-    def __init__(self, kernel: NDArray[np.float64], bias: NDArray[np.float64]) -> None:
+    def __init__(self, kernel: NDArray[np.float64], bias: NDArray[np.float64], batch: int | None = None) -> None:
+        if batch is not None and (isinstance(batch, bool) or not isinstance(batch, (int, np.integer)) or batch < 1):
+            raise ValueError(f"batch must be None or a whole number >= 1; got {batch!r}")
         channels = kernel.shape[1]
-        taps = kernel.reshape(KERNEL_SIZE, 3, channels)  # [tap, input channel, output channel]
-        self._reversed_taps = np.ascontiguousarray(taps[::-1])
+        self._taps = np.ascontiguousarray(kernel.reshape(KERNEL_SIZE, 3, channels))  # [tap, input axis, channel]
+        half = KERNEL_SIZE // 2
+        # Sample i reaches conv rows first..last through taps i - t + 2: one (rows, 3, C) stack per sample,
+        # so that an append is a single (stacked) matrix product for the whole batch.
+        self._reach: list[tuple[int, int, NDArray[np.float64]]] = []
+        for index in range(WINDOW_SAMPLES):
+            first, last = max(0, index - half), min(WINDOW_SAMPLES - 1, index + half)
+            block = self._taps[[index - t + half for t in range(first, last + 1)]]
+            self._reach.append((first, last, np.ascontiguousarray(block)))
         self._bias = bias
-        self._hidden = np.empty((WINDOW_SAMPLES, channels))
-        self._features = np.empty((FEATURE_STEPS, channels))
+        self._single = batch is None
+        self.size = 1 if batch is None else int(batch)
+        # Time-major (row, window, channel): the rows an append touches are then one contiguous block.
+        self._hidden = np.empty((WINDOW_SAMPLES, self.size, channels))
+        self._rows = np.empty((FEATURE_STEPS, self.size, channels))
         self.length = 0
         self.reset()
 
     def reset(self) -> None:
         """Back to the all-zero window (no samples)."""
         self._hidden[:] = self._bias
-        relu = np.maximum(self._bias, 0.0)
-        self._features[:] = relu
+        self._rows[:] = np.maximum(self._bias, 0.0)
         self.length = 0
 
     @property
     def features(self) -> NDArray[np.float64]:
-        """The current features (25, C) of the padded window (a view; copy to keep)."""
-        return self._features
+        """The current features (25, C), or (B, 25, C) with a batch, of the padded window (a view; copy to keep)."""
+        return self._rows[:, 0] if self._single else self._rows.transpose(1, 0, 2)
+
+    @property
+    def rows(self) -> NDArray[np.float64]:
+        """The current features time-major, (25, B, C) (B = 1 without a batch; a view; copy to keep)."""
+        return self._rows
 
     def append(self, point_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Add the next sample (3,) in mm; returns the features (25, C) of the padded window (a view)."""
+        """Add the next sample, (3,) or (B, 3) in mm; returns :attr:`features` (a view)."""
         index = self.length
         if index >= WINDOW_SAMPLES:
             raise ValueError(f"the window already holds {WINDOW_SAMPLES} samples; call reset()")
-        half = KERNEL_SIZE // 2
-        first_row, last_row = max(0, index - half), min(WINDOW_SAMPLES - 1, index + half)
-        # conv row t sees the new sample through tap index + half - t: a reversed, contiguous run of taps
-        taps = self._reversed_taps[first_row - index + half : last_row - index + half + 1]
-        self._hidden[first_row : last_row + 1] += np.asarray(point_mm, dtype=np.float64) @ taps
+        points = np.asarray(point_mm, dtype=np.float64).reshape(1, self.size, 3)
+        first_row, last_row, reach = self._reach[index]
+        self._hidden[first_row : last_row + 1] += points @ reach
         first, last = first_row // 2, last_row // 2
-        pairs = self._hidden[2 * first : 2 * last + 2].reshape(last - first + 1, 2, -1)
-        self._features[first : last + 1] = np.maximum(pairs.max(axis=1), 0.0)
+        pooled = np.maximum(self._hidden[2 * first : 2 * last + 2 : 2], self._hidden[2 * first + 1 : 2 * last + 2 : 2])
+        np.maximum(pooled, 0.0, out=self._rows[first : last + 1])
         self.length = index + 1
-        return self._features
+        return self.features
 
     def prefix_features(self, motion_mm: NDArray[np.float64], lengths: range) -> NDArray[np.float64]:
-        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths`` (increasing), (L, 25, C)."""
-        self.reset()
-        wanted = set(lengths)
-        out = []
-        for index in range(max(lengths)):
-            features = self.append(motion_mm[index])
-            if index + 1 in wanted:
-                out.append(features.copy())
-        self.reset()
-        return np.stack(out)
+        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths``, (L, 25, C).
+
+        Computed at once, not by appending (the stream is left as it was): conv row ``t`` of the
+        prefix ``motion[0:n]`` has seen the samples ``t-2 .. n-1``, so the prefixes' conv rows are
+        partial sums over the five taps, and only the :data:`CHANGED_ROWS` rows from
+        :func:`changed_rows` differ from the whole window's (before them) or the empty window's (after).
+        """
+        motion = np.asarray(motion_mm, dtype=np.float64)
+        counts = np.asarray(list(lengths), dtype=np.int64)
+        if motion.shape != (WINDOW_SAMPLES, 3) or counts.size == 0 or counts.min() < 1 or counts.max() > WINDOW_SAMPLES:
+            raise ValueError(f"prefix_features needs a (50, 3) motion and lengths in 1..50; got {motion.shape}")
+        half = KERNEL_SIZE // 2
+        padded = np.zeros((WINDOW_SAMPLES + 2 * half, 3))
+        padded[half : half + WINDOW_SAMPLES] = motion
+        partial = np.empty((KERNEL_SIZE + 1, WINDOW_SAMPLES, self._bias.shape[0]))
+        partial[0] = self._bias
+        for tap in range(KERNEL_SIZE):  # partial[k]: the conv rows after the samples of their first k taps
+            partial[tap + 1] = partial[tap] + padded[tap : tap + WINDOW_SAMPLES] @ self._taps[tap]
+        whole = np.maximum(np.maximum(partial[-1, 0::2], partial[-1, 1::2]), 0.0)
+        empty = np.maximum(self._bias, 0.0)
+        starts = np.array([changed_rows(int(n) - 1) for n in counts])
+        out = np.where((np.arange(FEATURE_STEPS)[None, :] < starts[:, None])[..., None], whole, empty)
+        conv_rows = 2 * starts[:, None] + np.arange(2 * CHANGED_ROWS)[None, :]  # (L, 6)
+        seen = np.clip(counts[:, None] + half - conv_rows, 0, KERNEL_SIZE)  # taps whose sample is in the prefix
+        hidden = partial[seen, conv_rows]  # (L, 6, C)
+        changed = np.maximum(np.maximum(hidden[:, 0::2], hidden[:, 1::2]), 0.0)
+        out[np.arange(counts.size)[:, None], starts[:, None] + np.arange(CHANGED_ROWS)[None, :]] = changed
+        return out
 
 
 def bundled_safetensors_path() -> Path:

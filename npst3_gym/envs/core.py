@@ -27,6 +27,7 @@ commanded and the executed point.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -36,12 +37,13 @@ from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import linear_content, smooth_content
-from npst3_gym.core.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, prefix_windows
-from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, validate_motion
+from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
+from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, validate_motion
 from npst3_gym.core.names import ROBOTS
-from npst3_gym.core.stepping import ACTION_MODES, commanded_point, observation
+from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.envs.bodies.base import Body
+from npst3_gym.envs.episodes import EpisodeBatch
 from npst3_gym.envs.spaces import action_space, observation_space
 from npst3_gym.motions.styles import load_style
 
@@ -176,11 +178,9 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self._content_source = self._parse_content(content)
         self._episode_count = 0
 
-        # The generated window grows by one sample a step: its features are updated, not recomputed.
-        self._stream = self.encoder.streaming()
-        self._prefixer = self.encoder.streaming()
-        # Style prefix features and Grams do not change: prepared once, for n = 2..50.
-        self._loss = EpisodeLoss(self._prefix_features(self.style_mm), self.style_mm, self.loss_options)
+        # The generated window and the content prefix grow by one sample a step: their features are
+        # updated, not recomputed; the style's prefix features and Grams are prepared once.
+        self._episode = EpisodeBatch(self.encoder, self.style_mm, self.loss_options, batch=1)
 
         self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
         self.action_space = action_space()  # type: ignore[assignment]
@@ -189,9 +189,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             raise ValueError("NPST3-Point-v0 has no robot; use NPST3-Panda-v0, NPST3-TEO-v0 or NPST3Env(body=...)")
         self.body = make_body(self.default_body if body is None else body, render_mode, **dict(body_kwargs or {}))
         self.content_mm = np.zeros((WINDOW_SAMPLES, 3))
-        self._generated = np.zeros((WINDOW_SAMPLES, 3))
+        self._generated = self._episode.generated_mm[0]  # a view: the episode writes it
         self._n = 0
-        self._content_features = np.empty((0, 0, 0))  # the content prefix features, set by reset()
         self._closed = False
 
     def set_options(self, action_mode: str | None = None, time_feature: bool | None = None) -> None:
@@ -250,12 +249,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         if options and options.get("start") is not None:
             start = _check_start(options["start"])
         self._episode_count += 1
-        self._content_features = self._prefix_features(self.content_mm)
-        self._loss.start(self._content_features, self.content_mm)
-        self._generated = np.zeros((WINDOW_SAMPLES, 3))
-        self._generated[0] = self.body.reset(start)
-        self._stream.reset()
-        self._stream.append(self._generated[0])
+        self._episode.reset(self.content_mm[None], self.body.reset(start)[None])
+        self._generated = self._episode.generated_mm[0]
         self._n = 1
         info: dict[str, Any] = {"generated_mm": self._generated[:1].copy()}
         if self.body.tracks:
@@ -272,50 +267,32 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (3,):
             raise ValueError(f"action must have shape (3,); got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        x, y, z = a.tolist()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):  # cheaper than np.isfinite
             raise ValueError(f"action contains NaN or infinite values: {a}")
-        n = self._n
-        commanded = commanded_point(a, self._generated[n - 1], self.content_mm[n], self.action_mode)  # clips a
+        commanded = self._episode.commanded(a[None], self.action_mode)[0]  # clips a
         executed = self.body.execute(commanded)
-        self._generated[n] = executed
-        self._stream.append(executed)
-        self._n = n + 1
-
-        terms = self._terms(self._n)
+        terms = self._episode.advance(executed[None])[0]
+        self._n = n = self._episode.n
         reward = -float(terms @ self._weights)
-        terminated = self._n == WINDOW_SAMPLES
-        errors = np.linalg.norm(self._generated[: self._n] - self.content_mm[: self._n], axis=1)
+        terminated = n == WINDOW_SAMPLES
+        position_error = float(self._episode.position_error_mm[0])
         info: dict[str, Any] = {
-            "loss_terms": dict(zip(TERMS, (float(t) for t in terms), strict=True)),
-            "generated_mm": self._generated[: self._n].copy(),
-            "position_error_mm": float(errors[-1]),
-            "mean_position_error_mm": float(errors.mean()),
+            "loss_terms": dict(zip(TERMS, terms.tolist(), strict=True)),
+            "generated_mm": self._generated[:n].copy(),
+            "position_error_mm": position_error,
+            "mean_position_error_mm": float(self._episode.mean_position_error_mm[0]),
         }
         if terminated:
-            info["end_error_mm"] = float(errors[-1])
+            info["end_error_mm"] = position_error
         if self.body.tracks:
             info["tracking_error_mm"] = float(np.linalg.norm(executed - commanded))
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, False, info
 
-    def _terms(self, n: int) -> NDArray[np.float64]:
-        generated = self._generated[:n]
-        if self.loss_options.padding == "zeros":
-            features = self._stream.features  # updated in step()
-        else:  # last-value padding changes every padded sample each step: recompute
-            features = self.encoder.numpy_features(pad(generated, WINDOW_SAMPLES, "last"))
-        return self._loss(features, generated, n)
-
-    def _prefix_features(self, motion_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Features of the padded prefixes motion[0:n], n = 2..50, (49, 25, 256)."""
-        if self.loss_options.padding == "zeros":
-            return self._prefixer.prefix_features(motion_mm, range(2, WINDOW_SAMPLES + 1))
-        lengths = np.arange(2, WINDOW_SAMPLES + 1)
-        return self.encoder.numpy_features(prefix_windows(motion_mm, lengths, "last"))
-
     def _observation(self) -> dict[str, NDArray[np.float32]]:
-        return observation(self.content_mm, self._generated, self._n, self.time_feature)
+        return {key: value[0] for key, value in self._episode.observation(self.time_feature).items()}
 
     def follow_action(self) -> NDArray[np.float32]:
         """The action that moves the generated motion to the content's next point (zero in residual mode).
@@ -336,9 +313,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         """
         if self._n == 0:
             raise RuntimeError("call reset() before follow_rewards()")
-        content = self.content_mm
-        terms = np.stack([self._loss(self._content_features[n - 2], content, n) for n in range(2, WINDOW_SAMPLES + 1)])
-        return -(terms @ self._weights)
+        return -(self._episode.follow_terms() @ self._weights)
 
     @property
     def generated_mm(self) -> NDArray[np.float64]:

@@ -19,4 +19,4 @@ class PointBody(Body):
         return np.clip(np.asarray(start_mm, dtype=np.float64), -RT_MM, RT_MM)
 
     def execute(self, target_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-        return np.clip(np.asarray(target_mm, dtype=np.float64), -RT_MM, RT_MM)
+        return np.minimum(np.maximum(np.asarray(target_mm, dtype=np.float64), -RT_MM), RT_MM)  # np.clip, cheaper
