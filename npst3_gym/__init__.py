@@ -21,9 +21,16 @@ _ENTRY_POINTS = {
     "NPST3-Panda-v0": "npst3_gym.envs.core:NPST3PandaEnv",
     "NPST3-TEO-v0": "npst3_gym.envs.core:NPST3TeoEnv",
 }
+# gymnasium.make_vec(id, num_envs=N) makes these batched vector envs (strings: nothing is imported here).
+_VECTOR_ENTRY_POINTS = {"NPST3-Point-v0": "npst3_gym.envs.vector:NPST3PointVectorEnv"}
 for _env_id in ENV_IDS:
     if _env_id not in registry:  # importing twice (e.g. by rl_zoo3's --gym-packages) must not warn
-        register(id=_env_id, entry_point=_ENTRY_POINTS[_env_id], max_episode_steps=EPISODE_STEPS)
+        register(
+            id=_env_id,
+            entry_point=_ENTRY_POINTS[_env_id],
+            vector_entry_point=_VECTOR_ENTRY_POINTS.get(_env_id),
+            max_episode_steps=EPISODE_STEPS,
+        )
 
 install_aliases()
 

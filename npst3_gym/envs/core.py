@@ -70,6 +70,38 @@ def _check_start(array: Any) -> NDArray[np.float64]:
     return start
 
 
+def parse_content(content: Any) -> str | list[NDArray[np.float64]]:
+    """The ``content`` argument of the envs checked: a generator name, or the list of (50, 3) windows (mm) to cycle."""
+    if isinstance(content, str):
+        if content not in CONTENT_GENERATORS:
+            raise ValueError(
+                f"content must be one of {list(CONTENT_GENERATORS)}, a (50, 3) array in mm or a sequence of them; "
+                f"got {content!r}"
+            )
+        return content
+    array = np.asarray(content, dtype=object if isinstance(content, (list, tuple)) else None)
+    if array.dtype != object and array.ndim == 2:
+        return [_check_window(content, "content")]
+    if isinstance(content, Sequence) or (array.dtype != object and array.ndim == 3):
+        windows = [_check_window(item, f"content[{i}]") for i, item in enumerate(content)]
+        if not windows:
+            raise ValueError("content is an empty sequence; give at least one (50, 3) window")
+        return windows
+    raise ValueError(f"content must be 'linear', 'smooth', a (50, 3) array or a sequence of them; got {content!r}")
+
+
+def next_content(
+    source: str | list[NDArray[np.float64]], rng: np.random.Generator, episode: int
+) -> NDArray[np.float64]:
+    """The content (50, 3) in mm of episode number ``episode`` (0, 1, ...) from a :func:`parse_content` source."""
+    if source == "linear":
+        return linear_content(rng)
+    if source == "smooth":
+        return smooth_content(rng)
+    assert isinstance(source, list)
+    return source[episode % len(source)]
+
+
 def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **body_kwargs: Any) -> Body:
     """A body from a name (``point``, ``panda``, ``teo``), a Body, or RobotBody keyword arguments."""
     gui = render_mode == "human"
@@ -175,7 +207,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
 
         self.style_mm = _check_window(load_style(style), "style")
         self.encoder = load_numpy_encoder(encoder)  # torch-free unless given a .pt / .h5 file or a torch Encoder
-        self._content_source = self._parse_content(content)
+        self._content_source = parse_content(content)
         self._episode_count = 0
 
         # The generated window and the content prefix grow by one sample a step: their features are
@@ -204,35 +236,10 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
         self._n = 0  # the running episode's observations no longer fit: a reset is needed
 
-    # ----------------------------------------------------------------------------- content
-    def _parse_content(self, content: Any) -> str | list[NDArray[np.float64]]:
-        if isinstance(content, str):
-            if content not in CONTENT_GENERATORS:
-                raise ValueError(
-                    f"content must be one of {list(CONTENT_GENERATORS)}, a (50, 3) array in mm or a sequence of them; "
-                    f"got {content!r}"
-                )
-            return content
-        array = np.asarray(content, dtype=object if isinstance(content, (list, tuple)) else None)
-        if array.dtype != object and array.ndim == 2:
-            return [_check_window(content, "content")]
-        if isinstance(content, Sequence) or (array.dtype != object and array.ndim == 3):
-            windows = [_check_window(item, f"content[{i}]") for i, item in enumerate(content)]
-            if not windows:
-                raise ValueError("content is an empty sequence; give at least one (50, 3) window")
-            return windows
-        raise ValueError(f"content must be 'linear', 'smooth', a (50, 3) array or a sequence of them; got {content!r}")
-
     def _next_content(self, options: Mapping[str, Any] | None) -> NDArray[np.float64]:
         if options and "content" in options:
             return _check_window(options["content"], 'options["content"]')
-        source = self._content_source
-        if source == "linear":
-            return linear_content(self.np_random)
-        if source == "smooth":
-            return smooth_content(self.np_random)
-        assert isinstance(source, list)
-        return source[self._episode_count % len(source)]
+        return next_content(self._content_source, self.np_random, self._episode_count)
 
     # ----------------------------------------------------------------------------- gym API
     def reset(
