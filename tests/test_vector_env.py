@@ -83,3 +83,25 @@ def test_sb3_adapter_resets_at_once_and_trains_td3():
     model.learn(total_timesteps=60)
     assert model.num_timesteps >= 60
     venv.close()
+
+
+@pytest.mark.parametrize("options", [{}, {"gram": "channel", "velocity": "signed"}, {"padding": "last"}])
+def test_streamed_window_terms_equal_the_whole_episode_loss(options):
+    from npst3_gym.core.content import linear_content
+    from npst3_gym.core.losses import LossOptions, episode_terms
+    from npst3_gym.encoder.loading import load_numpy_encoder
+    from npst3_gym.envs.episodes import window_returns, window_terms
+    from npst3_gym.motions.styles import load_style
+
+    rng = np.random.default_rng(4)
+    contents = np.stack([linear_content(rng) for _ in range(5)])
+    generated = np.clip(contents + np.cumsum(rng.uniform(-4, 4, (5, 50, 3)), axis=1), -300, 300)
+    generated[:, 0] = contents[:, 0]
+    styles = np.stack([load_style(name) for name in ("happy", "sad", "happy", "calm", "sad")])  # grouped by style
+    encoder, loss_options = load_numpy_encoder(None), LossOptions(**options)
+    expected = episode_terms(generated, contents, styles, encoder.numpy_features, loss_options)
+    terms = window_terms(generated, contents, styles, encoder, loss_options)
+    np.testing.assert_allclose(terms, expected, rtol=1e-9, atol=1e-15)
+    np.testing.assert_allclose(window_terms(generated[2], contents[2], styles[2], None, loss_options), expected[2])
+    follow = window_returns(contents, contents, styles[0], None, loss_options)
+    assert follow.shape == (5,) and np.all(follow < 0)

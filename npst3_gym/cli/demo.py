@@ -16,8 +16,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import smooth_content
-from npst3_gym.core.losses import TERMS, LossWeights, episode_terms, reward
+from npst3_gym.core.losses import TERMS, LossWeights, reward
 from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+from npst3_gym.envs.episodes import window_terms
 
 
 def style_overlay(content_mm: NDArray[np.float64], style_mm: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -52,7 +53,7 @@ def run_demo(
         style = load_style(name)
         motions[f"style_{name}"] = style
         for label, generated in (("follow", content), ("overlay", style_overlay(content, style))):
-            terms = episode_terms(generated, content, style, model.features)
+            terms = window_terms(generated, content, style, model)
             row: dict[str, float | str] = {"style": name, "motion": label}
             row.update({f"{term}_weighted": float(weights[i] * terms[:, i].sum()) for i, term in enumerate(TERMS)})
             row["return"] = float(reward(terms).sum())

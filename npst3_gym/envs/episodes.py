@@ -11,20 +11,26 @@ in full (:func:`~npst3_gym.core.losses.step_terms`).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.losses import (
     TERMS,
     EpisodeLoss,
     LossOptions,
+    LossWeights,
     StreamingEpisodeLoss,
     gram_matrix,
     prefix_windows,
+    reward,
     step_terms,
 )
 from npst3_gym.core.motion import EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.stepping import commanded_point
+from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.encoder.numpy_encoder import CHANGED_ROWS, NumpyEncoder, changed_rows
 
 #: Prefix lengths n of the 49 steps (samples generated after each step).
@@ -179,3 +185,73 @@ class EpisodeBatch:
         features = self.prefix_features(content)
         self.loss.start(features, content)
         return np.stack([self.loss(features[n - 2], content, n) for n in _LENGTHS])
+
+
+#: Windows streamed together by :func:`window_terms` (the stream holds 2 x 50 x 256 floats per window).
+WINDOWS_PER_BATCH: int = 128
+
+
+def window_terms(
+    generated_mm: ArrayLike,
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    encoder: Any = None,
+    options: LossOptions | None = None,
+) -> NDArray[np.float64]:
+    """The terms of every step of whole windows, streamed step by step and batched over windows.
+
+    The same values as :func:`npst3_gym.core.losses.episode_terms` on the encoder's float64
+    numpy features (to float64 rounding; a test checks 1e-9) and as the env's ``loss_terms``,
+    at the env's cost per step shared by up to :data:`WINDOWS_PER_BATCH` windows instead of
+    49 full prefix feature maps per window.
+
+    Args:
+        generated_mm: (50, 3) or (B, 50, 3) generated motions in mm.
+        content_mm: (50, 3) or (B, 50, 3) contents (broadcast against the batch).
+        style_mm: (50, 3) or (B, 50, 3) styles; windows of the same style are streamed together.
+        encoder: anything :func:`~npst3_gym.encoder.loading.load_numpy_encoder` takes (None: the
+            bundled weights; a torch ``Encoder`` is read through its ``numpy_encoder()``).
+        options: the loss variants; the original code's by default.
+
+    Returns:
+        (49, 5) or (B, 49, 5) terms: row k is step k + 1, when n = k + 2 samples are generated.
+    """
+    generated = np.asarray(generated_mm, dtype=np.float64)
+    content = np.asarray(content_mm, dtype=np.float64)
+    style = np.asarray(style_mm, dtype=np.float64)
+    for name, array in (("generated_mm", generated), ("content_mm", content), ("style_mm", style)):
+        if array.shape[-2:] != (WINDOW_SAMPLES, 3) or array.ndim not in (2, 3):
+            raise ValueError(f"{name} must have shape (50, 3) or (B, 50, 3); got {array.shape}")
+    single = generated.ndim == content.ndim == style.ndim == 2
+    shape = np.broadcast_shapes(generated.shape, content.shape, style.shape)
+    count = 1 if len(shape) == 2 else shape[0]
+    generated, content, style = (np.broadcast_to(a, (count, WINDOW_SAMPLES, 3)) for a in (generated, content, style))
+    numpy_encoder = load_numpy_encoder(encoder)
+    opts = options or LossOptions()
+    terms = np.empty((count, EPISODE_STEPS, len(TERMS)))
+    styles, which = np.unique(style.reshape(count, -1), axis=0, return_inverse=True)
+    for index, flat_style in enumerate(styles):
+        windows = np.flatnonzero(which.reshape(-1) == index)
+        for first in range(0, windows.size, WINDOWS_PER_BATCH):
+            chosen = windows[first : first + WINDOWS_PER_BATCH]
+            batch = EpisodeBatch(numpy_encoder, flat_style.reshape(WINDOW_SAMPLES, 3), opts, chosen.size)
+            batch.reset(content[chosen], generated[chosen, 0])
+            for step in range(EPISODE_STEPS):
+                terms[chosen, step] = batch.advance(generated[chosen, step + 1])
+    return terms[0] if single else terms
+
+
+def window_returns(
+    generated_mm: ArrayLike,
+    content_mm: ArrayLike,
+    style_mm: ArrayLike,
+    encoder: Any = None,
+    options: LossOptions | None = None,
+    weights: LossWeights | Mapping[str, float] | None = None,
+) -> NDArray[np.float64]:
+    """The NPST3 return (sum of the 49 step rewards) of whole windows: () or (B,) from (50, 3) or (B, 50, 3).
+
+    Arguments as :func:`window_terms`; ``weights`` as :func:`npst3_gym.core.losses.reward`. Minus it is the
+    episode loss.
+    """
+    return np.asarray(reward(window_terms(generated_mm, content_mm, style_mm, encoder, options), weights).sum(axis=-1))

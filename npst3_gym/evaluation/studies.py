@@ -9,7 +9,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.losses import LossOptions, episode_returns
+from npst3_gym.core.losses import LossOptions
+from npst3_gym.envs.episodes import window_returns
 from npst3_gym.evaluation.metrics import demo_classifier, recognition_rate, reversal_rate
 from npst3_gym.motions.styles import load_style
 
@@ -99,7 +100,7 @@ def loss_tradeoff(
         style_tensor = torch.as_tensor(style_mm, dtype=torch.float32)[None]
 
         def mean_return(motions: NDArray[np.float64], style_mm: NDArray[np.float64] = style_mm) -> float:
-            return float(episode_returns(motions, contents, style_mm, model.numpy_features, LossOptions()).mean())
+            return float(window_returns(motions, contents, style_mm, model, LossOptions()).mean())
 
         follow = mean_return(contents)
         best = optimize_windows(contents, style_mm, encoder=model, iterations=iterations).generated_mm

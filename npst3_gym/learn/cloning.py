@@ -25,9 +25,10 @@ import torch
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import VALIDATION_SEED, cloning_seed, training_contents
-from npst3_gym.core.losses import LossOptions, episode_returns
+from npst3_gym.core.losses import LossOptions
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.encoder import load_encoder
+from npst3_gym.envs.episodes import window_returns
 from npst3_gym.learn.optimize import optimize_windows
 from npst3_gym.learn.rollout import rollout
 
@@ -220,8 +221,7 @@ class Validation:
         options: LossOptions | None = None,
     ) -> float:
         """Mean return of motions for their contents (bundled encoder; the faithful loss unless ``options``)."""
-        features = load_encoder(None).numpy_features
-        return float(episode_returns(generated_mm, contents, style_mm, features, options).mean())
+        return float(window_returns(generated_mm, contents, style_mm, load_encoder(None), options).mean())
 
     @classmethod
     def prepare(

@@ -22,9 +22,10 @@ import numpy as np
 import torch
 from numpy.typing import ArrayLike, NDArray
 
-from npst3_gym.core.losses import LossOptions, LossWeights, episode_returns
+from npst3_gym.core.losses import LossOptions, LossWeights
 from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
 from npst3_gym.encoder import KERNEL_SIZE, Encoder, load_encoder
+from npst3_gym.envs.episodes import window_returns
 
 STEPS = WINDOW_SAMPLES - 1
 
@@ -348,10 +349,8 @@ def optimize_windows(
         follow = rollout(start, torch.clamp(torch.diff(content, dim=1), -ACTION_BOUND_MM, ACTION_BOUND_MM))
 
     def exact_loss(motions: torch.Tensor) -> NDArray[np.float64]:
-        """The episode loss in float64, from the numpy reward."""
-        return -episode_returns(
-            motions.numpy(), content.numpy(), style.numpy(), model.numpy_features, loss_options, loss_weights
-        )
+        """The episode loss in float64, from the env's streamed numpy reward."""
+        return -window_returns(motions.numpy(), content.numpy(), style.numpy(), model, loss_options, loss_weights)
 
     return OptimizeResult(
         generated_mm=generated.numpy(),

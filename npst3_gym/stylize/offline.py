@@ -28,11 +28,11 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from npst3_gym.core.losses import episode_returns
 from npst3_gym.core.motion import EPISODE_STEPS as SPAN
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample, validate_motion
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
 from npst3_gym.envs.episode import policy_act, run_episode
+from npst3_gym.envs.episodes import window_returns
 from npst3_gym.motions.styles import load_style
 from npst3_gym.sb3.style_policy import load_policy
 
@@ -182,11 +182,8 @@ def score(
     index = np.arange(WINDOW_SAMPLES)[None, :] + SPAN * np.arange(windows)[:, None]
     origins = content[index[:, 0]][:, None, :]
     content_windows, stylized_windows = content[index] - origins, stylized[index] - origins
-    losses = -episode_returns(
-        np.concatenate([stylized_windows, content_windows]),
-        np.tile(content_windows, (2, 1, 1)),
-        style_window,
-        model.features,
+    losses = -window_returns(
+        np.concatenate([stylized_windows, content_windows]), np.tile(content_windows, (2, 1, 1)), style_window, model
     )
     errors = np.linalg.norm(stylized_mm - content_mm, axis=1)
     return {
