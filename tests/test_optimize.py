@@ -94,3 +94,22 @@ def test_a_single_window_shows_its_iterations_and_the_bar_changes_nothing(capsys
     shown = stylize(content, "calm", iterations=5, progress=True)
     np.testing.assert_array_equal(quiet, shown)
     assert "optimising" in capsys.readouterr().err
+
+
+def test_optimize_runs_on_one_thread_and_gives_torchs_setting_back():
+    before = torch.get_num_threads()
+    torch.set_num_threads(2)
+    try:
+        seen = []
+
+        def objective(generated):
+            seen.append(torch.get_num_threads())
+            return (generated**2).sum(dim=(1, 2))
+
+        optimize_windows(
+            linear_content(np.random.default_rng(3)), load_style("calm"), iterations=1, objective=objective
+        )
+        assert seen and set(seen) == {1}
+        assert torch.get_num_threads() == 2
+    finally:
+        torch.set_num_threads(before)

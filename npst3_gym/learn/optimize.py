@@ -8,8 +8,9 @@ allows, and the yardstick for TD3 policies (their *gain* is measured against it)
 The generated motion is built like the point env builds it: ``g[0] = content[0]`` and
 ``g[k] = clip(g[k-1] + AR tanh(u_k), +-RT)``. The loss is computed for all 49 prefixes at once;
 with zero padding (the default) every prefix's features are the whole motion's except for three
-pooled rows around its end (computed from four masked conv rows) and the bias beyond, instead of
-49 separate convolutions.
+pooled rows around its end (computed from four conv rows, partial sums over the taps) and the bias
+beyond, instead of 49 separate convolutions; with the time Gram the style term is summed block by
+block from those three kinds of rows, without assembling the 49 Grams.
 """
 
 from __future__ import annotations
@@ -80,10 +81,10 @@ class EpisodeLossTorch(torch.nn.Module):
             if self._structured:
                 whole, slots = self._structure(self.content)
                 self.content_whole, self.content_slots = whole / RT_MM, slots / RT_MM
+                self._style_blocks = self._gram_blocks(*(part / RT_MM for part in self._structure(self.style)))
             else:
                 self.content_features = self.prefix_features(self.content) / RT_MM
-            style_features = self.prefix_features(self.style) / RT_MM
-            self.style_gram = self._gram(style_features)
+                self.style_gram = self._gram(self.prefix_features(self.style) / RT_MM)
         style_steps = torch.diff(self.style, dim=-2) / RT_MM
         self.style_steps = style_steps.abs() if options.velocity == "absolute" else style_steps
 
@@ -96,12 +97,11 @@ class EpisodeLossTorch(torch.nn.Module):
         and one of 3 "slots" computed from those rows otherwise.
         """
         n = torch.arange(2, WINDOW_SAMPLES + 1)
-        half = KERNEL_SIZE // 2
+        steps = WINDOW_SAMPLES - 1
         boundary = n[:, None] - 2 + torch.arange(4)[None, :]  # (49, 4) rows n-2..n+1
-        taps = torch.arange(KERNEL_SIZE)
-        sample = boundary[:, :, None] + taps[None, None, :] - half
-        self.boundary_mask = (sample < n[:, None, None]).to(dtype)  # (49, 4, k); samples < 0 are zero already
+        # Row n-2+i of prefix n has seen the samples of its first 4-i taps: a partial sum over the taps.
         self.boundary_rows = boundary.clamp(max=WINDOW_SAMPLES - 1)
+        self.boundary_taps = (3 - torch.arange(4))[None, :].expand(steps, 4)  # index of the partial sum (4 - i taps)
         j_lo = (n - 2) // 2
         slot_rows = 2 * (j_lo[:, None, None] + torch.arange(3)[None, :, None]) + torch.arange(2)[None, None, :]
         self.slot_kind = torch.where(
@@ -114,6 +114,18 @@ class EpisodeLossTorch(torch.nn.Module):
         self.slot_valid = ((j_lo[:, None] + torch.arange(3)[None, :]) < WINDOW_SAMPLES // 2).to(dtype)  # (49, 3)
         self.row_kind = torch.where(j < j_lo[:, None], 0, torch.where(j <= j_lo[:, None] + 2, 1, 2))  # (49, 25)
         self.row_slot = (j - j_lo[:, None]).clamp(0, 2)
+        # One gather builds the slots' conv rows from [whole conv rows (50), boundary rows (49 x 4), bias (1)].
+        step = torch.arange(steps)[:, None, None]
+        self.slot_source = torch.where(
+            self.slot_kind == 0,
+            self.slot_rows,
+            torch.where(
+                self.slot_kind == 1, WINDOW_SAMPLES + 4 * step + self.slot_boundary, WINDOW_SAMPLES + 4 * steps
+            ),
+        )  # (49, 3, 2)
+        # For the style loss by blocks: which pooled rows are whole-motion rows, and how many are bias rows.
+        self.whole_mask = (self.row_kind == 0).to(dtype)  # (49, 25)
+        self.bias_rows = (self.row_kind == 2).sum(dim=1).to(dtype)  # (49,)
 
     def _structure(self, motion: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """The whole motion's features (B, 25, C) and each prefix's 3 slot rows (B, 49, 3, C)."""
@@ -122,18 +134,34 @@ class EpisodeLossTorch(torch.nn.Module):
         contributions = torch.stack(
             [padded[:, k : k + WINDOW_SAMPLES] @ self.weight[:, :, k].T for k in range(KERNEL_SIZE)], dim=1
         )  # (B, k, 50, C): tap k's share of every conv row
-        hidden = contributions.sum(dim=1) + self.bias  # the whole motion's conv rows
+        partial = torch.cumsum(contributions, dim=1) + self.bias  # (B, k, 50, C): conv rows after their first k+1 taps
+        hidden = partial[:, -1]  # the whole motion's conv rows
         channels = hidden.shape[-1]
         whole = torch.relu(hidden).reshape(batch, WINDOW_SAMPLES // 2, 2, channels).amax(dim=2)
-        gathered = contributions[:, :, self.boundary_rows]  # (B, k, 49, 4, C)
-        boundary = torch.einsum("bkniC,nik->bniC", gathered, self.boundary_mask) + self.bias  # (B, 49, 4, C)
-        steps = torch.arange(WINDOW_SAMPLES - 1)[:, None, None]
-        rows = torch.where(
-            (self.slot_kind == 0)[..., None],
-            hidden[:, self.slot_rows],
-            torch.where((self.slot_kind == 1)[..., None], boundary[:, steps, self.slot_boundary], self.bias),
-        )  # (B, 49, 3, 2, C)
+        boundary = partial[:, self.boundary_taps, self.boundary_rows]  # (B, 49, 4, C)
+        sources = torch.cat(
+            [hidden, boundary.reshape(batch, -1, channels), self.bias.expand(batch, 1, channels)], dim=1
+        )
+        rows = sources[:, self.slot_source]  # (B, 49, 3, 2, C)
         return whole, torch.relu(rows).amax(dim=3)
+
+    def _gram_blocks(
+        self, whole: torch.Tensor, slots: torch.Tensor
+    ) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]:
+        """The distinct entries of every prefix's time Gram, from its three kinds of rows.
+
+        Whole-motion rows (W), the prefix's slots (S) and relu(bias) rows (b): W W^T (B, 25, 25),
+        W b (B, 25), S W^T (B, 49, 3, 25), S S^T (B, 49, 3, 3), S b (B, 49, 3); b b is the same in
+        every Gram (it cancels against the style's).
+        """
+        bias = torch.relu(self.bias) / RT_MM
+        return (
+            whole @ whole.transpose(1, 2),
+            whole @ bias,
+            torch.einsum("bnsc,bic->bnsi", slots, whole),
+            slots @ slots.transpose(-1, -2),
+            slots @ bias,
+        )
 
     def _zero_padded_prefix_features(self, motion: torch.Tensor) -> torch.Tensor:
         whole, slots = self._structure(motion)
@@ -166,43 +194,28 @@ class EpisodeLossTorch(torch.nn.Module):
     def _structured_content_style(self, generated: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Content and style terms (B, 49) from the block structure of the prefixes' features.
 
-        Pooled row j of prefix n is the whole motion's row (j < j_lo), one of 3 slots, or relu(bias):
-        the content term sums whole-row differences cumulatively plus the slots' (bias rows cancel),
-        and each Gram is assembled from the products of those three kinds of rows.
+        Pooled row j of prefix n is the whole motion's row (j < j_lo), one of 3 slots, or relu(bias),
+        in the generated motion and in the style alike: the content term sums whole-row differences
+        cumulatively plus the slots' (bias rows cancel), and the style term sums the squared Gram
+        errors block by block (whole x whole, whole x bias, slot x whole, slot x slot, slot x bias)
+        without assembling the 49 Grams.
         """
         whole, slots = self._structure(generated)
         whole, slots = whole / RT_MM, slots / RT_MM
-        bias = torch.relu(self.bias) / RT_MM
         rows, channels = whole.shape[1], whole.shape[2]
-        batch, steps = generated.shape[0], WINDOW_SAMPLES - 1
         row_differences = ((whole - self.content_whole) ** 2).sum(dim=-1)  # (B, 25)
         cumulative = torch.nn.functional.pad(torch.cumsum(row_differences, dim=1), (1, 0))  # (B, 26)
         slot_differences = (((slots - self.content_slots) ** 2).sum(dim=-1) * self.slot_valid).sum(dim=-1)
         content = (cumulative[:, self.j_lo] + slot_differences) / (rows * channels)
-        # Gram entries by the kinds of the two rows: whole (0), slot (1), bias (2)
-        ww = (whole @ whole.transpose(1, 2))[:, None]  # (B, 1, 25, 25)
-        ws = torch.einsum("bic,bnsc->bnis", whole, slots)  # (B, 49, 25, 3)
-        ss = slots @ slots.transpose(-1, -2)  # (B, 49, 3, 3)
-        wb = (whole @ bias)[:, None, :]  # (B, 1, 25)
-        sb = slots @ bias  # (B, 49, 3)
-        bb = bias @ bias
-        slot_of = self.row_slot.expand(batch, steps, rows)  # (B, 49, 25)
-        ws_j = torch.gather(ws, 3, slot_of[:, :, None, :].expand(batch, steps, rows, rows))  # W_i . S_slot(j)
-        ss_i = torch.gather(ss, 2, slot_of[..., None].expand(batch, steps, rows, 3))  # S_slot(i) . S_s
-        ss_ij = torch.gather(ss_i, 3, slot_of[:, :, None, :].expand(batch, steps, rows, rows))
-        sb_i = torch.gather(sb, 2, slot_of)  # (B, 49, 25)
-        kind_i = self.row_kind[None, :, :, None]
-        kind_j = self.row_kind[None, :, None, :]
-        gram = torch.where(
-            kind_i == 0,
-            torch.where(kind_j == 0, ww, torch.where(kind_j == 1, ws_j, wb[..., None])),
-            torch.where(
-                kind_i == 1,
-                torch.where(kind_j == 0, ws_j.transpose(-1, -2), torch.where(kind_j == 1, ss_ij, sb_i[..., None])),
-                torch.where(kind_j == 0, wb[:, :, None, :], torch.where(kind_j == 1, sb_i[:, :, None, :], bb)),
-            ),
-        )
-        style = ((gram - self.style_gram) ** 2).mean(dim=(-2, -1))
+        blocks = zip(self._gram_blocks(whole, slots), self._style_blocks, strict=True)
+        ww, wb, sw, ss, sb = ((mine - target) ** 2 for mine, target in blocks)
+        w, v = self.whole_mask, self.slot_valid  # (49, 25), (49, 3)
+        whole_whole = ((ww @ w.T).transpose(1, 2) * w).sum(dim=-1)  # (B, 49)
+        whole_bias = 2 * self.bias_rows * (wb @ w.T)
+        slot_whole = 2 * ((sw * w[:, None, :]).sum(dim=-1) * v).sum(dim=-1)
+        slot_slot = (ss * v[:, :, None] * v[:, None, :]).sum(dim=(-2, -1))
+        slot_bias = 2 * self.bias_rows * (sb * v).sum(dim=-1)
+        style = (whole_whole + whole_bias + slot_whole + slot_slot + slot_bias) / (rows * rows)
         return content, style
 
     def terms(self, generated: torch.Tensor) -> torch.Tensor:
@@ -249,6 +262,7 @@ def optimize_windows(
     prefix_samples: ArrayLike | None = None,
     objective: Callable[[torch.Tensor], torch.Tensor] | None = None,
     progress: bool = False,
+    threads: int | None = 1,
 ) -> OptimizeResult:
     """Optimise the 49 steps of each window to minimise the NPST3 episode loss.
 
@@ -271,6 +285,9 @@ def optimize_windows(
             (a training loss, to see what its optimum looks like). ``episode_loss`` still reports
             the episode loss of ``weights`` and ``options``.
         progress: show a progress bar over the iterations (with the mean loss so far).
+        threads: torch threads during the optimisation (restored after); None keeps torch's setting.
+            One by default: these small products gain nothing from a second thread and lose much
+            when another process keeps a core busy.
 
     Returns:
         An :class:`OptimizeResult`; the optimisation starts from following the content, so the
@@ -326,22 +343,28 @@ def optimize_windows(
     from tqdm.auto import tqdm
 
     bar = tqdm(total=iterations, desc="optimising", unit="it", disable=not progress, leave=False)
-    for iteration in range(iterations + 1):
-        generated = rollout(start.float(), steps_of(raw))
-        loss = loss_fn(generated)
-        with torch.no_grad():
-            history.append(loss.numpy().copy())
-            better = loss < best_loss
-            best_loss = torch.where(better, loss, best_loss)
-            best_raw[better] = raw[better]
-        if iteration == iterations:
-            break
-        bar.update(1)
-        bar.set_postfix(loss=f"{float(best_loss.mean()):.4f}", refresh=False)
-        optimizer.zero_grad()
-        loss.sum().backward()
-        optimizer.step()
-    bar.close()
+    previous_threads = torch.get_num_threads()
+    if threads is not None:
+        torch.set_num_threads(threads)
+    try:
+        for iteration in range(iterations + 1):
+            generated = rollout(start.float(), steps_of(raw))
+            loss = loss_fn(generated)
+            with torch.no_grad():
+                history.append(loss.numpy().copy())
+                better = loss < best_loss
+                best_loss = torch.where(better, loss, best_loss)
+                best_raw[better] = raw[better]
+            if iteration == iterations:
+                break
+            bar.update(1)
+            bar.set_postfix(loss=f"{float(best_loss.mean()):.4f}", refresh=False)
+            optimizer.zero_grad()
+            loss.sum().backward()
+            optimizer.step()
+    finally:
+        torch.set_num_threads(previous_threads)
+        bar.close()
     with torch.no_grad():
         steps_mm = steps_of(best_raw.double())
         actions = steps_mm / ACTION_BOUND_MM
