@@ -45,14 +45,17 @@ VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
 
-def _sums_of_squares(values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Sum of squares over the last axis: (..., K) → (...)."""
-    if _VECDOT is not None:  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
-        return np.asarray(_VECDOT(values, values))
-    return np.einsum("...k,...k->...", values, values)
+if hasattr(np, "vecdot"):  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
 
+    def _sums_of_squares(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Sum of squares over the last axis: (..., K) → (...)."""
+        return np.vecdot(values, values)  # type: ignore[no-any-return, unused-ignore]
 
-_VECDOT = getattr(np, "vecdot", None)
+else:
+
+    def _sums_of_squares(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Sum of squares over the last axis: (..., K) → (...)."""
+        return np.einsum("...k,...k->...", values, values)
 
 
 @dataclass(frozen=True)
@@ -335,7 +338,7 @@ class StreamingEpisodeLoss:
     The fast path of the environments for the original code's options (time Gram, zero padding):
     one appended sample changes at most ``changed`` consecutive feature rows (3 for the encoder),
     so the content difference is summed once for the rows that no longer change plus the changed
-    rows, and the 25 x 25 time Gram is updated in the changed rows and columns only. The terms
+    rows, and the difference of the 25 x 25 time Grams is updated in the changed rows and columns only. The terms
     equal :class:`EpisodeLoss`'s to float64 rounding (a test checks 1e-9). Rows beyond the samples
     must be those of the all-zero window in both feature maps, and features of motions that saw
     the same samples bit-identical, for a content term of exactly 0 when following.
@@ -375,7 +378,7 @@ class StreamingEpisodeLoss:
         self._absolute = velocity == "absolute"
         self._content_scale = 1.0 / (rt_mm * rt_mm * rows * channels)
         self._point_scale = 1.0 / (3.0 * rt_mm * rt_mm)  # mean over the 3 axes of (mm / RT)^2
-        self._gram = np.zeros((batch, rows, rows))
+        self._error = np.zeros((batch, rows, rows))  # generated Gram - style Gram, updated in the changed rows
         self._diff = np.zeros((batch, changed, channels))
         self._points = np.zeros((batch, 2, 3))  # velocity miss and position offset (mm)
         self._settled_sum = np.zeros(batch)
@@ -386,7 +389,8 @@ class StreamingEpisodeLoss:
     def start(self, generated_rows: NDArray[np.float64]) -> None:
         """A new set of episodes, from the (25, B, C) features of their first generated sample."""
         features = generated_rows.transpose(1, 0, 2)
-        self._gram = features @ features.transpose(0, 2, 1)
+        # Beyond the first step's changed rows, both Grams keep these entries until their rows change.
+        self._error = features @ features.transpose(0, 2, 1) - self._style_grams[0]
         self._settled_sum = np.zeros(self.size)
         self._settled = 0
 
@@ -417,10 +421,10 @@ class StreamingEpisodeLoss:
         np.subtract(changed, content_rows[rows].transpose(1, 0, 2), out=diff)
         terms = np.zeros((self.size, len(TERMS)))
         terms[:, 0] = (self._settled_sum + _sums_of_squares(diff.reshape(self.size, -1))) * self._content_scale
-        block = changed @ generated_rows.transpose(1, 2, 0)  # (B, changed, 25)
-        self._gram[:, rows, :] = block
-        self._gram[:, :, rows] = block.transpose(0, 2, 1)
-        error = self._gram - self._style_grams[n - 2]
+        # Outside the changed rows and columns neither Gram changed since the last step: nor did their difference.
+        error = self._error
+        np.subtract(changed @ generated_rows.transpose(1, 2, 0), self._style_grams[n - 2, rows], out=error[:, rows])
+        error[:, :, rows] = error[:, rows].transpose(0, 2, 1)
         terms[:, 1] = _sums_of_squares(error.reshape(self.size, -1)) * self._style_scale
         points = self._points
         newest = generated_mm[:, n - 1]

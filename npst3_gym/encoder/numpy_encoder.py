@@ -197,8 +197,9 @@ class StreamingFeatures:
         first_row, last_row, reach = self._reach[index]
         self._hidden[first_row : last_row + 1] += points @ reach
         first, last = first_row // 2, last_row // 2
-        pooled = np.maximum(self._hidden[2 * first : 2 * last + 2 : 2], self._hidden[2 * first + 1 : 2 * last + 2 : 2])
-        np.maximum(pooled, 0.0, out=self._rows[first : last + 1])
+        rows = self._rows[first : last + 1]
+        np.maximum(self._hidden[2 * first : 2 * last + 2 : 2], self._hidden[2 * first + 1 : 2 * last + 2 : 2], out=rows)
+        np.maximum(rows, 0.0, out=rows)
         self.length = index + 1
         return self.features
 

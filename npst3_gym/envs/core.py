@@ -299,7 +299,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         return self._observation(), reward, terminated, False, info
 
     def _observation(self) -> dict[str, NDArray[np.float32]]:
-        return {key: value[0] for key, value in self._episode.observation(self.time_feature).items()}
+        return self._episode.observation(self.time_feature, episode=0)
 
     def follow_action(self) -> NDArray[np.float32]:
         """The action that moves the generated motion to the content's next point (zero in residual mode).

@@ -84,6 +84,7 @@ class EpisodeBatch:
         self.content_mm = self._motions_mm[batch:]
         self.n = 0
         self._content_obs = np.zeros((batch, WINDOW_SAMPLES, 3), dtype=np.float32)
+        self._content_scaled = np.zeros((batch, WINDOW_SAMPLES, 3), dtype=np.float32)
         self._generated_obs = np.zeros((batch, WINDOW_SAMPLES, 3), dtype=np.float32)
         #: Distance (mm) of the newest generated sample from the content's, (B,).
         self.position_error_mm = np.zeros(batch)
@@ -106,8 +107,9 @@ class EpisodeBatch:
         if self._streaming_loss is not None:
             self._streaming_loss.start(self._stream.rows[:, : self.size])
         self.n = 1
+        self._content_scaled = (self.content_mm / RT_MM).astype(np.float32)  # revealed one row per step
         self._content_obs[:] = 0.0
-        self._content_obs[:, :2] = self.content_mm[:, :2] / RT_MM
+        self._content_obs[:, :2] = self._content_scaled[:, :2]
         self._generated_obs[:] = 0.0
         self._generated_obs[:, 0] = _clip_unit(self.generated_mm[:, 0] / RT_MM)
         self.position_error_mm = np.sqrt(np.sum((self.generated_mm[:, 0] - self.content_mm[:, 0]) ** 2, axis=1))
@@ -140,7 +142,7 @@ class EpisodeBatch:
             offset = executed - self.content_mm[:, index]
             self.position_error_mm = np.sqrt(np.add.reduce(offset * offset, axis=1))
         if n < WINDOW_SAMPLES:
-            np.divide(self.content_mm[:, n], RT_MM, out=self._content_obs[:, n], casting="same_kind")
+            self._content_obs[:, n] = self._content_scaled[:, n]
         self._generated_obs[:, index] = _clip_unit(executed / RT_MM)
         self._error_sum_mm += self.position_error_mm
         return terms
@@ -172,11 +174,14 @@ class EpisodeBatch:
         """Mean distance (mm) of every generated sample so far from the content's, (B,)."""
         return self._error_sum_mm / max(self.n, 1)
 
-    def observation(self, time_feature: bool) -> dict[str, NDArray[np.float32]]:
-        """The B observations (copies), as :func:`npst3_gym.core.stepping.observation` makes them, with a batch axis."""
-        obs = {"content": self._content_obs.copy(), "generated": self._generated_obs.copy()}
+    def observation(self, time_feature: bool, episode: int | None = None) -> dict[str, NDArray[np.float32]]:
+        """The observations (copies), as :func:`npst3_gym.core.stepping.observation` makes them: of every episode
+        (a batch axis first), or of episode ``episode`` alone."""
+        chosen = slice(None) if episode is None else episode
+        obs = {"content": self._content_obs[chosen].copy(), "generated": self._generated_obs[chosen].copy()}
         if time_feature:
-            obs["step"] = np.full((self.size, 1), (self.n - 1) / EPISODE_STEPS, dtype=np.float32)
+            shape = (self.size, 1) if episode is None else (1,)
+            obs["step"] = np.full(shape, (self.n - 1) / EPISODE_STEPS, dtype=np.float32)
         return obs
 
     def follow_terms(self, episode: int = 0) -> NDArray[np.float64]:
