@@ -86,7 +86,7 @@ def test_sb3_adapter_resets_at_once_and_trains_td3():
 
 
 @pytest.mark.parametrize("options", [{}, {"gram": "channel", "velocity": "signed"}, {"padding": "last"}])
-def test_streamed_window_terms_equal_the_whole_episode_loss(options):
+def test_streamed_window_terms_equal_the_whole_episode_loss(options, monkeypatch):
     from npst3_gym.core.content import linear_content
     from npst3_gym.core.losses import LossOptions, episode_terms
     from npst3_gym.encoder.loading import load_numpy_encoder
@@ -105,3 +105,5 @@ def test_streamed_window_terms_equal_the_whole_episode_loss(options):
     np.testing.assert_allclose(window_terms(generated[2], contents[2], styles[2], None, loss_options), expected[2])
     follow = window_returns(contents, contents, styles[0], None, loss_options)
     assert follow.shape == (5,) and np.all(follow < 0)
+    monkeypatch.setattr("npst3_gym.envs.episodes.WINDOWS_PER_BATCH", 1)  # one window per stream: the same terms
+    np.testing.assert_allclose(window_terms(generated, contents, styles, encoder, loss_options), terms, rtol=1e-12)
