@@ -332,6 +332,45 @@ class EpisodeLoss:
         return np.array([content, style, velocity, position, end_position])
 
 
+def time_style_losses_by_blocks(
+    whole: ArrayLike,
+    changed: ArrayLike,
+    firsts: ArrayLike,
+    style_whole: ArrayLike,
+    style_changed: ArrayLike,
+    empty_row: ArrayLike,
+    rt_mm: float = RT_MM,
+) -> NDArray[np.float64]:
+    """The style term (time Gram) of L zero-padded prefixes given by blocks of their features, (L,).
+
+    Prefix l's raw feature rows are the whole motion's ``whole[:first]`` (25, C), then its changed
+    rows ``changed[l]`` (L, k, C) from ``firsts[l]`` on, then ``empty_row`` (C,) (relu(bias)); the
+    style's prefixes likewise (``style_whole``, ``style_changed``, the same ``firsts``). The squared
+    Gram errors are summed block by block (whole x whole, whole x empty, changed x whole, changed
+    x changed, changed x empty; empty x empty is 0) instead of assembling the L Grams: the same value
+    as :func:`style_loss` of the assembled features to float64 rounding.
+    """
+    w, c, sw, sc = (np.asarray(a, dtype=np.float64) for a in (whole, changed, style_whole, style_changed))
+    empty = np.asarray(empty_row, dtype=np.float64)
+    first = np.asarray(firsts, dtype=np.int64)
+    rows, k = w.shape[0], c.shape[1]
+    before = (np.arange(rows)[None, :] < first[:, None]).astype(np.float64)  # (L, 25): whole rows
+    after = rows - (first + k)  # (L,): empty rows
+    ww = (w @ w.T - sw @ sw.T) ** 2
+    we = (w @ empty - sw @ empty) ** 2
+    cw = (c @ w.T - sc @ sw.T) ** 2
+    cc = (c @ c.transpose(0, 2, 1) - sc @ sc.transpose(0, 2, 1)) ** 2
+    ce = (c @ empty - sc @ empty) ** 2
+    total = (
+        np.sum((before @ ww) * before, axis=1)
+        + 2 * after * (before @ we)
+        + 2 * np.sum(cw * before[:, None, :], axis=(1, 2))
+        + cc.sum(axis=(1, 2))
+        + 2 * after * ce.sum(axis=1)
+    )
+    return total / (rt_mm**4 * rows * rows)
+
+
 class StreamingEpisodeLoss:
     """The five terms of B episodes that advance together, from features updated row by row.
 

@@ -203,13 +203,19 @@ class StreamingFeatures:
         self.length = index + 1
         return self.features
 
-    def prefix_features(self, motion_mm: NDArray[np.float64], lengths: range) -> NDArray[np.float64]:
-        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths``, (L, 25, C).
+    def prefix_blocks(
+        self, motion_mm: NDArray[np.float64], lengths: range
+    ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.int64]]:
+        """The zero-padded prefixes ``motion[0:n]``'s features by blocks, computed at once, not by appending.
 
-        Computed at once, not by appending (the stream is left as it was): conv row ``t`` of the
-        prefix ``motion[0:n]`` has seen the samples ``t-2 .. n-1``, so the prefixes' conv rows are
-        partial sums over the five taps, and only the :data:`CHANGED_ROWS` rows from
-        :func:`changed_rows` differ from the whole window's (before them) or the empty window's (after).
+        Conv row ``t`` of the prefix ``motion[0:n]`` has seen the samples ``t-2 .. n-1``, so the
+        prefixes' conv rows are partial sums over the five taps, and only the :data:`CHANGED_ROWS`
+        rows from ``first = changed_rows(n - 1)`` on differ from the whole window's (before them) or
+        the empty window's, ``relu(bias)`` (after them).
+
+        Returns:
+            The whole window's features (25, C), each prefix's changed rows (L, 3, C) and their
+            first rows (L,). Leaves the stream as it was.
         """
         motion = np.asarray(motion_mm, dtype=np.float64)
         counts = np.asarray(list(lengths), dtype=np.int64)
@@ -223,15 +229,26 @@ class StreamingFeatures:
         for tap in range(KERNEL_SIZE):  # partial[k]: the conv rows after the samples of their first k taps
             partial[tap + 1] = partial[tap] + padded[tap : tap + WINDOW_SAMPLES] @ self._taps[tap]
         whole = np.maximum(np.maximum(partial[-1, 0::2], partial[-1, 1::2]), 0.0)
-        empty = np.maximum(self._bias, 0.0)
-        starts = np.array([changed_rows(int(n) - 1) for n in counts])
-        out = np.where((np.arange(FEATURE_STEPS)[None, :] < starts[:, None])[..., None], whole, empty)
-        conv_rows = 2 * starts[:, None] + np.arange(2 * CHANGED_ROWS)[None, :]  # (L, 6)
+        firsts = np.array([changed_rows(int(n) - 1) for n in counts])
+        conv_rows = 2 * firsts[:, None] + np.arange(2 * CHANGED_ROWS)[None, :]  # (L, 6)
         seen = np.clip(counts[:, None] + half - conv_rows, 0, KERNEL_SIZE)  # taps whose sample is in the prefix
         hidden = partial[seen, conv_rows]  # (L, 6, C)
-        changed = np.maximum(np.maximum(hidden[:, 0::2], hidden[:, 1::2]), 0.0)
-        out[np.arange(counts.size)[:, None], starts[:, None] + np.arange(CHANGED_ROWS)[None, :]] = changed
+        return whole, np.maximum(np.maximum(hidden[:, 0::2], hidden[:, 1::2]), 0.0), firsts
+
+    def prefix_features(self, motion_mm: NDArray[np.float64], lengths: range) -> NDArray[np.float64]:
+        """Features of the zero-padded prefixes ``motion[0:n]`` for ``n`` in ``lengths``, (L, 25, C).
+
+        Assembled from :meth:`prefix_blocks` (the stream is left as it was).
+        """
+        whole, changed, firsts = self.prefix_blocks(motion_mm, lengths)
+        out = np.where((np.arange(FEATURE_STEPS)[None, :] < firsts[:, None])[..., None], whole, self.empty_row)
+        out[np.arange(firsts.size)[:, None], firsts[:, None] + np.arange(CHANGED_ROWS)[None, :]] = changed
         return out
+
+    @property
+    def empty_row(self) -> NDArray[np.float64]:
+        """A feature row that no sample reaches, relu(bias) (C,)."""
+        return np.maximum(self._bias, 0.0)
 
 
 def bundled_safetensors_path() -> Path:

@@ -27,6 +27,7 @@ from npst3_gym.core.losses import (
     prefix_windows,
     reward,
     step_terms,
+    time_style_losses_by_blocks,
 )
 from npst3_gym.core.motion import EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.stepping import commanded_point
@@ -66,6 +67,12 @@ class EpisodeBatch:
         #: The general per-step loss, for :meth:`follow_terms`.
         self.loss = EpisodeLoss(style_features, style_mm, options)
         self._style_features = style_features
+        if options.padding == "zeros":  # the style's prefixes by blocks, for follow_terms
+            style_whole, style_changed, _ = encoder.streaming().prefix_blocks(style_mm, _LENGTHS)
+            self._style_blocks = (style_whole, style_changed)
+        self._empty_row = encoder.streaming().empty_row
+        style_steps = np.diff(style_mm, axis=0) / RT_MM
+        self._style_steps = np.abs(style_steps) if options.velocity == "absolute" else style_steps
         self._style_grams = gram_matrix(style_features, options.gram)
         self._streamed = options.padding == "zeros"  # last-value padding changes every padded sample each step
         self._fast = self._streamed and options.gram == "time"
@@ -187,9 +194,18 @@ class EpisodeBatch:
     def follow_terms(self, episode: int = 0) -> NDArray[np.float64]:
         """The terms (49, 5) of following episode ``episode``'s content exactly (kinematically)."""
         content = self.content_mm[episode]
-        features = self.prefix_features(content)
-        self.loss.start(features, content)
-        return np.stack([self.loss(features[n - 2], content, n) for n in _LENGTHS])
+        if not self._fast:
+            features = self.prefix_features(content)
+            self.loss.start(features, content)
+            return np.stack([self.loss(features[n - 2], content, n) for n in _LENGTHS])
+        # Following: the generated prefixes are the content's, so the content and position terms are 0.
+        whole, changed, firsts = self.encoder.streaming().prefix_blocks(content, _LENGTHS)
+        terms = np.zeros((EPISODE_STEPS, len(TERMS)))
+        terms[:, 1] = time_style_losses_by_blocks(whole, changed, firsts, *self._style_blocks, self._empty_row)
+        steps = np.diff(content, axis=0) / RT_MM
+        miss = (np.abs(steps) if self.options.velocity == "absolute" else steps) - self._style_steps
+        terms[:, 2] = np.sum(miss * miss, axis=1) / 3.0
+        return terms
 
 
 #: Windows streamed together by :func:`window_terms` (the stream holds 2 x 50 x 256 floats per window).
