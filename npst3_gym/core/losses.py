@@ -45,6 +45,19 @@ VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
 
+if hasattr(np, "vecdot"):  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
+
+    def _sums_of_squares(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Sum of squares over the last axis: (..., K) → (...)."""
+        return np.vecdot(values, values)  # type: ignore[no-any-return, unused-ignore]
+
+else:
+
+    def _sums_of_squares(values: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Sum of squares over the last axis: (..., K) → (...)."""
+        return np.einsum("...k,...k->...", values, values)
+
+
 @dataclass(frozen=True)
 class LossWeights:
     """Weights of the five terms; the defaults are the paper's (100, 1, 0.1, 1, 20)."""
@@ -317,6 +330,154 @@ class EpisodeLoss:
         position = float(offset @ offset) / 3.0
         end_position = position if n == WINDOW_SAMPLES else 0.0
         return np.array([content, style, velocity, position, end_position])
+
+
+def time_style_losses_by_blocks(
+    whole: ArrayLike,
+    changed: ArrayLike,
+    firsts: ArrayLike,
+    style_whole: ArrayLike,
+    style_changed: ArrayLike,
+    empty_row: ArrayLike,
+    rt_mm: float = RT_MM,
+) -> NDArray[np.float64]:
+    """The style term (time Gram) of L zero-padded prefixes given by blocks of their features, (L,).
+
+    Prefix l's raw feature rows are the whole motion's ``whole[:first]`` (25, C), then its changed
+    rows ``changed[l]`` (L, k, C) from ``firsts[l]`` on, then ``empty_row`` (C,) (relu(bias)); the
+    style's prefixes likewise (``style_whole``, ``style_changed``, the same ``firsts``). The squared
+    Gram errors are summed block by block (whole x whole, whole x empty, changed x whole, changed
+    x changed, changed x empty; empty x empty is 0) instead of assembling the L Grams: the same value
+    as :func:`style_loss` of the assembled features to float64 rounding.
+    """
+    w, c, sw, sc = (np.asarray(a, dtype=np.float64) for a in (whole, changed, style_whole, style_changed))
+    empty = np.asarray(empty_row, dtype=np.float64)
+    first = np.asarray(firsts, dtype=np.int64)
+    rows, k = w.shape[0], c.shape[1]
+    before = (np.arange(rows)[None, :] < first[:, None]).astype(np.float64)  # (L, 25): whole rows
+    after = rows - (first + k)  # (L,): empty rows
+    ww = (w @ w.T - sw @ sw.T) ** 2
+    we = (w @ empty - sw @ empty) ** 2
+    cw = (c @ w.T - sc @ sw.T) ** 2
+    cc = (c @ c.transpose(0, 2, 1) - sc @ sc.transpose(0, 2, 1)) ** 2
+    ce = (c @ empty - sc @ empty) ** 2
+    total = (
+        np.sum((before @ ww) * before, axis=1)
+        + 2 * after * (before @ we)
+        + 2 * np.sum(cw * before[:, None, :], axis=(1, 2))
+        + cc.sum(axis=(1, 2))
+        + 2 * after * ce.sum(axis=1)
+    )
+    return total / (rt_mm**4 * rows * rows)
+
+
+class StreamingEpisodeLoss:
+    """The five terms of B episodes that advance together, from features updated row by row.
+
+    The fast path of the environments for the original code's options (time Gram, zero padding):
+    one appended sample changes at most ``changed`` consecutive feature rows (3 for the encoder),
+    so the content difference is summed once for the rows that no longer change plus the changed
+    rows, and the difference of the 25 x 25 time Grams is updated in the changed rows and columns only. The terms
+    equal :class:`EpisodeLoss`'s to float64 rounding (a test checks 1e-9). Rows beyond the samples
+    must be those of the all-zero window in both feature maps, and features of motions that saw
+    the same samples bit-identical, for a content term of exactly 0 when following.
+
+    Features come time-major, (25, B, C) raw encoder features, as
+    :attr:`npst3_gym.encoder.numpy_encoder.StreamingFeatures.rows` holds them.
+
+    Args:
+        style_features: (49, 25, C) raw features of the zero-padded prefixes ``style[0:n]``, n = 2..50.
+        style_mm: (50, 3) style window in mm.
+        batch: episodes B.
+        velocity: the velocity term's variant (:class:`LossOptions`).
+        changed: feature rows one sample can change.
+    """
+
+    def __init__(
+        self,
+        style_features: ArrayLike,
+        style_mm: ArrayLike,
+        batch: int,
+        velocity: VelocityKind = "absolute",
+        changed: int = 3,
+        rt_mm: float = RT_MM,
+    ) -> None:
+        if velocity not in VELOCITY_KINDS:
+            raise ValueError(f"velocity must be one of {VELOCITY_KINDS}; got {velocity!r}")
+        features = np.asarray(style_features, dtype=np.float64)
+        self.rt_mm = rt_mm
+        self.size = batch
+        self._changed = changed
+        rows, channels = features.shape[1:]
+        # The Grams of raw features, divided by RT^4 at the end: saves dividing the features every step.
+        self._style_grams = gram_matrix(features, "time", rt_mm=1.0)  # (49, 25, 25)
+        self._style_scale = 1.0 / (rt_mm**4 * rows * rows)
+        style_steps = np.diff(np.asarray(style_mm, dtype=np.float64), axis=0)
+        self._style_steps_mm = np.abs(style_steps) if velocity == "absolute" else style_steps
+        self._absolute = velocity == "absolute"
+        self._content_scale = 1.0 / (rt_mm * rt_mm * rows * channels)
+        self._point_scale = 1.0 / (3.0 * rt_mm * rt_mm)  # mean over the 3 axes of (mm / RT)^2
+        self._error = np.zeros((batch, rows, rows))  # generated Gram - style Gram, updated in the changed rows
+        self._diff = np.zeros((batch, changed, channels))
+        self._points = np.zeros((batch, 2, 3))  # velocity miss and position offset (mm)
+        self._settled_sum = np.zeros(batch)
+        self._settled = 0
+        #: Distance (mm) of each episode's newest generated sample from the content's, (B,), after :meth:`step`.
+        self.position_error_mm = np.zeros(batch)
+
+    def start(self, generated_rows: NDArray[np.float64]) -> None:
+        """A new set of episodes, from the (25, B, C) features of their first generated sample."""
+        features = generated_rows.transpose(1, 0, 2)
+        # Beyond the first step's changed rows, both Grams keep these entries until their rows change.
+        self._error = features @ features.transpose(0, 2, 1) - self._style_grams[0]
+        self._settled_sum = np.zeros(self.size)
+        self._settled = 0
+
+    def step(
+        self,
+        generated_rows: NDArray[np.float64],
+        content_rows: NDArray[np.float64],
+        generated_mm: NDArray[np.float64],
+        content_mm: NDArray[np.float64],
+        n: int,
+        first: int,
+    ) -> NDArray[np.float64]:
+        """Terms (B, 5) at ``n`` generated samples of each episode (2..50).
+
+        Args:
+            generated_rows, content_rows: (25, B, C) raw features of the zero-padded generated motions
+                and content prefixes ``content[0:n]``.
+            generated_mm, content_mm: (B, >= n, 3) motions in mm.
+            n: generated samples so far.
+            first: the first of the feature rows that the n-th sample changed (rows before it are final).
+        """
+        while self._settled < first:  # a row that no longer changes: its content error is counted once
+            self._settled_sum += _sums_of_squares(generated_rows[self._settled] - content_rows[self._settled])
+            self._settled += 1
+        rows = slice(first, first + self._changed)
+        changed = generated_rows[rows].transpose(1, 0, 2)  # (B, changed, C)
+        diff = self._diff
+        np.subtract(changed, content_rows[rows].transpose(1, 0, 2), out=diff)
+        terms = np.zeros((self.size, len(TERMS)))
+        terms[:, 0] = (self._settled_sum + _sums_of_squares(diff.reshape(self.size, -1))) * self._content_scale
+        # Outside the changed rows and columns neither Gram changed since the last step: nor did their difference.
+        error = self._error
+        np.subtract(changed @ generated_rows.transpose(1, 2, 0), self._style_grams[n - 2, rows], out=error[:, rows])
+        error[:, :, rows] = error[:, rows].transpose(0, 2, 1)
+        terms[:, 1] = _sums_of_squares(error.reshape(self.size, -1)) * self._style_scale
+        points = self._points
+        newest = generated_mm[:, n - 1]
+        np.subtract(newest, generated_mm[:, n - 2], out=points[:, 0])
+        if self._absolute:
+            np.abs(points[:, 0], out=points[:, 0])
+        points[:, 0] -= self._style_steps_mm[n - 2]
+        np.subtract(newest, content_mm[:, n - 1], out=points[:, 1])
+        squares = _sums_of_squares(points)  # (B, 2)
+        terms[:, 2:4] = squares * self._point_scale
+        self.position_error_mm = np.sqrt(squares[:, 1])
+        if n == WINDOW_SAMPLES:
+            terms[:, 4] = terms[:, 3]
+        return terms
 
 
 def reward(terms: ArrayLike, weights: LossWeights | Mapping[str, float] | None = None) -> NDArray[np.float64]:

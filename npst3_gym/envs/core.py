@@ -27,6 +27,7 @@ commanded and the executed point.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -36,12 +37,13 @@ from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import linear_content, smooth_content
-from npst3_gym.core.losses import TERMS, EpisodeLoss, LossOptions, LossWeights, prefix_windows
-from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, validate_motion
+from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
+from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, validate_motion
 from npst3_gym.core.names import ROBOTS
-from npst3_gym.core.stepping import ACTION_MODES, commanded_point, observation
+from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.envs.bodies.base import Body
+from npst3_gym.envs.episodes import EpisodeBatch
 from npst3_gym.envs.spaces import action_space, observation_space
 from npst3_gym.motions.styles import load_style
 
@@ -66,6 +68,38 @@ def _check_start(array: Any) -> NDArray[np.float64]:
     if start.shape != (3,) or not np.all(np.isfinite(start)) or float(np.max(np.abs(start))) > RT_MM:
         raise ValueError(f'options["start"] must be a finite (3,) point in mm inside +-{RT_MM:g}; got {array!r}')
     return start
+
+
+def parse_content(content: Any) -> str | list[NDArray[np.float64]]:
+    """The ``content`` argument of the envs checked: a generator name, or the list of (50, 3) windows (mm) to cycle."""
+    if isinstance(content, str):
+        if content not in CONTENT_GENERATORS:
+            raise ValueError(
+                f"content must be one of {list(CONTENT_GENERATORS)}, a (50, 3) array in mm or a sequence of them; "
+                f"got {content!r}"
+            )
+        return content
+    array = np.asarray(content, dtype=object if isinstance(content, (list, tuple)) else None)
+    if array.dtype != object and array.ndim == 2:
+        return [_check_window(content, "content")]
+    if isinstance(content, Sequence) or (array.dtype != object and array.ndim == 3):
+        windows = [_check_window(item, f"content[{i}]") for i, item in enumerate(content)]
+        if not windows:
+            raise ValueError("content is an empty sequence; give at least one (50, 3) window")
+        return windows
+    raise ValueError(f"content must be 'linear', 'smooth', a (50, 3) array or a sequence of them; got {content!r}")
+
+
+def next_content(
+    source: str | list[NDArray[np.float64]], rng: np.random.Generator, episode: int
+) -> NDArray[np.float64]:
+    """The content (50, 3) in mm of episode number ``episode`` (0, 1, ...) from a :func:`parse_content` source."""
+    if source == "linear":
+        return linear_content(rng)
+    if source == "smooth":
+        return smooth_content(rng)
+    assert isinstance(source, list)
+    return source[episode % len(source)]
 
 
 def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **body_kwargs: Any) -> Body:
@@ -173,14 +207,12 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
 
         self.style_mm = _check_window(load_style(style), "style")
         self.encoder = load_numpy_encoder(encoder)  # torch-free unless given a .pt / .h5 file or a torch Encoder
-        self._content_source = self._parse_content(content)
+        self._content_source = parse_content(content)
         self._episode_count = 0
 
-        # The generated window grows by one sample a step: its features are updated, not recomputed.
-        self._stream = self.encoder.streaming()
-        self._prefixer = self.encoder.streaming()
-        # Style prefix features and Grams do not change: prepared once, for n = 2..50.
-        self._loss = EpisodeLoss(self._prefix_features(self.style_mm), self.style_mm, self.loss_options)
+        # The generated window and the content prefix grow by one sample a step: their features are
+        # updated, not recomputed; the style's prefix features and Grams are prepared once.
+        self._episode = EpisodeBatch(self.encoder, self.style_mm, self.loss_options, batch=1)
 
         self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
         self.action_space = action_space()  # type: ignore[assignment]
@@ -189,9 +221,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             raise ValueError("NPST3-Point-v0 has no robot; use NPST3-Panda-v0, NPST3-TEO-v0 or NPST3Env(body=...)")
         self.body = make_body(self.default_body if body is None else body, render_mode, **dict(body_kwargs or {}))
         self.content_mm = np.zeros((WINDOW_SAMPLES, 3))
-        self._generated = np.zeros((WINDOW_SAMPLES, 3))
+        self._generated = self._episode.generated_mm[0]  # a view: the episode writes it
         self._n = 0
-        self._content_features = np.empty((0, 0, 0))  # the content prefix features, set by reset()
         self._closed = False
 
     def set_options(self, action_mode: str | None = None, time_feature: bool | None = None) -> None:
@@ -205,35 +236,10 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
         self._n = 0  # the running episode's observations no longer fit: a reset is needed
 
-    # ----------------------------------------------------------------------------- content
-    def _parse_content(self, content: Any) -> str | list[NDArray[np.float64]]:
-        if isinstance(content, str):
-            if content not in CONTENT_GENERATORS:
-                raise ValueError(
-                    f"content must be one of {list(CONTENT_GENERATORS)}, a (50, 3) array in mm or a sequence of them; "
-                    f"got {content!r}"
-                )
-            return content
-        array = np.asarray(content, dtype=object if isinstance(content, (list, tuple)) else None)
-        if array.dtype != object and array.ndim == 2:
-            return [_check_window(content, "content")]
-        if isinstance(content, Sequence) or (array.dtype != object and array.ndim == 3):
-            windows = [_check_window(item, f"content[{i}]") for i, item in enumerate(content)]
-            if not windows:
-                raise ValueError("content is an empty sequence; give at least one (50, 3) window")
-            return windows
-        raise ValueError(f"content must be 'linear', 'smooth', a (50, 3) array or a sequence of them; got {content!r}")
-
     def _next_content(self, options: Mapping[str, Any] | None) -> NDArray[np.float64]:
         if options and "content" in options:
             return _check_window(options["content"], 'options["content"]')
-        source = self._content_source
-        if source == "linear":
-            return linear_content(self.np_random)
-        if source == "smooth":
-            return smooth_content(self.np_random)
-        assert isinstance(source, list)
-        return source[self._episode_count % len(source)]
+        return next_content(self._content_source, self.np_random, self._episode_count)
 
     # ----------------------------------------------------------------------------- gym API
     def reset(
@@ -250,12 +256,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         if options and options.get("start") is not None:
             start = _check_start(options["start"])
         self._episode_count += 1
-        self._content_features = self._prefix_features(self.content_mm)
-        self._loss.start(self._content_features, self.content_mm)
-        self._generated = np.zeros((WINDOW_SAMPLES, 3))
-        self._generated[0] = self.body.reset(start)
-        self._stream.reset()
-        self._stream.append(self._generated[0])
+        self._episode.reset(self.content_mm[None], self.body.reset(start)[None])
+        self._generated = self._episode.generated_mm[0]
         self._n = 1
         info: dict[str, Any] = {"generated_mm": self._generated[:1].copy()}
         if self.body.tracks:
@@ -272,50 +274,32 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         a = np.asarray(action, dtype=np.float64)
         if a.shape != (3,):
             raise ValueError(f"action must have shape (3,); got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        x, y, z = a.tolist()
+        if not (math.isfinite(x) and math.isfinite(y) and math.isfinite(z)):  # cheaper than np.isfinite
             raise ValueError(f"action contains NaN or infinite values: {a}")
-        n = self._n
-        commanded = commanded_point(a, self._generated[n - 1], self.content_mm[n], self.action_mode)  # clips a
+        commanded = self._episode.commanded(a[None], self.action_mode)[0]  # clips a
         executed = self.body.execute(commanded)
-        self._generated[n] = executed
-        self._stream.append(executed)
-        self._n = n + 1
-
-        terms = self._terms(self._n)
+        terms = self._episode.advance(executed[None])[0]
+        self._n = n = self._episode.n
         reward = -float(terms @ self._weights)
-        terminated = self._n == WINDOW_SAMPLES
-        errors = np.linalg.norm(self._generated[: self._n] - self.content_mm[: self._n], axis=1)
+        terminated = n == WINDOW_SAMPLES
+        position_error = float(self._episode.position_error_mm[0])
         info: dict[str, Any] = {
-            "loss_terms": dict(zip(TERMS, (float(t) for t in terms), strict=True)),
-            "generated_mm": self._generated[: self._n].copy(),
-            "position_error_mm": float(errors[-1]),
-            "mean_position_error_mm": float(errors.mean()),
+            "loss_terms": dict(zip(TERMS, terms.tolist(), strict=True)),
+            "generated_mm": self._generated[:n].copy(),
+            "position_error_mm": position_error,
+            "mean_position_error_mm": float(self._episode.mean_position_error_mm[0]),
         }
         if terminated:
-            info["end_error_mm"] = float(errors[-1])
+            info["end_error_mm"] = position_error
         if self.body.tracks:
             info["tracking_error_mm"] = float(np.linalg.norm(executed - commanded))
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, False, info
 
-    def _terms(self, n: int) -> NDArray[np.float64]:
-        generated = self._generated[:n]
-        if self.loss_options.padding == "zeros":
-            features = self._stream.features  # updated in step()
-        else:  # last-value padding changes every padded sample each step: recompute
-            features = self.encoder.numpy_features(pad(generated, WINDOW_SAMPLES, "last"))
-        return self._loss(features, generated, n)
-
-    def _prefix_features(self, motion_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Features of the padded prefixes motion[0:n], n = 2..50, (49, 25, 256)."""
-        if self.loss_options.padding == "zeros":
-            return self._prefixer.prefix_features(motion_mm, range(2, WINDOW_SAMPLES + 1))
-        lengths = np.arange(2, WINDOW_SAMPLES + 1)
-        return self.encoder.numpy_features(prefix_windows(motion_mm, lengths, "last"))
-
     def _observation(self) -> dict[str, NDArray[np.float32]]:
-        return observation(self.content_mm, self._generated, self._n, self.time_feature)
+        return self._episode.observation(self.time_feature, episode=0)
 
     def follow_action(self) -> NDArray[np.float32]:
         """The action that moves the generated motion to the content's next point (zero in residual mode).
@@ -336,9 +320,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         """
         if self._n == 0:
             raise RuntimeError("call reset() before follow_rewards()")
-        content = self.content_mm
-        terms = np.stack([self._loss(self._content_features[n - 2], content, n) for n in range(2, WINDOW_SAMPLES + 1)])
-        return -(terms @ self._weights)
+        return -(self._episode.follow_terms() @ self._weights)
 
     @property
     def generated_mm(self) -> NDArray[np.float64]:
