@@ -129,6 +129,9 @@ LEVERS: dict[str, dict[str, Any]] = {
     # the critic computes the known step reward exactly and learns only the rest (npst3_gym.sb3.critics)
     "reward-critic": {"policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     "reward-critic-gamma0.9": {"gamma": 0.9, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    # gamma 0: TD3's target is the step reward, the learned part fits r - r = 0, and the actor climbs the exact
+    # step reward: it learns the one-step greedy policy (itself above following: docs/results.md)
+    "reward-critic-gamma0": {"gamma": 0.0, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     "reward-critic-loss-features": {
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}
     },
