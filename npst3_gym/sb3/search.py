@@ -319,7 +319,11 @@ def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) ->
                 sampler = super()._create_sampler(sampler_method)
             finally:
                 self.seed = seed
-            return optuna.samplers.PartialFixedSampler(dict(fixed), sampler) if fixed else sampler
+            if not fixed:
+                return sampler
+            with warnings.catch_warnings():  # "experimental" since Optuna 2.4, and still in 5.1
+                warnings.simplefilter("ignore", optuna.exceptions.ExperimentalWarning)
+                return optuna.samplers.PartialFixedSampler(dict(fixed), sampler)
 
         def hyperparameters_optimization(self) -> None:
             if self.storage is None:
