@@ -9,6 +9,7 @@ import time
 
 import numpy as np
 import pytest
+from stable_baselines3 import TD3
 
 import npst3_gym
 from npst3_gym.cli import main
@@ -204,6 +205,25 @@ def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_
     policy = npst3_gym.load_policy(actor)  # the flat-layout actor runs in the Dict env it makes
     obs, _ = policy.make_env().reset(seed=0)
     assert policy.predict(obs)[0].shape == (3,)
+
+
+@pytest.mark.slow
+def test_several_envs_run_in_the_batched_vector_env_and_feed_a_reward_critic(demo_csv, tmp_path):
+    from npst3_gym.sb3.hyperparams.td3 import lever_config
+
+    config = {**lever_config("reward-critic"), "n_envs": 4, "n_timesteps": 2000, "learning_starts": 1000}
+    config["batch_size"] = 64
+    actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", td3_config=config, progress=False)
+    progress = json.loads((tmp_path / "td3" / "progress.json").read_text())
+    assert progress["settings"]["vector_env"] == "batched" and progress["td3_steps"] == 2000
+    assert 240 <= progress["td3_updates"] <= 251  # one update per vector step of 4 transitions after learning_starts
+    model = TD3.load(tmp_path / "td3" / "model.zip", device="cpu")
+    assert model.policy.critic.known_reward.configured  # the style reached the critic through the vector env
+    policy = npst3_gym.load_policy(actor)
+    assert policy.predict(policy.make_env().reset(seed=0)[0])[0].shape == (3,)
+    relative = {**lever_config("relative-envs4"), "n_timesteps": 2000, "learning_starts": 1000, "batch_size": 64}
+    train_style(demo_csv, "mine", out=tmp_path / "relative", method="td3", td3_config=relative, progress=False)
+    assert json.loads((tmp_path / "relative" / "progress.json").read_text())["settings"]["vector_env"] == "dummy"
 
 
 @pytest.mark.slow

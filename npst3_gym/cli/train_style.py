@@ -541,8 +541,25 @@ class _Trainer:
             raise ValueError(
                 f"td3_config: n_envs must divide {TD3_CHECK_EVERY} (the steps between checks); got {n_envs}"
             )
-        # several envs (SB3's DummyVecEnv): n_envs transitions per gradient update with train_freq 1
-        env = make_vec_env(make_env, n_envs=n_envs, seed=self.seed) if n_envs > 1 else make_env()
+        # several envs: n_envs transitions per gradient update with train_freq 1; the batched vector env where
+        # the wrappers are only env options (it has those built in), else SB3's DummyVecEnv of wrapped envs
+        batched = _batched_env_options(config["env_wrapper"]) if n_envs > 1 else None
+        if batched is not None:
+            from stable_baselines3.common.vec_env import VecMonitor
+
+            from npst3_gym.sb3.vector import SB3VectorEnv
+
+            vector = gym.make_vec(
+                ENV_BY_ROBOT["point"],
+                num_envs=n_envs,
+                vectorization_mode="vector_entry_point",
+                style=self.chosen.window_mm,
+                **batched,
+            )
+            env: Any = VecMonitor(SB3VectorEnv(vector))
+        else:
+            env = make_vec_env(make_env, n_envs=n_envs, seed=self.seed) if n_envs > 1 else make_env()
+        state["settings"]["vector_env"] = "batched" if batched is not None else ("dummy" if n_envs > 1 else "none")
         if run.resuming and run.exists("model.zip"):
             model = TD3.load(run.file("model.zip"), env=env, device="cpu")
             if run.exists("replay.pkl"):
@@ -595,6 +612,19 @@ def _td3_config(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
     if config["policy"] != CPU["policy"]:
         raise ValueError(f"td3_config: policy must be {CPU['policy']} (the NPST3 policy); got {config['policy']!r}")
     return config
+
+
+def _batched_env_options(env_wrapper: Any) -> dict[str, Any] | None:
+    """The env options of a zoo ``env_wrapper`` entry made only of ``EnvOptions`` (the batched vector env takes
+    them as arguments), or None where it has other wrappers."""
+    items = [] if env_wrapper is None else [env_wrapper] if isinstance(env_wrapper, (str, Mapping)) else env_wrapper
+    options: dict[str, Any] = {}
+    for item in items:
+        name, kwargs = (item, {}) if isinstance(item, str) else next(iter(dict(item).items()))
+        if name != "npst3_gym.envs.wrappers.EnvOptions":
+            return None
+        options.update(kwargs or {})
+    return options
 
 
 def _start_from(model: Any, init_policy: Any) -> Any:

@@ -34,6 +34,7 @@ from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_
 from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.core import NPST3Env
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
+from npst3_gym.envs.vector import NPST3PointVectorEnv
 
 _BUFFERS = ("encoder_weight", "encoder_bias", "style_grams", "style_steps", "weights", "absolute_velocity")
 
@@ -128,9 +129,10 @@ class KnownReward(nn.Module):
         return self.style_grams.numel() > 0
 
     def configure(self, env: Any) -> None:
-        """Take the style, encoder, loss weights and options from an NPST3 env (or a wrapper of one)."""
+        """Take the style, encoder, loss weights and options from an NPST3 env (or a wrapper of one, or the batched
+        vector env)."""
         core = env.unwrapped
-        if not isinstance(core, NPST3Env):
+        if not isinstance(core, (NPST3Env, NPST3PointVectorEnv)):
             raise ValueError(f"the reward critic needs an NPST3 env; got {type(core).__name__}")
         if (core.loss_options.padding, core.loss_options.gram) != ("zeros", "time"):
             raise ValueError(
