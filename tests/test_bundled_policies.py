@@ -34,3 +34,24 @@ def test_bundled_policy_beats_following_the_content_on_held_out_motions(style):
     policy_return = np.mean([run_episode(env, policy_act(policy), content=c).episode_return for c in chosen])
     follow_return = np.mean([run_episode(env, follow_act(env), content=c).episode_return for c in chosen])
     assert policy_return > follow_return
+
+
+@pytest.mark.parametrize("name", list_policies("td3"))
+def test_a_bundled_td3_policy_is_stock_td3_at_the_bar_and_beats_following(name):
+    style = name.rsplit("_", 1)[0]
+    policy = npst3_gym.load_policy(style, kind="td3")
+    assert style in list_styles() and policy.card["method"] == "td3"
+    assert policy.card["evaluation"]["gain"] >= 0.5  # bundled only where TD3 reached the bar
+    env = gym.make("NPST3-Point-v0", style=style, **policy.env_options)
+    chosen = [held_out_contents(random=2)[name] for name in ("line", "circle", "linear_01", "smooth_00")]
+    policy_return = np.mean([run_episode(env, policy_act(policy), content=c).episode_return for c in chosen])
+    follow_return = np.mean([run_episode(env, follow_act(env), content=c).episode_return for c in chosen])
+    assert policy_return > follow_return
+
+
+def test_a_style_without_a_td3_policy_or_an_unknown_kind_is_refused_clearly():
+    missing = sorted(set(list_styles()) - {name.rsplit("_", 1)[0] for name in list_policies("td3")})
+    with pytest.raises(FileNotFoundError, match="no bundled td3 policy"):
+        npst3_gym.load_policy(missing[0], kind="td3")
+    with pytest.raises(ValueError, match="kind must be one of"):
+        npst3_gym.load_policy("happy", kind="ppo")

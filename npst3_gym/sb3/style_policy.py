@@ -228,13 +228,21 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
     return StylePolicy(model.policy.actor, mode, time_feature, saved.get("style"), {"source": str(path)})
 
 
-def _bundled_folder() -> Path:
-    return Path(str(resources.files("npst3_gym") / "data" / "policies"))
+#: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode
+#: loss) and ``"td3"`` (stock SB3 TD3, bundled for the styles where it reaches held-out gain >= 0.5).
+POLICY_KINDS: tuple[str, ...] = ("refined", "td3")
 
 
-def bundled_policy_path(style: str, robot: str = "point") -> Path | None:
-    """The bundled actor file for a style (the robot's own if one was trained, else the point body's)."""
-    folder = _bundled_folder()
+def _bundled_folder(kind: str = "refined") -> Path:
+    if kind not in POLICY_KINDS:
+        raise ValueError(f"kind must be one of {list(POLICY_KINDS)}; got {kind!r}")
+    folder = Path(str(resources.files("npst3_gym") / "data" / "policies"))
+    return folder if kind == "refined" else folder / kind
+
+
+def bundled_policy_path(style: str, robot: str = "point", kind: str = "refined") -> Path | None:
+    """The bundled actor file of a kind for a style (the robot's own if one was trained, else the point body's)."""
+    folder = _bundled_folder(kind)
     for name in (f"{style}_{robot}", f"{style}_point"):
         candidate = folder / f"{name}.pt"
         if candidate.is_file():
@@ -242,13 +250,15 @@ def bundled_policy_path(style: str, robot: str = "point") -> Path | None:
     return None
 
 
-def list_policies() -> list[str]:
-    """Names (``style_robot``) of the bundled policies."""
-    folder = _bundled_folder()
+def list_policies(kind: str = "refined") -> list[str]:
+    """Names (``style_robot``) of the bundled policies of a kind (:data:`POLICY_KINDS`)."""
+    folder = _bundled_folder(kind)
     return sorted(p.stem for p in folder.glob("*.pt")) if folder.is_dir() else []
 
 
-def load_policy(source: Any, robot: str = "point", *, action_mode: str | None = None) -> StylePolicy:
+def load_policy(
+    source: Any, robot: str = "point", *, action_mode: str | None = None, kind: str = "refined"
+) -> StylePolicy:
     """Load a style policy.
 
     Args:
@@ -258,6 +268,7 @@ def load_policy(source: Any, robot: str = "point", *, action_mode: str | None = 
         robot: the body it will run on (``point``, ``panda``, ``teo``): picks that robot's bundled
             policy where one exists, else the point body's.
         action_mode: for a zip without an rl_zoo3 config, the action mode it was trained with.
+        kind: for a bundled style name, which of :data:`POLICY_KINDS` (``"td3"``: stock TD3's, where bundled).
     """
     if isinstance(source, StylePolicy):
         return source
@@ -270,11 +281,11 @@ def load_policy(source: Any, robot: str = "point", *, action_mode: str | None = 
     if isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source:
         if source not in list_styles():
             raise ValueError(f"unknown style {source!r}; bundled styles are {list_styles()} (or give a .pt/.zip file)")
-        bundled = bundled_policy_path(source, robot)
+        bundled = bundled_policy_path(source, robot, kind)
         if bundled is None:
             raise FileNotFoundError(
-                f"no bundled policy for style {source!r} (bundled: {list_policies() or 'none'}); train one with "
-                "zoo_scripts/train_styles.py and pass its .zip, or use method='optimize'"
+                f"no bundled {kind} policy for style {source!r} (bundled: {list_policies(kind) or 'none'}); "
+                "train one with zoo_scripts/train_styles.py and pass its .zip, or use method='optimize'"
             )
         return _load_actor_file(bundled)
     path = Path(source)
