@@ -76,6 +76,16 @@ LOSS_FEATURES: dict[str, Any] = {
 }
 
 
+#: The CPU profile with the reward critic (``npst3_gym.sb3.critics.RewardCritic``: the known step reward plus a
+#: learned afterstate value; docs/results.md, "Stock TD3"): the first lever whose critic's action gradient is
+#: informative; TD3 with it reached held-out gain 0.543 on happy in 10,000 steps. ``RewardCriticSetup`` gives the
+#: critic the training env's style.
+REWARD_CRITIC: dict[str, Any] = {
+    **CPU,
+    "policy_kwargs": {"preset": "cpu", "reward_critic": True},
+    "callback": ["npst3_gym.sb3.callbacks.LossTermsCallback", "npst3_gym.sb3.callbacks.RewardCriticSetup"],
+}
+
 #: The wrappers a lever adds after ``EnvOptions`` (as zoo configs name them): the flat Box observation that
 #: TD3's ``n_steps`` needs (last), and the reward relative to following the content.
 FLAT_OBSERVATION = "npst3_gym.envs.wrappers.FlatObservation"
