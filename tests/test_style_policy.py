@@ -41,6 +41,25 @@ def test_sb3_zip_with_zoo_options_or_given_action_mode(tmp_path, untrained_polic
     np.testing.assert_allclose(load_policy(str(exported)).act(obs), loaded.act(obs), atol=1e-6)
 
 
+def test_a_zip_trained_on_the_flat_layout_acts_on_the_envs_dict_observation(tmp_path):
+    from stable_baselines3 import TD3
+
+    from npst3_gym.envs.spaces import flatten_observation
+    from npst3_gym.envs.wrappers import EnvOptions, FlatObservation
+    from npst3_gym.sb3.policies import NPST3Policy
+
+    env = FlatObservation(
+        EnvOptions(gym.make("NPST3-Point-v0", style="sad"), action_mode="residual", time_feature=True)
+    )
+    model = TD3(NPST3Policy, env, buffer_size=10, seed=0, device="cpu")  # what an n-step trial saves
+    model.save(tmp_path / "best_model.zip")
+    policy = load_policy(tmp_path / "best_model.zip", action_mode="residual")
+    assert policy.time_feature and policy.env_options == {"action_mode": "residual", "time_feature": True}
+    obs, _ = policy.make_env(style="sad").reset(seed=3)
+    expected = model.predict(flatten_observation(obs), deterministic=True)[0]
+    np.testing.assert_allclose(policy.act(obs), expected, atol=1e-6)
+
+
 def test_missing_observation_key_is_explained(untrained_policy):
     policy = load_policy(str(untrained_policy))
     env = gym.make("NPST3-Point-v0")  # no time feature

@@ -224,8 +224,18 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
         raise ValueError(f"{path}: not a loadable SB3 TD3 zip ({type(error).__name__}: {error})") from error
     saved = saved_env_kwargs(path)
     mode = action_mode or saved.get("action_mode", "absolute")
-    time_feature = "step" in getattr(model.observation_space, "spaces", {})
-    return StylePolicy(model.policy.actor, mode, time_feature, saved.get("style"), {"source": str(path)})
+    actor = model.policy.actor
+    from gymnasium import spaces
+
+    if isinstance(model.observation_space, spaces.Box):  # trained on the flat layout (n-step returns)
+        # the same weights in the Dict layout the env gives (the extractor reads both): as an actor file loads
+        time_feature = bool(actor.features_extractor.has_step)
+        policy = policy_from_card({"time_feature": time_feature, "policy_kwargs": _network_kwargs(model.policy)})
+        policy.actor.load_state_dict(actor.state_dict())
+        actor = policy.actor
+    else:
+        time_feature = "step" in getattr(model.observation_space, "spaces", {})
+    return StylePolicy(actor, mode, time_feature, saved.get("style"), {"source": str(path)})
 
 
 #: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode
