@@ -118,7 +118,7 @@ def main() -> int:
         model = args.trial_models / f"trial_{trial.number}" / "best_model.zip" if args.trial_models else None
         found = model is not None and model.is_file()
         gain = held_out_gain(load_policy(model, action_mode=args.action_mode), style_mm) if found else float("nan")
-        gains.append({"trial": trial.number, "objective": trial.value, "held-out gain": gain})
+        gains.append({"trial": str(trial.number), "objective": trial.value, "held-out gain": gain})
         print(f"trial {trial.number}: objective {trial.value:.4f}, held-out gain {gain:.3f}", flush=True)
 
     states = table["state"].value_counts().to_dict() if len(table) else {}
