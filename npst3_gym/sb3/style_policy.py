@@ -294,7 +294,8 @@ def load_policy(
         bundled = bundled_policy_path(source, robot, kind)
         if bundled is None:
             raise FileNotFoundError(
-                f"no bundled {kind} policy for style {source!r} (bundled: {list_policies(kind) or 'none'}); "
+                f"no bundled {'' if kind == 'refined' else kind + ' '}policy for style {source!r} "
+                f"(bundled: {list_policies(kind) or 'none'}); "
                 "train one with zoo_scripts/train_styles.py and pass its .zip, or use method='optimize'"
             )
         return _load_actor_file(bundled)
