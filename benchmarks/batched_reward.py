@@ -20,7 +20,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import platform
-import statistics
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -28,7 +27,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import NDArray
 
-from benchmarks.env_speed import _write_section
+from benchmarks.env_speed import _write_section, alternating_medians, worst_relative_difference
 from npst3_gym.core.content import linear_content
 from npst3_gym.core.losses import episode_terms
 from npst3_gym.core.motion import EPISODE_STEPS, RT_MM
@@ -67,15 +66,9 @@ def main() -> int:
         "episode_terms (previous)": lambda: episode_terms(generated, contents, style, encoder.numpy_features),
         "window_terms (streamed)": lambda: window_terms(generated, contents, style, encoder),
     }
-    rates: dict[str, list[float]] = {name: [] for name in ways}
-    terms: dict[str, NDArray[np.float64]] = {}
-    for _ in range(args.repeats):
-        for name, compute in ways.items():  # alternating, so that a change in the machine's load hits both
-            rate, terms[name] = timed(compute, args.windows)
-            rates[name].append(rate)
-    previous, streamed = (statistics.median(rates[name]) for name in ways)
-    old, new = terms.values()
-    worst = float(np.max(np.abs(new - old) / np.maximum(np.abs(old), 1e-12)))
+    timings = {name: (lambda compute=compute: timed(compute, args.windows)) for name, compute in ways.items()}
+    (previous, streamed), (old, new) = alternating_medians(timings, args.repeats)
+    worst = worst_relative_difference(new, old)
     same = worst <= 1e-9
     print(
         f"{args.windows} windows: previous {previous:.0f}, streamed {streamed:.0f} window-steps/s, "

@@ -17,7 +17,9 @@ import os
 import platform
 import statistics
 import time
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -90,6 +92,26 @@ def main() -> int:
     _write_section(Path(args.out), "## Environment steps per second", section)
     print(section)
     return 0
+
+
+def alternating_medians(
+    ways: Mapping[str, Callable[[], tuple[float, Any]]], repeats: int
+) -> tuple[list[float], list[Any]]:
+    """Each way's median rate over ``repeats`` rounds that run the ways in turn, so that a change in the machine's
+    load hits all of them, and each way's output of the last round (in ``ways``' order)."""
+    rates: dict[str, list[float]] = {name: [] for name in ways}
+    outputs: dict[str, Any] = {}
+    for _ in range(repeats):
+        for name, measure in ways.items():
+            rate, outputs[name] = measure()
+            rates[name].append(rate)
+    return [statistics.median(rates[name]) for name in ways], [outputs[name] for name in ways]
+
+
+def worst_relative_difference(new: Any, old: Any, floor: float = 1e-12) -> float:
+    """The largest |new - old| / |old| (``old`` below ``floor`` counts as ``floor``)."""
+    old_array = np.asarray(old, dtype=np.float64)
+    return float(np.max(np.abs(np.asarray(new) - old_array) / np.maximum(np.abs(old_array), floor)))
 
 
 def _write_section(path: Path, heading: str, section: str) -> None:

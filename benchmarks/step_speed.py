@@ -22,7 +22,6 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
 import platform
-import statistics
 import time
 from pathlib import Path
 from typing import Any
@@ -33,7 +32,7 @@ from gymnasium.wrappers import OrderEnforcing, PassiveEnvChecker, TimeLimit
 from numpy.typing import NDArray
 
 import npst3_gym  # noqa: F401 - registers the env ids
-from benchmarks.env_speed import _write_section
+from benchmarks.env_speed import _write_section, alternating_medians, worst_relative_difference
 from npst3_gym.core.losses import TERMS, EpisodeLoss
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.encoder.numpy_encoder import FEATURE_STEPS, KERNEL_SIZE
@@ -203,15 +202,9 @@ def main() -> int:
     envs = {"previous step (reference)": wrapped(ReferencePointEnv()), "today's step": gym.make("NPST3-Point-v0")}
     for env in envs.values():  # warm-up episode
         run(env, actions[:EPISODE_STEPS], seed=1)
-    rates: dict[str, list[float]] = {name: [] for name in envs}
-    rewards: dict[str, NDArray[np.float64]] = {}
-    for _ in range(args.repeats):
-        for name, env in envs.items():  # alternating, so that a change in the machine's load hits both
-            rate, rewards[name] = run(env, actions, seed=0)
-            rates[name].append(rate)
-    reference, today = (statistics.median(rates[name]) for name in envs)
-    old, new = rewards.values()
-    worst = float(np.max(np.abs(new - old) / np.maximum(np.abs(old), 1e-300)))
+    ways = {name: (lambda env=env: run(env, actions, seed=0)) for name, env in envs.items()}
+    (reference, today), (old, new) = alternating_medians(ways, args.repeats)
+    worst = worst_relative_difference(new, old, floor=1e-300)
     same = worst <= 1e-9
     ratio = today / reference
     print(

@@ -617,13 +617,13 @@ def _td3_config(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
 def _batched_env_options(env_wrapper: Any) -> dict[str, Any] | None:
     """The env options of a zoo ``env_wrapper`` entry made only of ``EnvOptions`` (the batched vector env takes
     them as arguments), or None where it has other wrappers."""
-    items = [] if env_wrapper is None else [env_wrapper] if isinstance(env_wrapper, (str, Mapping)) else env_wrapper
+    from npst3_gym.envs.wrappers import wrapper_entries
+
     options: dict[str, Any] = {}
-    for item in items:
-        name, kwargs = (item, {}) if isinstance(item, str) else next(iter(dict(item).items()))
+    for name, kwargs in wrapper_entries(env_wrapper):
         if name != "npst3_gym.envs.wrappers.EnvOptions":
             return None
-        options.update(kwargs or {})
+        options.update(kwargs)
     return options
 
 

@@ -485,6 +485,18 @@ def reward(terms: ArrayLike, weights: LossWeights | Mapping[str, float] | None =
     return -(np.asarray(terms, dtype=np.float64) @ LossWeights.from_any(weights).as_array())
 
 
+def check_windows(
+    generated_mm: ArrayLike, content_mm: ArrayLike, style_mm: ArrayLike
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The generated motions, contents and styles of whole-window losses as float64, each (50, 3) or (B, 50, 3)
+    in mm (a ValueError names the one that is not)."""
+    arrays = tuple(np.asarray(a, dtype=np.float64) for a in (generated_mm, content_mm, style_mm))
+    for name, array in zip(("generated_mm", "content_mm", "style_mm"), arrays, strict=True):
+        if array.shape[-2:] != (WINDOW_SAMPLES, 3) or array.ndim not in (2, 3):
+            raise ValueError(f"{name} must have shape (50, 3) or (B, 50, 3); got {array.shape}")
+    return arrays  # type: ignore[return-value]
+
+
 def episode_terms(
     generated_mm: ArrayLike,
     content_mm: ArrayLike,
@@ -507,12 +519,7 @@ def episode_terms(
         (49, 5) or (B, 49, 5) terms: row k is step k + 1, when n = k + 2 samples are generated.
     """
     opts = options or LossOptions()
-    generated = np.asarray(generated_mm, dtype=np.float64)
-    content = np.asarray(content_mm, dtype=np.float64)
-    style = np.asarray(style_mm, dtype=np.float64)
-    for name, array in (("generated_mm", generated), ("content_mm", content), ("style_mm", style)):
-        if array.shape[-2:] != (WINDOW_SAMPLES, 3) or array.ndim not in (2, 3):
-            raise ValueError(f"{name} must have shape (50, 3) or (B, 50, 3); got {array.shape}")
+    generated, content, style = check_windows(generated_mm, content_mm, style_mm)
     lengths = np.arange(2, WINDOW_SAMPLES + 1)
 
     def prefix_features(motion: NDArray[np.float64]) -> NDArray[np.float64]:

@@ -23,6 +23,7 @@ from npst3_gym.core.losses import (
     LossOptions,
     LossWeights,
     StreamingEpisodeLoss,
+    check_windows,
     gram_matrix,
     prefix_windows,
     reward,
@@ -237,12 +238,7 @@ def window_terms(
     Returns:
         (49, 5) or (B, 49, 5) terms: row k is step k + 1, when n = k + 2 samples are generated.
     """
-    generated = np.asarray(generated_mm, dtype=np.float64)
-    content = np.asarray(content_mm, dtype=np.float64)
-    style = np.asarray(style_mm, dtype=np.float64)
-    for name, array in (("generated_mm", generated), ("content_mm", content), ("style_mm", style)):
-        if array.shape[-2:] != (WINDOW_SAMPLES, 3) or array.ndim not in (2, 3):
-            raise ValueError(f"{name} must have shape (50, 3) or (B, 50, 3); got {array.shape}")
+    generated, content, style = check_windows(generated_mm, content_mm, style_mm)
     single = generated.ndim == content.ndim == style.ndim == 2
     shape = np.broadcast_shapes(generated.shape, content.shape, style.shape)
     count = 1 if len(shape) == 2 else shape[0]

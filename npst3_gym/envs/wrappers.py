@@ -89,19 +89,28 @@ class RelativeToFollow(gym.Wrapper[Any, Any, Any, Any]):
         return observation, relative, terminated, truncated, info
 
 
+def wrapper_entries(
+    env_wrapper: Sequence[str | Mapping[str, Any]] | str | Mapping[str, Any] | None,
+) -> list[tuple[str, dict[str, Any]]]:
+    """An rl_zoo3 config's ``env_wrapper`` entry (a dotted class name, a one-key mapping ``{dotted name: keyword
+    arguments}``, or a list of them) as (name, keyword arguments) pairs, in order."""
+    if env_wrapper is None:
+        return []
+    items = [env_wrapper] if isinstance(env_wrapper, (str, Mapping)) else env_wrapper
+    pairs = [(item, {}) if isinstance(item, str) else next(iter(dict(item).items())) for item in items]
+    return [(str(name), dict(kwargs or {})) for name, kwargs in pairs]
+
+
 def apply_wrappers(
     env: gym.Env[Any, Any], env_wrapper: Sequence[str | Mapping[str, Any]] | str | None
 ) -> gym.Env[Any, Any]:
     """Wrap ``env`` as an rl_zoo3 config's ``env_wrapper`` entry says: a dotted class name, a one-key mapping
     ``{dotted name: keyword arguments}``, or a list of them (applied in order)."""
-    if env_wrapper is None:
-        return env
-    for item in [env_wrapper] if isinstance(env_wrapper, (str, Mapping)) else env_wrapper:
-        name, kwargs = (item, {}) if isinstance(item, str) else next(iter(dict(item).items()))
-        module, _, attribute = str(name).rpartition(".")
+    for name, kwargs in wrapper_entries(env_wrapper):
+        module, _, attribute = name.rpartition(".")
         try:
             wrapper = getattr(importlib.import_module(module), attribute)
         except (ImportError, AttributeError, ValueError):
             raise ValueError(f"env_wrapper names {name!r}, which is not an importable class (module.Class)") from None
-        env = wrapper(env, **dict(kwargs or {}))
+        env = wrapper(env, **kwargs)
     return env

@@ -46,8 +46,9 @@ def encoder_features(motion_rt: torch.Tensor, weight: torch.Tensor, bias: torch.
     return nn.functional.max_pool1d(hidden, 2).transpose(1, 2) / RT_MM
 
 
-def _motions(observations: dict[str, torch.Tensor] | torch.Tensor) -> tuple[torch.Tensor, ...]:
-    """content (B, 50, 3), generated (B, 50, 3), step (B, 1) of a Dict or flat observation batch."""
+def split_observation(observations: dict[str, torch.Tensor] | torch.Tensor) -> tuple[torch.Tensor, ...]:
+    """content (B, 50, 3), generated (B, 50, 3), step (B, 1) of a Dict observation batch with the time feature,
+    or of its flat layout (:class:`~npst3_gym.envs.wrappers.FlatObservation`; step (B, 0) without the feature)."""
     if isinstance(observations, torch.Tensor):
         half = FLAT_MOTION_SIZE // 2
         return (
@@ -68,7 +69,7 @@ def afterstate(
     :mod:`npst3_gym.core.stepping`; on a robot the executed point differs by its tracking error). The content
     is left as it is (its next sample is not known yet); ``step`` advances by 1/49. Dict or flat layout in, same out.
     """
-    content, generated, step = _motions(observations)
+    content, generated, step = split_observation(observations)
     samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 1  # generated so far, 1..49 before a step
     rows = torch.arange(generated.shape[0], device=generated.device)
     index = samples.clamp(max=WINDOW_SAMPLES - 1)
@@ -170,8 +171,8 @@ class KnownReward(nn.Module):
                 "the reward critic has no style yet: call npst3_gym.sb3.critics.configure_reward_critic(model, "
                 "env) after making the model, or add the callback npst3_gym.sb3.callbacks.RewardCriticSetup"
             )
-        content, _, step = _motions(observations)
-        _, generated, _ = _motions(after)
+        content, _, step = split_observation(observations)
+        _, generated, _ = split_observation(after)
         rows = torch.arange(content.shape[0], device=content.device)
         samples = torch.round(step.reshape(-1) * EPISODE_STEPS).long() + 2  # generated after the step, 2..50
         samples = samples.clamp(2, WINDOW_SAMPLES)

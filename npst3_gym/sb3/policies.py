@@ -39,7 +39,7 @@ from torch import nn
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
-from npst3_gym.sb3.critics import AfterstateCritic, RewardCritic, encoder_features
+from npst3_gym.sb3.critics import AfterstateCritic, RewardCritic, encoder_features, split_observation
 
 NORMALIZATIONS: tuple[str, ...] = ("batch", "layer", "none")
 MOTION_KEYS: tuple[str, ...] = ("content", "generated")
@@ -188,12 +188,8 @@ class TwinConvExtractor(BaseFeaturesExtractor):
 
     def forward(self, observations: dict[str, torch.Tensor] | torch.Tensor) -> torch.Tensor:
         if isinstance(observations, torch.Tensor):  # the flat layout: back into the twin branches' inputs
-            half = FLAT_MOTION_SIZE // 2
-            observations = {
-                "content": observations[:, :half].reshape(-1, WINDOW_SAMPLES, 3),
-                "generated": observations[:, half:FLAT_MOTION_SIZE].reshape(-1, WINDOW_SAMPLES, 3),
-                "step": observations[:, FLAT_MOTION_SIZE:],
-            }
+            content, generated, step = split_observation(observations)
+            observations = {"content": content, "generated": generated, "step": step}
         parts = [self.branches[key](observations[key].transpose(1, 2)) for key in MOTION_KEYS]
         if self.has_step:
             parts.append(observations["step"].reshape(-1, 1))
