@@ -29,12 +29,14 @@ def linear_content(
     (AR/5 = 6 mm per 0.1 s); with probability ``change_probability`` per step a new velocity
     is drawn. Positions are clipped to +-RT.
     """
-    velocity = rng.uniform(-max_step_mm, max_step_mm, 3)
-    velocities = np.zeros((samples, 3))
+    drawn = [np.zeros(3), rng.uniform(-max_step_mm, max_step_mm, 3)]
+    which = [1] * samples  # the drawn velocity each sample moves with
+    which[0] = 0  # the first sample is the origin
     for index in range(1, samples):  # the draws in the original's order, so that a seed gives its content
         if rng.random() < change_probability:
-            velocity = rng.uniform(-max_step_mm, max_step_mm, 3)
-        velocities[index] = velocity
+            drawn.append(rng.uniform(-max_step_mm, max_step_mm, 3))
+        which[index] = len(drawn) - 1
+    velocities = np.asarray(drawn)[which]
     points = np.cumsum(velocities, axis=0)  # adds in sample order, as the original's loop does
     if np.max(np.abs(points)) > RT_MM:  # clipping changes the later samples: the original's loop
         points[0] = 0.0

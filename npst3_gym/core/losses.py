@@ -419,7 +419,14 @@ class StreamingEpisodeLoss:
         self._point_scale = 1.0 / (3.0 * rt_mm * rt_mm)  # mean over the 3 axes of (mm / RT)^2
         self._error = np.zeros((batch, rows, rows))  # generated Gram - style Gram, updated in the changed rows
         self._diff = np.zeros((batch, changed, channels))
+        self._diff_time_major = self._diff.transpose(1, 0, 2)  # a view: the rows' difference lands in _diff
         self._points = np.zeros((batch, 2, 3))  # velocity miss and position offset (mm)
+        self._velocity_miss, self._offset = self._points[:, 0], self._points[:, 1]
+        self._row_slices = tuple(slice(first, first + changed) for first in range(rows - changed + 1))
+        # The terms are scaled once, together: the same products as scaling each term on its own.
+        self._scales = np.array(
+            [self._content_scale, self._style_scale, self._point_scale, self._point_scale, self._point_scale]
+        )
         self._settled_sum = np.zeros(batch)
         self._settled = 0
         #: Distance (mm) of each episode's newest generated sample from the content's, (B,), after :meth:`step`.
@@ -454,29 +461,29 @@ class StreamingEpisodeLoss:
         while self._settled < first:  # a row that no longer changes: its content error is counted once
             self._settled_sum += _sums_of_squares(generated_rows[self._settled] - content_rows[self._settled])
             self._settled += 1
-        rows = slice(first, first + self._changed)
-        changed = generated_rows[rows].transpose(1, 0, 2)  # (B, changed, C)
-        diff = self._diff
-        np.subtract(changed, content_rows[rows].transpose(1, 0, 2), out=diff)
-        terms = np.zeros((self.size, len(TERMS)))
-        terms[:, 0] = (self._settled_sum + _sums_of_squares(diff.reshape(self.size, -1))) * self._content_scale
+        rows = self._row_slices[first]
+        size = self.size
+        np.subtract(generated_rows[rows], content_rows[rows], out=self._diff_time_major)
+        terms = np.empty((size, len(TERMS)))
+        terms[:, 0] = self._settled_sum + _sums_of_squares(self._diff.reshape(size, -1))
         # Outside the changed rows and columns neither Gram changed since the last step: nor did their difference.
         error = self._error
+        changed = generated_rows[rows].transpose(1, 0, 2)  # (B, changed, C)
         np.subtract(changed @ generated_rows.transpose(1, 2, 0), self._style_grams[n - 2, rows], out=error[:, rows])
         error[:, :, rows] = error[:, rows].transpose(0, 2, 1)
-        terms[:, 1] = _sums_of_squares(error.reshape(self.size, -1)) * self._style_scale
-        points = self._points
+        terms[:, 1] = _sums_of_squares(error.reshape(size, -1))
         newest = generated_mm[:, n - 1]
-        np.subtract(newest, generated_mm[:, n - 2], out=points[:, 0])
+        velocity_miss = self._velocity_miss
+        np.subtract(newest, generated_mm[:, n - 2], out=velocity_miss)
         if self._absolute:
-            np.abs(points[:, 0], out=points[:, 0])
-        points[:, 0] -= self._style_steps_mm[n - 2]
-        np.subtract(newest, content_mm[:, n - 1], out=points[:, 1])
-        squares = _sums_of_squares(points)  # (B, 2)
-        terms[:, 2:4] = squares * self._point_scale
+            np.abs(velocity_miss, out=velocity_miss)
+        np.subtract(velocity_miss, self._style_steps_mm[n - 2], out=velocity_miss)
+        np.subtract(newest, content_mm[:, n - 1], out=self._offset)
+        squares = _sums_of_squares(self._points)  # (B, 2)
+        terms[:, 2:4] = squares
+        terms[:, 4] = squares[:, 1] if n == WINDOW_SAMPLES else 0.0
+        terms *= self._scales
         self.position_error_mm = np.sqrt(squares[:, 1])
-        if n == WINDOW_SAMPLES:
-            terms[:, 4] = terms[:, 3]
         return terms
 
 

@@ -24,14 +24,19 @@ def commanded_point(
     ``absolute``: previous + a * AR. ``residual``: previous + clip(content_next - previous + a * AR, +-AR),
     so a zero action follows the content. The result is kept inside +-RT.
     """
-    # np.minimum(np.maximum()) is np.clip without its Python-level dispatch: this runs every env step
-    a = np.minimum(np.maximum(np.asarray(action, dtype=np.float64), -1.0), 1.0)
-    step_mm = a * ACTION_BOUND_MM
+    # np.minimum(np.maximum()) is np.clip without its Python-level dispatch, in place: this runs every env step
+    step_mm = np.maximum(np.asarray(action, dtype=np.float64), -1.0)
+    np.minimum(step_mm, 1.0, out=step_mm)
+    step_mm *= ACTION_BOUND_MM
     if action_mode == "residual":
-        step_mm = np.minimum(np.maximum(content_next_mm - previous_mm + step_mm, -ACTION_BOUND_MM), ACTION_BOUND_MM)
+        step_mm = content_next_mm - previous_mm + step_mm
+        np.maximum(step_mm, -ACTION_BOUND_MM, out=step_mm)
+        np.minimum(step_mm, ACTION_BOUND_MM, out=step_mm)
     elif action_mode != "absolute":
         raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
-    return np.minimum(np.maximum(previous_mm + step_mm, -RT_MM), RT_MM)
+    point_mm = previous_mm + step_mm
+    np.maximum(point_mm, -RT_MM, out=point_mm)
+    return np.minimum(point_mm, RT_MM, out=point_mm)
 
 
 def observation(

@@ -28,6 +28,7 @@ commanded and the executed point.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -204,6 +205,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             loss_options if isinstance(loss_options, LossOptions) else LossOptions(**dict(loss_options or {}))  # type: ignore[arg-type]
         )
         self._weights = self.weights.as_array()
+        self._weight_list = self._weights.tolist()  # the step's reward in Python floats: cheaper for 5 terms
 
         self.style_mm = _check_window(load_style(style), "style")
         self.encoder = load_numpy_encoder(encoder)  # torch-free unless given a .pt / .h5 file or a torch Encoder
@@ -279,16 +281,16 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             raise ValueError(f"action contains NaN or infinite values: {a}")
         commanded = self._episode.commanded(a[None], self.action_mode)[0]  # clips a
         executed = self.body.execute(commanded)
-        terms = self._episode.advance(executed[None])[0]
+        terms = self._episode.advance(executed[None])[0].tolist()
         self._n = n = self._episode.n
-        reward = -float(terms @ self._weights)
+        reward = -sum(map(operator.mul, terms, self._weight_list))
         terminated = n == WINDOW_SAMPLES
         position_error = float(self._episode.position_error_mm[0])
         info: dict[str, Any] = {
-            "loss_terms": dict(zip(TERMS, terms.tolist(), strict=True)),
+            "loss_terms": dict(zip(TERMS, terms, strict=True)),
             "generated_mm": self._generated[:n].copy(),
             "position_error_mm": position_error,
-            "mean_position_error_mm": float(self._episode.mean_position_error_mm[0]),
+            "mean_position_error_mm": float(self._episode.error_sum_mm[0]) / n,
         }
         if terminated:
             info["end_error_mm"] = position_error

@@ -85,6 +85,8 @@ class EpisodeBatch:
         # One stream of 2B windows, the generated motions then the content prefixes: one update per step,
         # and a generated motion equal to its content has bit-identical features (content term exactly 0).
         self._stream = encoder.streaming(2 * batch)
+        self._generated_rows = self._stream.rows[:, :batch]  # views of the stream's (25, 2B, C) features
+        self._content_rows = self._stream.rows[:, batch:]
         self._motions_mm = np.zeros((2 * batch, WINDOW_SAMPLES, 3))  # the stream's samples
         #: The generated motions (B, 50, 3) in mm, zero beyond ``n`` (a view, rewritten by reset()).
         self.generated_mm = self._motions_mm[:batch]
@@ -96,7 +98,8 @@ class EpisodeBatch:
         self._generated_obs = np.zeros((batch, WINDOW_SAMPLES, 3), dtype=np.float32)
         #: Distance (mm) of the newest generated sample from the content's, (B,).
         self.position_error_mm = np.zeros(batch)
-        self._error_sum_mm = np.zeros(batch)
+        #: Sum (mm) of the distances of every generated sample so far from the content's, (B,).
+        self.error_sum_mm = np.zeros(batch)
 
     def prefix_features(self, motion_mm: NDArray[np.float64]) -> NDArray[np.float64]:
         """Raw features of the padded prefixes motion[0:n], n = 2..50, (49, 25, C)."""
@@ -113,7 +116,7 @@ class EpisodeBatch:
         if self._streamed:
             self._stream.append(self._motions_mm[:, 0])
         if self._streaming_loss is not None:
-            self._streaming_loss.start(self._stream.rows[:, : self.size])
+            self._streaming_loss.start(self._generated_rows)
         self.n = 1
         self._content_scaled = (self.content_mm / RT_MM).astype(np.float32)  # revealed one row per step
         self._content_obs[:] = 0.0
@@ -121,7 +124,7 @@ class EpisodeBatch:
         self._generated_obs[:] = 0.0
         self._generated_obs[:, 0] = _clip_unit(self.generated_mm[:, 0] / RT_MM)
         self.position_error_mm = np.sqrt(np.sum((self.generated_mm[:, 0] - self.content_mm[:, 0]) ** 2, axis=1))
-        self._error_sum_mm = self.position_error_mm.copy()
+        self.error_sum_mm = self.position_error_mm.copy()
 
     def commanded(self, actions: NDArray[np.float64], action_mode: str) -> NDArray[np.float64]:
         """The points (B, 3) in mm commanded by actions (B, 3) in [-1, 1] (clipped to it) for the next step."""
@@ -140,9 +143,8 @@ class EpisodeBatch:
         if self._streamed:
             self._stream.append(self._motions_mm[:, index])
         if self._streaming_loss is not None:
-            rows = self._stream.rows
             terms = self._streaming_loss.step(
-                rows[:, : self.size], rows[:, self.size :], self.generated_mm, self.content_mm, n, _FIRST_CHANGED[index]
+                self._generated_rows, self._content_rows, self.generated_mm, self.content_mm, n, _FIRST_CHANGED[index]
             )
             self.position_error_mm = self._streaming_loss.position_error_mm
         else:
@@ -151,8 +153,9 @@ class EpisodeBatch:
             self.position_error_mm = np.sqrt(np.add.reduce(offset * offset, axis=1))
         if n < WINDOW_SAMPLES:
             self._content_obs[:, n] = self._content_scaled[:, n]
-        self._generated_obs[:, index] = _clip_unit(executed / RT_MM)
-        self._error_sum_mm += self.position_error_mm
+        # Clipped in float64 and stored as float32, as the observation's other samples.
+        np.minimum(np.maximum(executed / RT_MM, -1.0), 1.0, out=self._generated_obs[:, index])
+        self.error_sum_mm += self.position_error_mm
         return terms
 
     def _full_terms(self, n: int) -> NDArray[np.float64]:
@@ -180,7 +183,7 @@ class EpisodeBatch:
     @property
     def mean_position_error_mm(self) -> NDArray[np.float64]:
         """Mean distance (mm) of every generated sample so far from the content's, (B,)."""
-        return self._error_sum_mm / max(self.n, 1)
+        return self.error_sum_mm / max(self.n, 1)
 
     def observation(self, time_feature: bool, episode: int | None = None) -> dict[str, NDArray[np.float32]]:
         """The observations (copies), as :func:`npst3_gym.core.stepping.observation` makes them: of every episode
@@ -188,8 +191,8 @@ class EpisodeBatch:
         chosen = slice(None) if episode is None else episode
         obs = {"content": self._content_obs[chosen].copy(), "generated": self._generated_obs[chosen].copy()}
         if time_feature:
-            shape = (self.size, 1) if episode is None else (1,)
-            obs["step"] = np.full(shape, (self.n - 1) / EPISODE_STEPS, dtype=np.float32)
+            step = (self.n - 1) / EPISODE_STEPS
+            obs["step"] = np.full((self.size, 1), step, np.float32) if episode is None else np.array([step], np.float32)
         return obs
 
     def follow_terms(self, episode: int = 0) -> NDArray[np.float64]:
