@@ -19,8 +19,9 @@ import pytest
 import yaml
 
 from conftest import PROJECT
-from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
+from npst3_gym.sb3.hyperparams.td3 import CPU, DEFAULTS, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
 from npst3_gym.sb3.search import (
+    REWARD_CRITIC_SETUP,
     SPACE,
     TARGET_NOISE_CLIP,
     FloatRange,
@@ -30,6 +31,7 @@ from npst3_gym.sb3.search import (
     lever_wrappers,
     trial_env_wrappers,
     trial_hyperparams,
+    with_callback,
 )
 
 ENV_OPTIONS = CPU["env_wrapper"][0]
@@ -63,6 +65,7 @@ PARAMS = {
     "gamma": 0.95,
     "n_steps": 5,
     "relative": True,
+    "reward_critic": False,
 }
 
 
@@ -112,8 +115,10 @@ def test_a_trial_sets_the_cpu_profile_keys_and_its_wrappers():
         "preset": "cpu",
         "actor_lr_scale": 0.1,
         "afterstate_critic": True,
+        "reward_critic": False,
         "features_extractor_kwargs": {"loss_features": False},
     }
+    assert "callback" not in changes  # the base's callbacks stay
     assert changes["target_noise_clip"] == pytest.approx(TARGET_NOISE_CLIP * 0.1)
     assert changes["noise_type"] == "normal" and changes["noise_std"] == 0.2 and changes["n_steps"] == 5
     assert changes["env_wrapper"] == [ENV_OPTIONS, RELATIVE_TO_FOLLOW, FLAT_OBSERVATION]
@@ -146,6 +151,24 @@ def test_a_stored_trial_outside_the_space_is_refused(change, message):
         check_params({**PARAMS, **change})
     with pytest.raises(ValueError, match="missing"):
         check_params({key: value for key, value in PARAMS.items() if key != "gamma"})
+
+
+def test_a_reward_critic_trial_trains_on_the_env_reward_and_sets_up_its_critic():
+    changes = trial_hyperparams({**PARAMS, "reward_critic": True}, CPU)
+    assert changes["policy_kwargs"]["reward_critic"] is True
+    # the critic computes the env's own reward: RelativeToFollow is dropped whatever `relative` says
+    assert changes["env_wrapper"] == [ENV_OPTIONS, FLAT_OBSERVATION]
+    assert changes["callback"] == [CPU["callback"], REWARD_CRITIC_SETUP]
+    assert with_callback([CPU["callback"], REWARD_CRITIC_SETUP], REWARD_CRITIC_SETUP) == [
+        CPU["callback"],
+        REWARD_CRITIC_SETUP,
+    ]
+    assert with_callback(None, REWARD_CRITIC_SETUP) == [REWARD_CRITIC_SETUP]
+
+
+def test_a_trial_of_a_study_from_before_the_reward_critic_reads_back_without_it():
+    earlier = {key: value for key, value in PARAMS.items() if key != "reward_critic"}
+    assert check_params(earlier)["reward_critic"] is False
 
 
 def test_the_space_holds_the_cpu_profile():
@@ -243,7 +266,8 @@ def test_best_trial_writes_the_config_entry_of_the_best_trial(tmp_path, capsys):
     assert main([*args, "--out", str(out)]) == 0
     assert "wrote" in capsys.readouterr().out
     entry = yaml.safe_load(out.read_text())["NPST3-Point-v0"]
-    assert entry == {**CPU, **trial_hyperparams(study.best_trial.params, CPU)}
+    point = DEFAULTS["NPST3-Point-v0"]  # the config entry of the env: hyperparams/td3.yml's
+    assert entry == {**point, **trial_hyperparams(study.best_trial.params, point)}
     assert main([*args, "--trial", "0"]) == 0
     assert (
         yaml.safe_load(capsys.readouterr().out)["NPST3-Point-v0"]["learning_rate"]

@@ -330,7 +330,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--td3-config",
         default=None,
         help="method td3: a YAML file of TD3 settings (or a zoo config: its NPST3-Point-v0 entry) replacing the "
-        "CPU profile's (hyperparams/td3.yml)",
+        "default's (NPST3-Point-v0's entry of hyperparams/td3.yml: the CPU profile with the reward critic)",
     )
     train_style.set_defaults(handler=_train_style)
 

@@ -17,8 +17,9 @@ Methods:
   ``actor.json`` (never worse than following the content). Without a budget it runs the bundled
   recipe in full (256 episodes, 6 DAgger rounds, 1500 refinement steps; 38 min for calm on a 2-core
   CPU shared with a second run).
-- ``td3``: stock SB3 TD3 with the project's CPU zoo profile (:data:`npst3_gym.sb3.hyperparams.td3.CPU`)
-  on the point body, scored and checkpointed the same way.
+- ``td3``: stock SB3 TD3 with the zoo profile of ``NPST3-Point-v0`` (``hyperparams/td3.yml``: the CPU
+  profile with the reward critic, :data:`npst3_gym.sb3.hyperparams.td3.REWARD_CRITIC`) on the point body,
+  scored and checkpointed the same way.
 
 The output folder holds ``actor.pt``/``actor.json`` (the model card: demo file and sha256, window,
 method, settings, wall-clock, validation gain and recognition), ``curve.png`` (validation gain against
@@ -192,7 +193,8 @@ def train_style(
         threads: torch threads (1: the networks are small; more threads than free cores slow them down).
         td3_config: method ``td3``: an rl_zoo3 config entry (hyperparameters, ``policy_kwargs``,
             ``env_wrapper``, ``noise_std``, ``n_timesteps``) to use instead of the default
-            :data:`npst3_gym.sb3.hyperparams.td3.CPU`; keys it leaves out keep the default's values.
+            :data:`npst3_gym.sb3.hyperparams.td3.REWARD_CRITIC` (``NPST3-Point-v0``'s entry of
+            ``hyperparams/td3.yml``); keys it leaves out keep the default's values.
     """
     import torch
 
@@ -602,15 +604,22 @@ class _Trainer:
 
 
 def _td3_config(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
-    """The CPU zoo profile with ``td3_config``'s entries, checked."""
-    from npst3_gym.sb3.hyperparams.td3 import CPU
+    """The Point env's zoo entry (:data:`npst3_gym.sb3.hyperparams.td3.DEFAULTS`) with ``td3_config``'s entries,
+    checked."""
+    from npst3_gym.core.names import ENV_BY_ROBOT
+    from npst3_gym.sb3.hyperparams.td3 import DEFAULTS
 
-    config = {**CPU, **dict(td3_config or {})}
-    unknown = sorted(set(config) - set(CPU) - TD3_EXTRA_KEYS)
+    default = DEFAULTS[ENV_BY_ROBOT["point"]]
+    config = {**default, **dict(td3_config or {})}
+    unknown = sorted(set(config) - set(default) - TD3_EXTRA_KEYS)
     if unknown:
-        raise ValueError(f"td3_config: unknown key(s) {unknown}; the keys are those of a zoo TD3 entry {sorted(CPU)}")
-    if config["policy"] != CPU["policy"]:
-        raise ValueError(f"td3_config: policy must be {CPU['policy']} (the NPST3 policy); got {config['policy']!r}")
+        raise ValueError(
+            f"td3_config: unknown key(s) {unknown}; the keys are those of a zoo TD3 entry {sorted(default)}"
+        )
+    if config["policy"] != default["policy"]:
+        raise ValueError(
+            f"td3_config: policy must be {default['policy']} (the NPST3 policy); got {config['policy']!r}"
+        )
     return config
 
 

@@ -64,7 +64,14 @@ SPACE: dict[str, FloatRange | tuple[Any, ...]] = {
     "relative": (False, True),  # train on RelativeToFollow's reward (the return over following's)
     "afterstate_critic": (False, True),  # the critic judges the afterstate (NPST3Policy's afterstate_critic)
     "loss_features": (False, True),  # the encoder's features as inputs (TwinConvExtractor's loss_features)
+    # the critic computes the known step reward (NPST3Policy's reward_critic; it judges the afterstate itself, and
+    # it computes the env's own reward, so a trial with it trains without RelativeToFollow whatever ``relative`` says)
+    "reward_critic": (False, True),
 }
+#: The value of a parameter added to :data:`SPACE` after a study began, for that study's earlier trials.
+ADDED_LATER: dict[str, Any] = {"reward_critic": False}
+#: The callback that gives a reward critic its style; a trial with the reward critic runs it.
+REWARD_CRITIC_SETUP = "npst3_gym.sb3.callbacks.RewardCriticSetup"
 #: ``target_noise_clip`` / ``target_policy_noise`` (the CPU profile's 0.5 / 0.2).
 TARGET_NOISE_CLIP = 2.5
 #: The default ``--seed`` of ``optimize``: the training and evaluation envs of every trial draw the same
@@ -118,9 +125,9 @@ def check_params(params: Mapping[str, Any]) -> dict[str, Any]:
     range, a categorical one of its choices): a study from elsewhere yields only values of this space."""
     checked: dict[str, Any] = {}
     for name, domain in SPACE.items():
-        if name not in params:
+        if name not in params and name not in ADDED_LATER:
             raise ValueError(f"trial parameter {name!r} is missing: not a study of this search space")
-        value = params[name]
+        value = params.get(name, ADDED_LATER.get(name))
         if isinstance(domain, FloatRange):
             number = float(value)
             if not (math.isfinite(number) and domain.low <= number <= domain.high):
@@ -151,15 +158,24 @@ def trial_env_wrappers(wrappers: list[Any], eval_env: bool) -> list[Any]:
     return [item for item in wrappers if item != RELATIVE_TO_FOLLOW] if eval_env else list(wrappers)
 
 
+def with_callback(callback: Any, name: str) -> Any:
+    """A zoo config's ``callback`` entry (None, a name, a mapping or a list of them) with ``name`` added if absent."""
+    items = [] if callback is None else [callback] if isinstance(callback, (str, Mapping)) else list(callback)
+    names = [item if isinstance(item, str) else next(iter(dict(item))) for item in items]
+    return callback if name in names else [*items, name]
+
+
 def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:
     """The zoo config keys a trial sets (YAML-ready), on top of the config entry ``base``: its ``policy_kwargs``
-    (preset kept; ``actor_lr_scale``, ``afterstate_critic`` and ``loss_features`` set) and its ``env_wrapper``
-    (the levers replaced) are merged."""
+    (preset kept; ``actor_lr_scale``, ``afterstate_critic``, ``reward_critic`` and ``loss_features`` set), its
+    ``env_wrapper`` (the levers replaced) and, with the reward critic, its ``callback`` (RewardCriticSetup
+    added) are merged."""
     p = check_params(params)
+    reward_critic = p["reward_critic"]
     policy_kwargs = base.get("policy_kwargs") or {}
     if not isinstance(policy_kwargs, Mapping):
         raise ValueError(f"the config's policy_kwargs must be a mapping to add actor_lr_scale; got {policy_kwargs!r}")
-    return {
+    trial: dict[str, Any] = {
         "learning_rate": p["learning_rate"],
         "batch_size": p["batch_size"],
         "tau": p["tau"],
@@ -174,13 +190,19 @@ def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dic
             **dict(policy_kwargs),
             "actor_lr_scale": p["actor_lr_scale"],
             "afterstate_critic": p["afterstate_critic"],
+            "reward_critic": reward_critic,
             "features_extractor_kwargs": {
                 **dict(policy_kwargs.get("features_extractor_kwargs") or {}),
                 "loss_features": p["loss_features"],
             },
         },
-        "env_wrapper": lever_wrappers(base.get("env_wrapper"), relative=p["relative"], flat=p["n_steps"] > 1),
+        "env_wrapper": lever_wrappers(
+            base.get("env_wrapper"), relative=p["relative"] and not reward_critic, flat=p["n_steps"] > 1
+        ),
     }
+    if reward_critic:
+        trial["callback"] = with_callback(base.get("callback"), REWARD_CRITIC_SETUP)
+    return trial
 
 
 def _slug(text: str) -> str:
@@ -292,6 +314,10 @@ def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) ->
             base = {**self.config_entry, "policy_kwargs": self._hyperparams.get("policy_kwargs") or {}}
             hyperparams = trial_hyperparams(suggest(trial), base)
             local.wrappers = hyperparams.pop("env_wrapper")
+            hyperparams.pop("callback", None)
+            # rl_zoo3 runs the config's callbacks in every trial: a reward critic needs its setup among them (it is a
+            # no-op for the other critics)
+            self.specified_callbacks = with_callback(self.specified_callbacks, REWARD_CRITIC_SETUP)
             std = hyperparams.pop("noise_std")
             del hyperparams["noise_type"]
             hyperparams["action_noise"] = NormalActionNoise(np.zeros(n_actions), std * np.ones(n_actions))

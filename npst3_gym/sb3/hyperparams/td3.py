@@ -3,8 +3,10 @@
 The same entries are in the top-level ``hyperparams/td3.yml`` (a test keeps them equal).
 
 ``PAPER`` is the paper's Table 1 in SB3 terms (the paper network; ~4 updates/s on a 2-core CPU,
-so for a GPU). ``CPU`` is the default: the small ``cpu`` network with SB3-default-like settings
-and the env's residual actions and time feature, which learn on a 2-core CPU (docs/training.md).
+so for a GPU). ``CPU`` is the small ``cpu`` network with SB3-default-like settings and the env's
+residual actions and time feature, which learn on a 2-core CPU (docs/training.md); the robots'
+default. ``REWARD_CRITIC`` (the CPU profile with the known step reward in the critic) is the Point
+env's default: the TD3 study's winner (docs/results.md, "Stock TD3").
 Actions are in units of AR = 30 mm, so the paper's action noise N(0, 0.02 RT = 6 mm) is 0.2 and
 its target policy noise 0.002 RT = 0.6 mm is 0.02.
 """
@@ -14,7 +16,7 @@ from __future__ import annotations
 from typing import Any
 
 from npst3_gym.core.motion import EPISODE_STEPS
-from npst3_gym.core.names import ENV_IDS
+from npst3_gym.core.names import ENV_BY_ROBOT, ENV_IDS
 
 #: Logged each episode by the callback and written by the Monitor at episode end. SB3's Monitor
 #: wants a tuple, which YAML cannot write: rl_zoo3 evaluates this string.
@@ -65,8 +67,6 @@ CPU: dict[str, Any] = {
     **_LOGGING,
 }
 
-hyperparams: dict[str, dict[str, Any]] = {env_id: dict(CPU) for env_id in ENV_IDS}
-
 #: The CPU profile with the critic levers of the TD3 study: the afterstate critic and the loss features
 #: (docs/results.md, "Stock TD3"): the only configuration with which TD3 from scratch beat following on calm
 #: within 10,000 steps; about a third of the CPU profile's updates per second.
@@ -85,6 +85,17 @@ REWARD_CRITIC: dict[str, Any] = {
     "policy_kwargs": {"preset": "cpu", "reward_critic": True},
     "callback": ["npst3_gym.sb3.callbacks.LossTermsCallback", "npst3_gym.sb3.callbacks.RewardCriticSetup"],
 }
+
+#: The default entry of each env id (``hyperparams/td3.yml``, and ``train-style --method td3``'s for the Point
+#: body): the reward critic where its afterstate is exact, on the kinematic Point env; the CPU profile for the
+#: robots, whose executed point misses the commanded one by their tracking error (the reward critic would
+#: compute the reward of a point the arm did not reach).
+DEFAULTS: dict[str, dict[str, Any]] = {
+    ENV_BY_ROBOT["point"]: REWARD_CRITIC,
+    ENV_BY_ROBOT["panda"]: CPU,
+    ENV_BY_ROBOT["teo"]: CPU,
+}
+hyperparams: dict[str, dict[str, Any]] = {env_id: dict(DEFAULTS[env_id]) for env_id in ENV_IDS}
 
 #: The wrappers a lever adds after ``EnvOptions`` (as zoo configs name them): the flat Box observation that
 #: TD3's ``n_steps`` needs (last), and the reward relative to following the content.
