@@ -617,9 +617,7 @@ def _td3_config(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
             f"td3_config: unknown key(s) {unknown}; the keys are those of a zoo TD3 entry {sorted(default)}"
         )
     if config["policy"] != default["policy"]:
-        raise ValueError(
-            f"td3_config: policy must be {default['policy']} (the NPST3 policy); got {config['policy']!r}"
-        )
+        raise ValueError(f"td3_config: policy must be {default['policy']} (the NPST3 policy); got {config['policy']!r}")
     return config
 
 
