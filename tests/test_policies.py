@@ -7,7 +7,7 @@ from stable_baselines3 import TD3
 
 import npst3_gym
 from conftest import PROJECT
-from npst3_gym.sb3.hyperparams import td3, td3_loss_features, td3_paper, td3_reward_critic
+from npst3_gym.sb3.hyperparams import td3, td3_cpu, td3_loss_features, td3_paper, td3_reward_critic
 from npst3_gym.sb3.policies import NPST3Policy, ScaledAdam, TwinConvExtractor
 
 
@@ -105,6 +105,7 @@ def test_saved_policy_reloads_with_its_preset(tmp_path):
         ("hyperparams/td3_paper.yml", td3_paper),
         ("hyperparams/td3_loss_features.yml", td3_loss_features),
         ("hyperparams/td3_reward_critic.yml", td3_reward_critic),
+        ("hyperparams/td3_cpu.yml", td3_cpu),
     ],
 )
 def test_yaml_and_module_configs_agree(path, module):

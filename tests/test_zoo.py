@@ -54,7 +54,7 @@ def _check_run(folder, env_id, robot=False):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("config", ["td3.yml", "td3_loss_features.yml", "td3_reward_critic.yml"])
+@pytest.mark.parametrize("config", ["td3.yml", "td3_cpu.yml", "td3_loss_features.yml", "td3_reward_critic.yml"])
 def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path, config):
     _run(
         [
