@@ -330,6 +330,19 @@ def test_two_workers_share_the_journal_study_and_a_second_run_resumes_it(tmp_pat
 
 
 @pytest.mark.slow
+def test_a_reward_critic_trial_completes_on_a_config_without_its_setup_callback(tmp_path):
+    """The tiny config names only LossTermsCallback: optimize adds RewardCriticSetup, so the critic gets its style."""
+    from npst3_gym.sb3.search import load_study
+
+    (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
+    pinned = ["--fix", "reward_critic=true", "--fix", "relative=true"]
+    pinned += ["--fix", "batch_size=64", "--fix", "gradient_steps=1"]  # a cheap trial
+    _run([*OPTIMIZE, "--n-trials", "1", *pinned], tmp_path)
+    trials = _finished(load_study(str(tmp_path / default_storage("logs", STUDY)), STUDY))
+    assert len(trials) == 1 and trials[0].params["reward_critic"] is True
+
+
+@pytest.mark.slow
 def test_the_best_trial_and_a_trial_id_train_with_their_hyperparameters(tmp_path):
     from stable_baselines3 import TD3
 
