@@ -156,6 +156,8 @@ LEVERS: dict[str, dict[str, Any]] = {
     "reward-critic-loss-features": {
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}
     },
+    # the actor at 1/10 of the critic's rate: smaller steps along the exact reward's gradient
+    "reward-critic-actor0.1": {"policy_kwargs": {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}},
     # four envs (the batched vector env): four transitions per gradient update, a quarter of the updates at equal steps
     "reward-critic-envs4": {"n_envs": 4, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     # the same, the actor held still for the first 2,000 updates while the learned part of the critic settles
