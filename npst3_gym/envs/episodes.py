@@ -41,9 +41,10 @@ _LENGTHS = range(2, WINDOW_SAMPLES + 1)
 _FIRST_CHANGED = tuple(changed_rows(index) for index in range(WINDOW_SAMPLES))
 
 
-def _clip_unit(values: NDArray[np.float64]) -> NDArray[np.float64]:
-    """``np.clip(values, -1, 1)`` without its Python-level dispatch (it runs every step)."""
-    return np.minimum(np.maximum(values, -1.0), 1.0)
+def _clip_unit(values: NDArray[np.float64], out: NDArray[Any] | None = None) -> NDArray[Any]:
+    """``np.clip(values, -1, 1)`` without its Python-level dispatch (it runs every step), into ``out`` if given
+    (clipped in float64, then stored in ``out``'s dtype)."""
+    return np.minimum(np.maximum(values, -1.0), 1.0, out=out)
 
 
 class EpisodeBatch:
@@ -153,8 +154,7 @@ class EpisodeBatch:
             self.position_error_mm = np.sqrt(np.add.reduce(offset * offset, axis=1))
         if n < WINDOW_SAMPLES:
             self._content_obs[:, n] = self._content_scaled[:, n]
-        # Clipped in float64 and stored as float32, as the observation's other samples.
-        np.minimum(np.maximum(executed / RT_MM, -1.0), 1.0, out=self._generated_obs[:, index])
+        _clip_unit(executed / RT_MM, out=self._generated_obs[:, index])
         self.error_sum_mm += self.position_error_mm
         return terms
 

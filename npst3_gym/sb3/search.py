@@ -35,7 +35,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
+from npst3_gym.envs.wrappers import wrapper_entries
+from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW, REWARD_CRITIC_SETUP
 
 if TYPE_CHECKING:
     import optuna
@@ -70,8 +71,6 @@ SPACE: dict[str, FloatRange | tuple[Any, ...]] = {
 }
 #: The value of a parameter added to :data:`SPACE` after a study began, for that study's earlier trials.
 ADDED_LATER: dict[str, Any] = {"reward_critic": False}
-#: The callback that gives a reward critic its style; a trial with the reward critic runs it.
-REWARD_CRITIC_SETUP = "npst3_gym.sb3.callbacks.RewardCriticSetup"
 #: ``target_noise_clip`` / ``target_policy_noise`` (the CPU profile's 0.5 / 0.2).
 TARGET_NOISE_CLIP = 2.5
 #: The default ``--seed`` of ``optimize``: the training and evaluation envs of every trial draw the same
@@ -144,11 +143,9 @@ def lever_wrappers(base: Any, relative: bool, flat: bool) -> list[Any]:
     """A zoo config's ``env_wrapper`` list without ``RelativeToFollow`` and ``FlatObservation``, then those asked
     for (``FlatObservation`` last, as TD3's ``n_steps`` needs)."""
     items = [] if base is None else [base] if isinstance(base, (str, Mapping)) else list(base)
-
-    def name(item: Any) -> str:
-        return str(item if isinstance(item, str) else next(iter(dict(item))))
-
-    kept = [copy.deepcopy(item) for item in items if name(item) not in (RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)]
+    names = [name for name, _ in wrapper_entries(items)]
+    levers = (RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)
+    kept = [copy.deepcopy(item) for item, name in zip(items, names, strict=True) if name not in levers]
     return [*kept, *([RELATIVE_TO_FOLLOW] if relative else []), *([FLAT_OBSERVATION] if flat else [])]
 
 
@@ -159,10 +156,11 @@ def trial_env_wrappers(wrappers: list[Any], eval_env: bool) -> list[Any]:
 
 
 def with_callback(callback: Any, name: str) -> Any:
-    """A zoo config's ``callback`` entry (None, a name, a mapping or a list of them) with ``name`` added if absent."""
-    items = [] if callback is None else [callback] if isinstance(callback, (str, Mapping)) else list(callback)
-    names = [item if isinstance(item, str) else next(iter(dict(item))) for item in items]
-    return callback if name in names else [*items, name]
+    """A zoo config's ``callback`` entry (None, a name, a mapping or a list of them: the format of ``env_wrapper``)
+    with ``name`` added if absent."""
+    if name in (entry for entry, _ in wrapper_entries(callback)):
+        return callback
+    return [*([] if callback is None else [callback] if isinstance(callback, (str, Mapping)) else callback), name]
 
 
 def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:

@@ -80,10 +80,12 @@ LOSS_FEATURES: dict[str, Any] = {
 #: learned afterstate value; docs/results.md, "Stock TD3"): the first lever whose critic's action gradient is
 #: informative; TD3 with it reached held-out gain 0.543 on happy in 10,000 steps. ``RewardCriticSetup`` gives the
 #: critic the training env's style.
+#: The callback that gives a reward critic its style (a zoo config names it beside the logging callback).
+REWARD_CRITIC_SETUP = "npst3_gym.sb3.callbacks.RewardCriticSetup"
 REWARD_CRITIC: dict[str, Any] = {
     **CPU,
     "policy_kwargs": {"preset": "cpu", "reward_critic": True},
-    "callback": ["npst3_gym.sb3.callbacks.LossTermsCallback", "npst3_gym.sb3.callbacks.RewardCriticSetup"],
+    "callback": [_LOGGING["callback"], REWARD_CRITIC_SETUP],
 }
 
 #: The default entry of each env id (``hyperparams/td3.yml``, and ``train-style --method td3``'s for the Point
@@ -96,6 +98,12 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     ENV_BY_ROBOT["teo"]: CPU,
 }
 hyperparams: dict[str, dict[str, Any]] = {env_id: dict(DEFAULTS[env_id]) for env_id in ENV_IDS}
+
+
+def every_env(profile: dict[str, Any]) -> dict[str, dict[str, Any]]:
+    """A zoo config module's ``hyperparams``: ``profile`` for every env id."""
+    return {env_id: dict(profile) for env_id in ENV_IDS}
+
 
 #: The wrappers a lever adds after ``EnvOptions`` (as zoo configs name them): the flat Box observation that
 #: TD3's ``n_steps`` needs (last), and the reward relative to following the content.

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from npst3_gym.core.names import ENV_IDS
-from npst3_gym.sb3.hyperparams.td3 import CPU
+from npst3_gym.sb3.hyperparams.td3 import CPU, every_env
 
-hyperparams: dict[str, dict[str, Any]] = {env_id: dict(CPU) for env_id in ENV_IDS}
+hyperparams: dict[str, dict[str, Any]] = every_env(CPU)

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from npst3_gym.core.names import ENV_IDS
-from npst3_gym.sb3.hyperparams.td3 import PAPER
+from npst3_gym.sb3.hyperparams.td3 import PAPER, every_env
 
-hyperparams: dict[str, dict[str, Any]] = {env_id: dict(PAPER) for env_id in ENV_IDS}
+hyperparams: dict[str, dict[str, Any]] = every_env(PAPER)

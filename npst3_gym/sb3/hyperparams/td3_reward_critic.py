@@ -5,7 +5,6 @@ from __future__ import annotations
 
 from typing import Any
 
-from npst3_gym.core.names import ENV_IDS
-from npst3_gym.sb3.hyperparams.td3 import REWARD_CRITIC
+from npst3_gym.sb3.hyperparams.td3 import REWARD_CRITIC, every_env
 
-hyperparams: dict[str, dict[str, Any]] = {env_id: dict(REWARD_CRITIC) for env_id in ENV_IDS}
+hyperparams: dict[str, dict[str, Any]] = every_env(REWARD_CRITIC)
