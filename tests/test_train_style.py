@@ -93,7 +93,8 @@ def test_resuming_with_a_longer_budget_goes_on_from_the_checkpoint(trained, demo
     copy = tmp_path / "again"
     shutil.copytree(trained, copy)
     before = json.loads((copy / "progress.json").read_text())
-    train_style(demo_csv, "mine", out=copy, minutes=0.5, resume=True, progress=False)
+    # the budget is total wall-clock: give 40 s beyond what the first run took, however loaded the machine is
+    train_style(demo_csv, "mine", out=copy, minutes=before["wall_clock_s"] / 60 + 2 / 3, resume=True, progress=False)
     after = json.loads((copy / "progress.json").read_text())
     assert after["wall_clock_s"] > before["wall_clock_s"] and len(after["curve"]) > len(before["curve"])
     assert after["curve"][: len(before["curve"])] == before["curve"]
