@@ -76,12 +76,13 @@ LOSS_FEATURES: dict[str, Any] = {
 }
 
 
-#: The CPU profile with the reward critic (``npst3_gym.sb3.critics.RewardCritic``: the known step reward plus a
-#: learned afterstate value; docs/results.md, "Stock TD3"): the first lever whose critic's action gradient is
-#: informative; TD3 with it reached held-out gain 0.543 on happy in 10,000 steps. ``RewardCriticSetup`` gives the
-#: critic the training env's style.
 #: The callback that gives a reward critic its style (a zoo config names it beside the logging callback).
 REWARD_CRITIC_SETUP = "npst3_gym.sb3.callbacks.RewardCriticSetup"
+
+#: The CPU profile with the reward critic (``npst3_gym.sb3.critics.RewardCritic``: the known step reward plus a
+#: learned afterstate value; docs/results.md, "Stock TD3"): the first lever whose critic's action gradient is
+#: informative; TD3 with it reached held-out gain 0.543 on happy and 0.692 on angry. ``RewardCriticSetup`` gives
+#: the critic the training env's style.
 REWARD_CRITIC: dict[str, Any] = {
     **CPU,
     "policy_kwargs": {"preset": "cpu", "reward_critic": True},
