@@ -36,7 +36,7 @@ def main() -> int:
     import gymnasium as gym
     from stable_baselines3 import TD3
 
-    from npst3_gym.cli.train_style import held_out_gain
+    from npst3_gym.cli.train_style import _follow_start, held_out_gain
     from npst3_gym.envs.wrappers import EnvOptions
     from npst3_gym.learn.cloning import Validation
     from npst3_gym.motions.styles import load_style
@@ -47,11 +47,7 @@ def main() -> int:
     style_mm = load_style(args.style)
     env = EnvOptions(gym.make("NPST3-Point-v0", style=style_mm), action_mode="residual", time_feature=True)
     model = TD3(NPST3Policy, env, seed=args.seed, device="cpu", policy_kwargs={"preset": "cpu"})
-    actor = model.policy.actor
-    with torch.no_grad():  # the follow start, as train-style's TD3
-        last = [m for m in actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
-        last.weight.zero_()
-        last.bias.zero_()
+    actor = _follow_start(model).policy.actor  # the follow start, as train-style's TD3
     optimiser = torch.optim.Adam(actor.parameters(), lr=args.actor_lr)
     known = KnownReward()
     known.configure(env)

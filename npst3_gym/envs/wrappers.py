@@ -89,14 +89,22 @@ class RelativeToFollow(gym.Wrapper[Any, Any, Any, Any]):
         return observation, relative, terminated, truncated, info
 
 
+def entry_items(
+    entry: Sequence[str | Mapping[str, Any]] | str | Mapping[str, Any] | None,
+) -> list[str | Mapping[str, Any]]:
+    """An rl_zoo3 config's ``env_wrapper`` or ``callback`` entry (None, a dotted class name, a one-key mapping
+    ``{dotted name: keyword arguments}``, or a list of them) as a list of its items, in order."""
+    if entry is None:
+        return []
+    return [entry] if isinstance(entry, (str, Mapping)) else list(entry)
+
+
 def wrapper_entries(
     env_wrapper: Sequence[str | Mapping[str, Any]] | str | Mapping[str, Any] | None,
 ) -> list[tuple[str, dict[str, Any]]]:
     """An rl_zoo3 config's ``env_wrapper`` entry (a dotted class name, a one-key mapping ``{dotted name: keyword
     arguments}``, or a list of them) as (name, keyword arguments) pairs, in order."""
-    if env_wrapper is None:
-        return []
-    items = [env_wrapper] if isinstance(env_wrapper, (str, Mapping)) else env_wrapper
+    items = entry_items(env_wrapper)
     pairs = [(item, {}) if isinstance(item, str) else next(iter(dict(item).items())) for item in items]
     return [(str(name), dict(kwargs or {})) for name, kwargs in pairs]
 

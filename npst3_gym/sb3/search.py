@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from npst3_gym.envs.wrappers import wrapper_entries
+from npst3_gym.envs.wrappers import entry_items, wrapper_entries
 from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW, REWARD_CRITIC_SETUP
 
 if TYPE_CHECKING:
@@ -142,7 +142,7 @@ def check_params(params: Mapping[str, Any]) -> dict[str, Any]:
 def lever_wrappers(base: Any, relative: bool, flat: bool) -> list[Any]:
     """A zoo config's ``env_wrapper`` list without ``RelativeToFollow`` and ``FlatObservation``, then those asked
     for (``FlatObservation`` last, as TD3's ``n_steps`` needs)."""
-    items = [] if base is None else [base] if isinstance(base, (str, Mapping)) else list(base)
+    items = entry_items(base)
     names = [name for name, _ in wrapper_entries(items)]
     levers = (RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)
     kept = [copy.deepcopy(item) for item, name in zip(items, names, strict=True) if name not in levers]
@@ -160,7 +160,7 @@ def with_callback(callback: Any, name: str) -> Any:
     with ``name`` added if absent."""
     if name in (entry for entry, _ in wrapper_entries(callback)):
         return callback
-    return [*([] if callback is None else [callback] if isinstance(callback, (str, Mapping)) else callback), name]
+    return [*entry_items(callback), name]
 
 
 def trial_hyperparams(params: Mapping[str, Any], base: Mapping[str, Any]) -> dict[str, Any]:
