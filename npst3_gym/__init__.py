@@ -11,10 +11,9 @@ from typing import Any
 from gymnasium.envs.registration import register, registry
 
 from npst3_gym._moved import install_aliases
+from npst3_gym._version import __version__
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RATE_HZ, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, ENV_IDS, ROBOTS, STYLES
-
-__version__ = "0.1.0"
 
 _ENTRY_POINTS = {
     "NPST3-Point-v0": "npst3_gym.envs.core:NPST3PointEnv",
