@@ -20,7 +20,7 @@ import torch
 
 from npst3_gym.core.files import sha256
 from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
-from npst3_gym.sb3.style_policy import load_policy, save_policy
+from npst3_gym.sb3.style_policy import load_policy, save_policy, write_card
 
 PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / "policies"
 
@@ -57,7 +57,7 @@ def main() -> int:
         if not path:
             raise SystemExit(f"expected STYLE=PATH, got {item!r}")
         policy = load_policy(path)
-        kept = ("format", "sha256", "weights", "policy_kwargs", "action_mode", "time_feature")
+        kept = ("format", "sha256", "card_sha256", "weights", "policy_kwargs", "action_mode", "time_feature")
         card = {k: v for k, v in policy.card.items() if k not in kept}
         if path.endswith(".zip"):
             card.update(source_zip=Path(path).name, trained_on=args.robot)
@@ -89,7 +89,7 @@ def main() -> int:
             target.parent.mkdir(parents=True, exist_ok=True)
             shutil.copyfile(path, target)
             full = {**policy.card, **card, "weights": target.name, "sha256": sha256(target)}
-            target.with_suffix(".json").write_text(json.dumps(full, indent=2) + "\n")
+            write_card(target.with_suffix(".json"), full)
         print(
             f"{style}: gain {card['evaluation']['gain']:.3f} -> {target} ({target.stat().st_size / 1e6:.2f} MB, "
             f"sha256 {sha256(target)[:12]}…)"

@@ -206,6 +206,16 @@ def _window_index(text: str) -> int:
         raise ValueError(f"--window must be 'auto' or a window index (0, 1, ...); got {text!r}") from None
 
 
+def _shrink_factor(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a number >= 1 (1: no shrinking); got {text!r}") from None
+    if not (value >= 1.0 and value != float("inf")):  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must be a number >= 1 (1: no shrinking); got {text}")
+    return value
+
+
 def _positive_fraction(text: str) -> float:
     value = float(text)
     if not 0.0 <= value <= 1.0:
@@ -265,7 +275,7 @@ def build_parser() -> argparse.ArgumentParser:
     stylize.add_argument("--robot", choices=ROBOTS, default="point")
     stylize.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
     stylize.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
-    stylize.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    stylize.add_argument("--iterations", type=_positive_int, default=60, help="optimiser iterations per window")
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
     stylize.add_argument("--rate-hz", type=float, default=None, help="a CSV content's rate when it has no t column")
     stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
@@ -302,7 +312,7 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--random", type=_non_negative, default=20, help="random linear and smooth contents each (default 20)"
     )
-    evaluate.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    evaluate.add_argument("--iterations", type=_positive_int, default=60, help="optimiser iterations per window")
     evaluate.add_argument("--out", default="npst3_out/evaluation", help="output folder")
     evaluate.set_defaults(handler=_evaluate)
 
@@ -319,7 +329,9 @@ def build_parser() -> argparse.ArgumentParser:
     train_style.add_argument("--window", default="auto", help="'auto' (the most typical 5-s window) or its index")
     train_style.add_argument("--marker", default="RFIN", help="C3D marker (default RFIN)")
     train_style.add_argument("--joint", default="Hand_R", help="BVH joint (default Hand_R)")
-    train_style.add_argument("--max-shrink", type=float, default=5.0, help="most a too-big window is scaled down")
+    train_style.add_argument(
+        "--max-shrink", type=_shrink_factor, default=5.0, help="most a too-big window is scaled down (>= 1)"
+    )
     train_style.add_argument("--method", choices=TRAIN_METHODS, default="refine")
     train_style.add_argument("--minutes", type=float, default=None, help="wall-clock budget; default: the full recipe")
     train_style.add_argument("--resume", action="store_true", help="go on from the checkpoints in --out")

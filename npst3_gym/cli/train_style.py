@@ -110,6 +110,8 @@ def style_window(
     """
     from npst3_gym.motions.style_generator import default_window
 
+    if isinstance(max_shrink, bool) or not isinstance(max_shrink, (int, float)) or not 1.0 <= max_shrink < math.inf:
+        raise ValueError(f"max_shrink must be a number >= 1 (1: no shrinking); got {max_shrink!r}")
     name = str(demo)
     if isinstance(demo, str) and demo in list_styles():
         motion, metadata = bundled_demo(demo)
@@ -674,13 +676,9 @@ def _follow_start(model: Any) -> Any:
 
 
 def _rewrite_card(actor_file: Path, card: dict[str, Any]) -> None:
-    import json
-    import os
+    from npst3_gym.sb3.style_policy import write_card
 
-    path = actor_file.with_suffix(".json")
-    temporary = path.with_suffix(".json.tmp")
-    temporary.write_text(json.dumps(card, indent=2, default=float) + "\n")
-    os.replace(temporary, path)
+    write_card(actor_file.with_suffix(".json"), card)  # sealed again: load_policy checks its card_sha256
 
 
 def _curve_png(curve: list[dict[str, Any]], path: Path, state: dict[str, Any]) -> None:

@@ -41,6 +41,7 @@ from npst3_gym.core.content import linear_content, smooth_content
 from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
 from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, validate_motion
 from npst3_gym.core.names import ROBOTS
+from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.envs.bodies.base import Body
@@ -51,6 +52,7 @@ from npst3_gym.motions.styles import load_style
 CONTENT_GENERATORS: tuple[str, ...] = ("linear", "smooth")
 #: A window coordinate may exceed RT by this much (mm) before it is rejected (rounding in files).
 _RT_TOLERANCE_MM = 1e-6
+CLOSED = "this env is closed (close() gave its simulator back); make a new one (gymnasium.make)"
 
 
 def _check_window(array: Any, name: str) -> NDArray[np.float64]:
@@ -195,7 +197,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
         self.render_mode = render_mode
         self.action_mode = action_mode
-        self.time_feature = bool(time_feature)
+        self.time_feature = check_flag(time_feature, "time_feature")
         for side, value in (("render_width", render_width), ("render_height", render_height)):
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 16 <= value <= 4096:
                 raise ValueError(f"{side} must be a whole number of pixels in [16, 4096]; got {value!r}")
@@ -234,7 +236,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
                 raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
             self.action_mode = action_mode
         if time_feature is not None:
-            self.time_feature = bool(time_feature)
+            self.time_feature = check_flag(time_feature, "time_feature")
             self.observation_space = observation_space(self.time_feature)  # type: ignore[assignment]
         self._n = 0  # the running episode's observations no longer fit: a reset is needed
 
@@ -248,7 +250,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, NDArray[np.float32]], dict[str, Any]]:
         if self._closed:
-            raise RuntimeError("this env is closed (close() gave its simulator back); make a new one (gymnasium.make)")
+            raise RuntimeError(CLOSED)
         super().reset(seed=seed)
         unknown = sorted(set(options or {}) - {"content", "start"})
         if unknown:
@@ -269,6 +271,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         return self._observation(), info
 
     def step(self, action: Any) -> tuple[dict[str, NDArray[np.float32]], float, bool, bool, dict[str, Any]]:
+        if self._closed:  # the point body would go on stepping, a robot's simulator is gone
+            raise RuntimeError(CLOSED)
         if self._n == 0:
             raise RuntimeError("call reset() before step()")
         if self._n >= WINDOW_SAMPLES:
@@ -333,6 +337,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         if self.render_mode is None:
             gym.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' to gymnasium.make")
             return None
+        if self._closed:
+            raise RuntimeError(CLOSED)
         width, height = self.render_size
         frame = self.body.render(width, height, self.content_mm, self._generated[: max(self._n, 1)])
         return frame if self.render_mode == "rgb_array" else None

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
 from npst3_gym.core.motion import EPISODE_STEPS, WINDOW_SAMPLES
+from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.envs.bodies.point import PointBody
@@ -124,7 +125,7 @@ class NPST3PointVectorEnv(VectorEnv[dict[str, NDArray[np.float32]], NDArray[np.f
                 raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {action_mode!r}")
             self.action_mode = action_mode
         if time_feature is not None:
-            self.time_feature = bool(time_feature)
+            self.time_feature = check_flag(time_feature, "time_feature")
             self.single_observation_space = observation_space(self.time_feature)
             self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self._needs_reset = True

@@ -37,6 +37,7 @@ from stable_baselines3.td3.policies import MultiInputPolicy
 from torch import nn
 
 from npst3_gym.core.motion import WINDOW_SAMPLES
+from npst3_gym.core.options import check_flag
 from npst3_gym.encoder.numpy_encoder import KERNEL_SIZE
 from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
 from npst3_gym.sb3.critics import AfterstateCritic, RewardCritic, encoder_features, split_observation
@@ -141,7 +142,7 @@ class TwinConvExtractor(BaseFeaturesExtractor):
         )
         with torch.no_grad():
             flat = self.branches["content"](torch.zeros(1, axes, samples)).shape[1]
-        self.loss_features = bool(loss_features)
+        self.loss_features = check_flag(loss_features, "loss_features")
         extra = 0
         if self.loss_features:
             from npst3_gym.encoder.loading import load_numpy_encoder
@@ -256,11 +257,11 @@ class NPST3Policy(MultiInputPolicy):
         kwargs.setdefault("net_arch", settings["net_arch"])
         kwargs.setdefault("features_extractor_class", TwinConvExtractor)
         self.preset = preset
-        self.afterstate_critic = bool(afterstate_critic)
+        self.afterstate_critic = check_flag(afterstate_critic, "afterstate_critic")
         has_step = "step" in getattr(observation_space, "spaces", {}) or observation_space.shape == (
             FLAT_MOTION_SIZE + 1,
         )
-        self.reward_critic = bool(reward_critic)
+        self.reward_critic = check_flag(reward_critic, "reward_critic")
         for name, wanted in (("afterstate_critic", self.afterstate_critic), ("reward_critic", self.reward_critic)):
             if wanted and not has_step:
                 raise ValueError(f"{name} needs the time feature (time_feature=True) and residual actions")

@@ -9,8 +9,11 @@ Formats:
 - **Actor file** (what the package bundles, written by :func:`save_policy`): ``NAME.pt`` holds the
   actor's tensors (``torch.save`` of a state dict, read with ``weights_only=True``: no code is run),
   ``NAME.json`` the model card (env options, network keywords, training facts, the ``.pt``'s sha256,
-  checked on load). A few hundred kB instead of the 12-MB SB3 zip (which also holds the critics and
-  the optimisers' states).
+  checked on load). The card itself is covered by ``card_sha256``, the sha256 of its canonical JSON
+  without that field (:func:`card_checksum`), checked on load too: an edited ``style``, a deleted
+  ``style_window_mm`` or a switched ``action_mode`` is an error, not a different policy. Write a card
+  with :func:`write_card` (which seals it). A few hundred kB instead of the 12-MB SB3 zip (which also
+  holds the critics and the optimisers' states).
 - **SB3 zip** (``TD3.save``, rl_zoo3 runs): read with ``TD3.load``, which unpickles parts of the
   file with cloudpickle — that runs code, so load zips only from sources you trust. The env
   options come from the rl_zoo3 run's config beside the zip (``npst3_gym.sb3.zoo.saved_env_kwargs``,
@@ -21,8 +24,10 @@ Formats:
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
@@ -31,7 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.files import sha256
+from npst3_gym.core.files import sha256, warn_pickle_once
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
 from npst3_gym.core.stepping import ACTION_MODES
@@ -40,6 +45,10 @@ from npst3_gym.motions.styles import list_styles, load_style
 from npst3_gym.sb3.zoo import saved_env_kwargs
 
 FORMAT = "npst3-gym actor v1"
+#: The card field holding the sha256 of the rest of the card (:func:`card_checksum`).
+CARD_CHECKSUM = "card_sha256"
+#: The keywords a card's ``policy_kwargs`` may hold (those :func:`save_policy` writes).
+CARD_POLICY_KWARGS: frozenset[str] = frozenset({"preset", "net_arch", "features_extractor_kwargs"})
 
 
 @dataclass
@@ -174,8 +183,62 @@ def save_policy(
         "weights": weights.name,
         "sha256": sha256(weights),
     }
-    weights.with_suffix(".json").write_text(json.dumps(payload, indent=2, default=float) + "\n")
+    write_card(weights.with_suffix(".json"), payload)
     return weights
+
+
+def card_checksum(card: Mapping[str, Any]) -> str:
+    """The sha256 hex digest of a card's canonical JSON (sorted keys, no spaces) without ``card_sha256``."""
+    body = {key: value for key, value in card.items() if key != CARD_CHECKSUM}
+    text = json.dumps(body, sort_keys=True, separators=(",", ":"), default=float)
+    return hashlib.sha256(text.encode("utf-8")).hexdigest()
+
+
+def seal_card(card: Mapping[str, Any]) -> dict[str, Any]:
+    """The card as JSON gives it back, with ``card_sha256`` set (:func:`card_checksum`)."""
+    plain = json.loads(json.dumps({k: v for k, v in card.items() if k != CARD_CHECKSUM}, default=float))
+    return {**plain, CARD_CHECKSUM: card_checksum(plain)}
+
+
+def write_card(path: str | Path, card: Mapping[str, Any]) -> Path:
+    """Write a sealed model card (:func:`seal_card`) to ``path`` atomically (a ``.tmp`` file, then a rename);
+    returns the path. To re-seal a card edited on purpose: ``write_card(p, json.loads(p.read_text()))``."""
+    target = Path(path)
+    temporary = target.with_name(target.name + ".tmp")
+    temporary.write_text(json.dumps(seal_card(card), indent=2) + "\n")
+    os.replace(temporary, target)
+    return target
+
+
+def _check_card(card: Any, card_path: Path) -> dict[str, Any]:
+    """The card, checked: a JSON object of our format, with its keys, its checksum and sane option values."""
+    if not isinstance(card, dict):
+        raise ValueError(f"{card_path}: a model card is a JSON object; got a JSON {type(card).__name__}")
+    if card.get("format") != FORMAT:
+        raise ValueError(
+            f"{card_path}: not an npst3-gym actor card (format {card.get('format')!r}, expected {FORMAT!r})"
+        )
+    missing = [key for key in ("time_feature", "action_mode", "policy_kwargs", CARD_CHECKSUM) if key not in card]
+    if missing:
+        raise ValueError(f"{card_path}: the model card lacks {missing} (save_policy writes them)")
+    if card[CARD_CHECKSUM] != card_checksum(card):
+        raise ValueError(
+            f"{card_path}: the model card was changed after it was written (its card_sha256 does not match); "
+            "restore it, or re-seal a deliberate edit with npst3_gym.sb3.style_policy.write_card"
+        )
+    if card["action_mode"] not in ACTION_MODES:
+        raise ValueError(f"{card_path}: action_mode must be one of {list(ACTION_MODES)}; got {card['action_mode']!r}")
+    if not isinstance(card["time_feature"], bool):
+        raise ValueError(f"{card_path}: time_feature must be true or false; got {card['time_feature']!r}")
+    kwargs = card["policy_kwargs"]
+    if not isinstance(kwargs, dict):
+        raise ValueError(f"{card_path}: policy_kwargs must be a JSON object; got {kwargs!r}")
+    unknown = sorted(set(kwargs) - CARD_POLICY_KWARGS)
+    if unknown:
+        raise ValueError(
+            f"{card_path}: unknown policy_kwargs {unknown}; an actor card holds {sorted(CARD_POLICY_KWARGS)}"
+        )
+    return card
 
 
 def policy_from_card(card: dict[str, Any]) -> Any:
@@ -193,20 +256,17 @@ def _load_actor_file(weights: Path) -> StylePolicy:
     if not card_path.is_file():
         raise FileNotFoundError(f"{weights}: its model card {card_path.name} is missing (save_policy writes both)")
     try:
-        card = json.loads(card_path.read_text())
+        card = _check_card(json.loads(card_path.read_text()), card_path)
     except (UnicodeDecodeError, json.JSONDecodeError) as error:
         raise ValueError(f"{card_path}: not a JSON model card ({error})") from error
-    if card.get("format") != FORMAT:
-        raise ValueError(
-            f"{card_path}: not an npst3-gym actor card (format {card.get('format')!r}, expected {FORMAT!r})"
-        )
     digest = sha256(weights)
     if digest != card.get("sha256"):
         raise ValueError(f"{weights}: sha256 {digest[:12]}… does not match its card's {str(card.get('sha256'))[:12]}…")
-    missing = [key for key in ("time_feature", "action_mode", "policy_kwargs") if key not in card]
-    if missing:
-        raise ValueError(f"{card_path}: the model card lacks {missing} (save_policy writes them)")
-    policy = policy_from_card(card)
+    try:
+        policy = policy_from_card(card)
+    except Exception as error:  # network keywords SB3 refuses (it asserts, raises TypeError, ...): name the card
+        reason = f"{type(error).__name__}: {error}"
+        raise ValueError(f"{card_path}: its policy_kwargs do not make a policy ({reason})") from error
     try:
         state = torch.load(weights, map_location="cpu", weights_only=True)
         policy.actor.load_state_dict(state)
@@ -218,6 +278,7 @@ def _load_actor_file(weights: Path) -> StylePolicy:
 def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
     from stable_baselines3 import TD3
 
+    warn_pickle_once(path, "SB3 model zip")
     try:
         model = TD3.load(path, device="cpu")
     except Exception as error:
@@ -266,6 +327,16 @@ def list_policies(kind: str = "refined") -> list[str]:
     return sorted(p.stem for p in folder.glob("*.pt")) if folder.is_dir() else []
 
 
+def _agreeing(policy: StylePolicy, action_mode: str | None) -> StylePolicy:
+    """The policy, if ``action_mode`` is None or its own (an actor file's card fixes it; only a zip needs it)."""
+    if action_mode is not None and action_mode != policy.action_mode:
+        raise ValueError(
+            f"this policy was trained with action_mode {policy.action_mode!r} (its card says so); got "
+            f"action_mode={action_mode!r}: leave it out (it is for SB3 zips without an rl_zoo3 config)"
+        )
+    return policy
+
+
 def load_policy(
     source: Any, robot: str = "point", *, action_mode: str | None = None, kind: str = "refined"
 ) -> StylePolicy:
@@ -277,17 +348,20 @@ def load_policy(
             only), or a StylePolicy (returned as is).
         robot: the body it will run on (``point``, ``panda``, ``teo``): picks that robot's bundled
             policy where one exists, else the point body's.
-        action_mode: for a zip without an rl_zoo3 config, the action mode it was trained with.
+        action_mode: for a zip without an rl_zoo3 config, the action mode it was trained with
+            (``"absolute"`` or ``"residual"``); for any other source None or the policy's own (else ValueError).
         kind: for a bundled style name, which of :data:`POLICY_KINDS` (``"td3"``: stock TD3's, where bundled).
     """
+    if action_mode is not None and action_mode not in ACTION_MODES:
+        raise ValueError(f"action_mode must be one of {list(ACTION_MODES)} or None; got {action_mode!r}")
     if isinstance(source, StylePolicy):
-        return source
+        return _agreeing(source, action_mode)
     check_robot(robot)
     if isinstance(source, (str, os.PathLike)) and Path(source).is_dir():  # a train-style output folder
         folder = Path(source)
         if not (folder / "actor.pt").is_file():
             raise FileNotFoundError(f"{folder}: no actor.pt in this folder (npst3-gym train-style writes one)")
-        return _load_actor_file(folder / "actor.pt")
+        return _agreeing(_load_actor_file(folder / "actor.pt"), action_mode)
     if isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source:
         if source not in list_styles():
             raise ValueError(f"unknown style {source!r}; bundled styles are {list_styles()} (or give a .pt/.zip file)")
@@ -298,12 +372,12 @@ def load_policy(
                 f"(bundled: {list_policies(kind) or 'none'}); "
                 "train one with zoo_scripts/train_styles.py and pass its .zip, or use method='optimize'"
             )
-        return _load_actor_file(bundled)
+        return _agreeing(_load_actor_file(bundled), action_mode)
     path = Path(source)
     if not path.is_file():
         raise FileNotFoundError(f"policy file not found: {path}")
     if path.suffix == ".zip":
         return _load_zip(path, action_mode)
     if path.suffix == ".pt":
-        return _load_actor_file(path)
+        return _agreeing(_load_actor_file(path), action_mode)
     raise ValueError(f"{path}: a policy is a bundled style name, an actor .pt file or an SB3 .zip")

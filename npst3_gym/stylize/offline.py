@@ -75,6 +75,8 @@ def stylize(
     check_robot(robot)
     if not (isinstance(strength, (int, float)) and 0.0 <= strength <= 1.0):
         raise ValueError(f"strength must be a number in [0, 1]; got {strength!r}")
+    if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) or iterations < 1:
+        raise ValueError(f"iterations must be a whole number >= 1 (optimiser steps per window); got {iterations!r}")
     content = validate_motion(content_mm, name="content_mm", min_samples=2)
     if rate_hz is not None and rate_hz != RATE_HZ:
         content = resample(content, rate_hz=rate_hz)

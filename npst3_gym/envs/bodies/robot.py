@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.motion import RATE_HZ
+from npst3_gym.core.options import check_flag
 from npst3_gym.envs.bodies.base import Body
 
 #: PyBullet's default simulation rate (Hz); 24 substeps make one 0.1-s control step.
@@ -96,6 +97,7 @@ class RobotBody(Body):
         self.camera = camera
         self.camera_aim = float(camera_aim)
         self._p = pybullet
+        gui = check_flag(gui, "gui")
         if gui and not has_display():  # PyBullet's GUI would wait for an X server forever
             warnings.warn(
                 "render_mode='human' opens the PyBullet GUI, which needs a display (DISPLAY is not set): the "
