@@ -25,12 +25,14 @@ process:
 
 from __future__ import annotations
 
+import contextlib
 import copy
 import math
 import re
 import threading
+import time
 import warnings
-from collections.abc import Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -236,6 +238,125 @@ def open_storage(storage: str, heartbeat_s: int | None = None) -> optuna.storage
         return optuna.storages.RDBStorage(storage, heartbeat_interval=heartbeat_s)
 
 
+#: The PostgreSQL advisory lock (a 64-bit key; any fixed number) that serialises schema and study creation.
+SCHEMA_LOCK_KEY = 0x4E50535433_0001
+#: Attempts at creating the schema and study on a database without advisory locks (SQLite, MySQL, ...).
+CREATE_ATTEMPTS = 5
+
+
+def prepare_study(storage: str, study_name: str, heartbeat_s: int | None = None) -> optuna.storages.BaseStorage:
+    """The opened storage of ``study_name`` (see :func:`open_storage`), its tables and the study made if absent
+    (direction: maximize), safe when several workers start at once on a fresh database: on PostgreSQL under an
+    advisory lock (Optuna's own table creation races: two workers both create ``alembic_version``), elsewhere with
+    a few retries.
+
+    Raises:
+        ValueError: a storage that cannot be opened (an unreachable server, a read-only folder, an unknown
+            dialect or driver), with a one-line reason.
+    """
+    import optuna
+    from sqlalchemy.exc import SQLAlchemyError
+
+    def create() -> optuna.storages.BaseStorage:
+        opened = open_storage(storage, heartbeat_s)
+        optuna.create_study(storage=opened, study_name=study_name, direction="maximize", load_if_exists=True)
+        return opened
+
+    try:
+        if storage.endswith(".log"):  # the journal file: appended under a file lock
+            return create()
+        from sqlalchemy.engine import make_url
+
+        if make_url(storage).get_backend_name() == "postgresql":
+            with _advisory_lock(storage):
+                return create()
+        attempt = 1
+        while True:
+            try:
+                return create()
+            except SQLAlchemyError:
+                if attempt >= CREATE_ATTEMPTS:
+                    raise
+                time.sleep(0.2 * attempt)  # the other worker's CREATE TABLE ends
+                attempt += 1
+    except (SQLAlchemyError, OSError, ImportError, ValueError) as error:
+        reason = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
+        raise ValueError(
+            f"--storage {storage}: cannot open it ({reason}); give a journal file path ending in .log in a writable "
+            "folder, or a reachable database URL such as postgresql+psycopg://USER@HOST:PORT/DB (docs/scale.md)"
+        ) from None
+
+
+@contextlib.contextmanager
+def _advisory_lock(url: str) -> Iterator[None]:
+    """PostgreSQL's session advisory lock :data:`SCHEMA_LOCK_KEY`, held on a connection of its own."""
+    from sqlalchemy import create_engine, text
+    from sqlalchemy.pool import NullPool
+
+    engine = create_engine(url, poolclass=NullPool)
+    try:
+        with engine.connect() as connection:
+            connection.execute(text("SELECT pg_advisory_lock(:key)"), {"key": SCHEMA_LOCK_KEY})
+            connection.commit()
+            try:
+                yield
+            finally:
+                connection.execute(text("SELECT pg_advisory_unlock(:key)"), {"key": SCHEMA_LOCK_KEY})
+                connection.commit()
+    finally:
+        engine.dispose()
+
+
+class TrialTimeout(Exception):
+    """A trial ran past ``--trial-timeout``: raised from its training callback, turned into a pruned trial."""
+
+    def __init__(self, spent_s: float, limit_s: float) -> None:
+        super().__init__(f"trial stopped after {spent_s:.1f} s (--trial-timeout {limit_s:g})")
+        self.spent_s = spent_s
+        self.limit_s = limit_s
+
+
+#: How a zoo config's ``callback`` list names :func:`trial_time_limit` (rl_zoo3 builds it per trial).
+TIME_LIMIT = "npst3_gym.sb3.search.trial_time_limit"
+
+
+def trial_time_limit(seconds: float, clock: Callable[[], float] = time.monotonic) -> Any:
+    """An SB3 callback that raises :class:`TrialTimeout` at the first env step after ``seconds`` of wall clock
+    (``clock``, in s) since it was made (rl_zoo3 makes a trial's callbacks when the trial starts training)."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class TrialTimeLimit(BaseCallback):
+        def __init__(self) -> None:
+            super().__init__()
+            self.start_s = clock()
+
+        def _on_step(self) -> bool:
+            spent = clock() - self.start_s
+            if spent > seconds:
+                raise TrialTimeout(spent, seconds)
+            return True
+
+    return TrialTimeLimit()
+
+
+def trial_seconds(trial: optuna.trial.FrozenTrial) -> float | None:
+    """The wall-clock seconds a finished trial ran (None while it runs)."""
+    if trial.datetime_start is None or trial.datetime_complete is None:
+        return None
+    return (trial.datetime_complete - trial.datetime_start).total_seconds()
+
+
+def slowest_trial_line(study: optuna.Study) -> str:
+    """One line of a study's summary: its slowest finished trial (number, state, seconds), or that none finished."""
+    timed = [
+        (seconds, trial) for trial in study.get_trials(deepcopy=False) if (seconds := trial_seconds(trial)) is not None
+    ]
+    if not timed:
+        return "Slowest trial: none finished yet"
+    seconds, trial = max(timed, key=lambda pair: pair[0])
+    return f"Slowest trial: {trial.number} ({trial.state.name}), {seconds:.1f} s"
+
+
 def load_study(storage: str, study_name: str) -> optuna.Study:
     """An existing study (a journal file that does not exist is an error, not a new empty study)."""
     import optuna
@@ -271,11 +392,19 @@ def register_converter() -> None:
     hyperparams_opt.HYPERPARAMS_CONVERTER["td3"] = convert
 
 
-def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) -> None:
+def optimize(
+    heartbeat_s: int | None,
+    fixed: Mapping[str, Any] | None = None,
+    storage: optuna.storages.BaseStorage | None = None,
+    trial_timeout_s: float = 0.0,
+) -> None:
     """rl_zoo3's ``train`` (``sys.argv`` holds its arguments, ``--optimize`` among them) with this search space,
-    the sampled wrappers, the plain-reward evaluation env, an OS-seeded sampler and :func:`open_storage`.
-    ``fixed`` (from :func:`parse_fixed`) pins some parameters of every trial of this worker (Optuna's
-    ``PartialFixedSampler``): they are stored in each trial's parameters like sampled ones."""
+    the sampled wrappers, the plain-reward evaluation env, an OS-seeded sampler and the storage ``storage`` (from
+    :func:`prepare_study`; None: :func:`open_storage` of ``--storage``). ``fixed`` (from :func:`parse_fixed`) pins
+    some parameters of every trial of this worker (Optuna's ``PartialFixedSampler``): they are stored in each
+    trial's parameters like sampled ones. ``trial_timeout_s`` > 0 stops a trial's training after that many seconds
+    (wall clock, checked every env step): the trial is pruned, with its seconds in the user attribute
+    ``timed_out_s``. The summary ends with the slowest trial's seconds (:func:`slowest_trial_line`)."""
     import numpy as np
     import optuna
     import rl_zoo3.train
@@ -316,6 +445,9 @@ def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) ->
             # rl_zoo3 runs the config's callbacks in every trial: a reward critic needs its setup among them (it is a
             # no-op for the other critics)
             self.specified_callbacks = with_callback(self.specified_callbacks, REWARD_CRITIC_SETUP)
+            named = [name for name, _ in wrapper_entries(self.specified_callbacks)]
+            if trial_timeout_s > 0 and TIME_LIMIT not in named:
+                self.specified_callbacks = [*entry_items(self.specified_callbacks), time_limit]
             std = hyperparams.pop("noise_std")
             del hyperparams["noise_type"]
             hyperparams["action_noise"] = NormalActionNoise(np.zeros(n_actions), std * np.ones(n_actions))
@@ -334,6 +466,10 @@ def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) ->
         def objective(self, trial: optuna.Trial) -> float:
             try:
                 return float(super().objective(trial))
+            except TrialTimeout as stopped:  # rl_zoo3 closed the trial's envs on the way out
+                print(f"Trial {trial.number} pruned: {stopped}", flush=True)
+                trial.set_user_attr("timed_out_s", round(stopped.spent_s, 3))
+                raise optuna.TrialPruned(str(stopped)) from None
             finally:
                 local.wrappers = None
 
@@ -352,19 +488,26 @@ def optimize(heartbeat_s: int | None, fixed: Mapping[str, Any] | None = None) ->
         def hyperparameters_optimization(self) -> None:
             if self.storage is None:
                 raise ValueError("optimize needs a storage (the zoo wrapper gives one)")
-            storage = open_storage(self.storage, heartbeat_s)
+            opened = open_storage(self.storage, heartbeat_s) if storage is None else storage
             print(f"Optuna study {self.study_name} in {self.storage}")
             create = optuna.create_study
 
             def create_study(*args: Any, **kwargs: Any) -> optuna.Study:
-                return create(*args, **{**kwargs, "storage": storage})
+                return create(*args, **{**kwargs, "storage": opened})
 
             optuna.create_study = create_study  # rl_zoo3 would give Optuna the URL (no heartbeat)
             try:
                 super().hyperparameters_optimization()
+            except ValueError:  # rl_zoo3 asks for the best trial: none when every trial was pruned or failed
+                study = optuna.load_study(study_name=str(self.study_name), storage=opened)
+                if study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)):
+                    raise
+                print(f"No trial of study {self.study_name} completed ({len(study.trials)} pruned, failed or running)")
             finally:
                 optuna.create_study = create
+            print(slowest_trial_line(optuna.load_study(study_name=str(self.study_name), storage=opened)))
 
+    time_limit = {TIME_LIMIT: {"seconds": float(trial_timeout_s)}}
     register_converter()
     rl_zoo3.train.ExperimentManager = SearchExperimentManager  # type: ignore[misc]
     rl_zoo3.train.train()

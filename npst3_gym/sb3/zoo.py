@@ -38,7 +38,10 @@ for the paper's settings, or any YAML file).
 
 from __future__ import annotations
 
+import contextlib
 import importlib
+import io
+import math
 import re
 import runpy
 import sys
@@ -53,25 +56,121 @@ ENV_OPTIONS_WRAPPERS = frozenset({"npst3_gym.wrappers.EnvOptions", "npst3_gym.en
 
 
 def _option(args: list[str], *names: str) -> str | None:
-    for index, arg in enumerate(args[:-1]):
-        if arg in names:
+    """The value of the last of ``names`` given (argparse's rule: the last one wins), or None."""
+    for index in reversed(range(len(args) - 1)):
+        if args[index] in names:
             return args[index + 1]
     return None
 
 
 def config_entry(config: str, env_id: str) -> dict[str, Any]:
-    """``env_id``'s entry in a zoo config (a YAML/.py path or a module name), or its ``default`` entry."""
+    """``env_id``'s entry in a zoo config (a YAML/.py path or a module name), or its ``default`` entry.
+
+    Raises:
+        ValueError: no such file or module, a file that is not a zoo config (a mapping of env ids to entries),
+            or an entry that is not a mapping.
+    """
+    if config.endswith((".yml", ".yaml", ".py")) and not Path(config).is_file():
+        raise ValueError(f"--conf-file {config}: no such file (give a zoo config .yml/.py or a module name)")
     if config.endswith((".yml", ".yaml")):
         import yaml
 
-        entries = yaml.safe_load(Path(config).read_text())
+        try:
+            entries = yaml.safe_load(Path(config).read_text())
+        except (yaml.YAMLError, OSError, UnicodeDecodeError) as error:
+            reason = str(error).splitlines()[0] if str(error) else type(error).__name__
+            raise ValueError(f"--conf-file {config}: not a readable YAML zoo config ({reason})") from None
     elif config.endswith(".py"):
         scope: dict[str, Any] = {}
         exec(Path(config).read_text(), scope)
-        entries = scope["hyperparams"]
+        entries = scope.get("hyperparams")
     else:
-        entries = importlib.import_module(config).hyperparams
-    return dict(entries.get(env_id, entries.get("default", {})))
+        try:
+            entries = getattr(importlib.import_module(config), "hyperparams", None)
+        except ImportError:
+            raise ValueError(
+                f"--conf-file {config}: no such file or importable module (give a zoo config .yml/.py or a module name)"
+            ) from None
+    if not isinstance(entries, dict):
+        raise ValueError(f"--conf-file {config}: not a zoo config (a mapping of env ids to entries)")
+    entry = entries.get(env_id, entries.get("default", {}))
+    if not isinstance(entry, dict):
+        raise ValueError(f"--conf-file {config}: the entry of {env_id} is not a mapping of hyperparameters")
+    return dict(entry)
+
+
+#: Top-level packages whose classes a zoo config may name (env and vec-env wrappers, callbacks, policy) without a
+#: warning: rl_zoo3 imports any module a config names and calls what it names there.
+TRUSTED_PACKAGES = frozenset({"npst3_gym", "gymnasium", "stable_baselines3", "sb3_contrib", "rl_zoo3"})
+#: The config keys whose string values rl_zoo3 evaluates as Python (``eval``) in training or in enjoy.
+EVALUATED_KEYS = ("normalize", "monitor_kwargs", "policy_kwargs", "replay_buffer_class", "replay_buffer_kwargs")
+#: The config keys whose entries name a class that rl_zoo3 imports and calls.
+NAMED_KEYS = ("env_wrapper", "vec_env_wrapper", "callback")
+
+
+def _plain_expression(text: str) -> bool:
+    """Whether rl_zoo3's ``eval`` of ``text`` runs no code: literals, names and (non-dunder) attributes of them,
+    containers, arithmetic, and calls of ``dict`` only (``dict(norm_obs=True)``, ``dict(activation_fn=nn.ReLU)``)."""
+    import ast
+
+    try:
+        tree = ast.parse(text, mode="eval")
+    except SyntaxError:
+        return False
+    allowed = (
+        ast.Expression, ast.Constant, ast.Name, ast.Load, ast.Attribute, ast.List, ast.Tuple, ast.Dict, ast.Set,
+        ast.keyword, ast.UnaryOp, ast.BinOp, ast.USub, ast.UAdd, ast.Add, ast.Sub, ast.Mult, ast.Div, ast.Pow,
+        ast.Call,
+    )  # fmt: skip
+    for node in ast.walk(tree):
+        if not isinstance(node, allowed):
+            return False
+        if isinstance(node, ast.Call) and not (isinstance(node.func, ast.Name) and node.func.id == "dict"):
+            return False
+        if isinstance(node, (ast.Name, ast.Attribute)) and "__" in getattr(node, "id", getattr(node, "attr", "")):
+            return False
+    return True
+
+
+def check_config_entry(entry: dict[str, Any], source: str) -> list[str]:
+    """The code a zoo config entry makes rl_zoo3 run. A string that rl_zoo3 evaluates (:data:`EVALUATED_KEYS`)
+    and that is more than a plain expression (:func:`_plain_expression`) is refused; the classes named outside
+    :data:`TRUSTED_PACKAGES` (:data:`NAMED_KEYS` and a dotted ``policy``) are returned, for a warning.
+
+    Raises:
+        ValueError: an evaluated string that calls or imports (``"__import__('os').system(...)"``).
+    """
+    from npst3_gym.envs.wrappers import wrapper_entries
+
+    for key in EVALUATED_KEYS:
+        value = entry.get(key)
+        if isinstance(value, str) and not _plain_expression(value):
+            raise ValueError(
+                f"{source}: {key} is a Python expression that rl_zoo3 would evaluate ({value[:60]!r}); "
+                "write it as a YAML mapping instead"
+            )
+    named: list[str] = []
+    for key in NAMED_KEYS:
+        try:
+            pairs = wrapper_entries(entry.get(key))
+        except (TypeError, ValueError, StopIteration, AttributeError):
+            raise ValueError(
+                f"{source}: {key} must be a dotted class name, a one-key mapping or a list of them"
+            ) from None
+        named += [f"{key} {name}" for name, _ in pairs if name.split(".")[0] not in TRUSTED_PACKAGES]
+    policy = entry.get("policy")
+    if isinstance(policy, str) and "." in policy and policy.split(".")[0] not in TRUSTED_PACKAGES:
+        named.append(f"policy {policy}")
+    return named
+
+
+def _warn_named_code(named: list[str], source: str) -> None:
+    if named:
+        print(
+            f"npst3_gym.zoo: warning: {source} names {', '.join(named)}: rl_zoo3 imports those modules and calls "
+            f"them (code from outside {', '.join(sorted(TRUSTED_PACKAGES))} runs)",
+            file=sys.stderr,
+        )
 
 
 def config_env_kwargs(config: str, env_id: str) -> dict[str, Any]:
@@ -93,9 +192,55 @@ def _with_defaults(args: list[str], command: str) -> list[str]:
             # rl_zoo3 gives a config's env_kwargs to the training env but not to its evaluation env,
             # whose observation space then differs; on the command line they reach both (and are
             # saved in args.yml, where enjoy and record_video find them). Given ones win.
-            kwargs = config_env_kwargs(str(_option(out, "--conf-file", "-conf")), env_id)
-            out = _merge_env_kwargs(out, kwargs)
+            config = str(_option(out, "--conf-file", "-conf"))
+            entry = config_entry(config, env_id)
+            _warn_named_code(check_config_entry(entry, f"--conf-file {config}"), f"--conf-file {config}")
+            out = _merge_env_kwargs(out, dict(entry.get("env_kwargs") or {}))
     return out
+
+
+def _gym_packages(args: list[str]) -> list[str]:
+    if "--gym-packages" not in args:
+        return []
+    names = []
+    for token in args[args.index("--gym-packages") + 1 :]:
+        if token.startswith("-"):
+            break
+        names.append(token)
+    return names
+
+
+def check_command_line(args: list[str]) -> None:
+    """The mistakes of a train/optimize/enjoy/record_video command line that rl_zoo3 would end in a traceback:
+    ``-f`` naming a file, an ``--env`` that no imported gym package registers, an unknown NPST3 style.
+
+    Raises:
+        ValueError: a one-line reason.
+    """
+    folder = _option(args, "-f", "--log-folder", "--folder")
+    if folder is not None and Path(folder).exists() and not Path(folder).is_dir():
+        raise ValueError(f"-f {folder} is a file; give the log folder (a folder, made if absent)")
+    env_id = _option(args, "--env")
+    if env_id is None or ":" in env_id:  # "module:Env-v0": Gymnasium imports the module itself
+        return
+    import gymnasium
+
+    for package in _gym_packages(args):
+        try:
+            importlib.import_module(package)
+        except ImportError:
+            raise ValueError(f"--gym-packages {package}: no such module") from None
+    if env_id not in gymnasium.envs.registry:
+        known = sorted(name for name in gymnasium.envs.registry if name.startswith("NPST3-"))
+        raise ValueError(f"--env {env_id}: no such env (NPST3's: {', '.join(known)}; others need --gym-packages)")
+    style = _env_kwarg(args, "style")
+    if style is not None and env_id.startswith("NPST3-"):
+        from npst3_gym.motions.styles import load_style
+
+        try:
+            load_style(style)
+        except (ValueError, OSError, TypeError) as error:
+            raise ValueError(f"--env-kwargs style: {str(error).splitlines()[0]}") from None
 
 
 def _merge_env_kwargs(args: list[str], defaults: dict[str, Any]) -> list[str]:
@@ -169,6 +314,11 @@ def _optimize_arguments(rest: list[str]) -> tuple[int, dict[str, Any], list[str]
     for name in ("--resume", "--resume-every", "-i", "--trained-agent"):
         if name in rest:
             raise ValueError(f"{name} is for train; optimize starts every trial from scratch")
+    for name in ("--n-trials", "--max-total-trials"):
+        text = _option(rest, name)
+        if text is not None and not (text.lstrip("+").isdigit() and int(text) >= 1):
+            raise ValueError(f"{name} must be a whole number of trials >= 1; got {text!r}")
+    check_command_line(rest)
     out = _with_defaults(rest, "train")
     if not {"-optimize", "--optimize-hyperparameters"} & set(out):
         out.append("--optimize-hyperparameters")
@@ -190,13 +340,28 @@ def _optimize_arguments(rest: list[str]) -> tuple[int, dict[str, Any], list[str]
     return heartbeat, fixed, out
 
 
+def _trial_timeout_argument(rest: list[str]) -> tuple[float, list[str]]:
+    """``--trial-timeout S`` taken out of optimize's arguments: the wall-clock seconds a trial may train (0: no
+    limit, the default)."""
+    text, rest = _pop_option(rest, "--trial-timeout")
+    if text is None:
+        return 0.0, rest
+    try:
+        seconds = float(text)
+    except ValueError:
+        seconds = math.nan
+    if not (math.isfinite(seconds) and seconds >= 0):
+        raise ValueError(f"--trial-timeout must be a number of seconds >= 0 (0: no limit); got {text!r}")
+    return seconds, rest
+
+
 def _best_trial(args: list[str]) -> int:
     """``best_trial``: the config entry of a study's best trial (or ``--trial N``), as YAML."""
     import argparse
 
     import yaml
 
-    from npst3_gym.sb3.search import trial_entry
+    from npst3_gym.sb3.search import load_study, slowest_trial_line, trial_entry
 
     parser = argparse.ArgumentParser(prog="python -m npst3_gym.sb3.zoo best_trial", description=_best_trial.__doc__)
     parser.add_argument("--env", required=True, help="env id (the entry's key, and the default study name)")
@@ -207,11 +372,17 @@ def _best_trial(args: list[str]) -> int:
     parser.add_argument("--trial", type=int, help="this trial's number instead of the best trial")
     parser.add_argument("--conf-file", default=DEFAULT_CONFIG, help="the config whose entry the trial changes")
     parser.add_argument("--out", type=Path, help="write a zoo config (YAML) there instead of printing it")
+    parser.add_argument("--force", action="store_true", help="with --out: replace an existing file")
     options = parser.parse_args(args)
+    if options.out is not None and options.out.is_dir():
+        raise ValueError(f"--out {options.out} is a folder; give a file path")
+    if options.out is not None and options.out.exists() and not options.force:
+        raise ValueError(f"--out {options.out} exists; give another path, or --force to replace it")
     study, storage = _study(args)
     entry, trial = trial_entry(storage, study, config_entry(options.conf_file, options.env), options.trial)
     text = (
         f"# Optuna study {study} ({storage}), trial {trial.number}: {trial.state.name}, value {trial.value}\n"
+        f"# {slowest_trial_line(load_study(storage, study))}\n"
         + yaml.safe_dump({options.env: entry}, sort_keys=False, default_flow_style=None, width=120)
     )
     if options.out is None:
@@ -239,22 +410,90 @@ def read_run_yaml(path: Path) -> Any:
     folder from elsewhere cannot run code when its policy loads."""
     import yaml
 
-    class RunLoader(yaml.SafeLoader):
-        pass
-
-    def ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
-        (pairs,) = loader.construct_sequence(node, deep=True)
-        return {key: value for key, value in pairs}
-
-    RunLoader.add_constructor(
-        "tag:yaml.org,2002:python/tuple",
-        lambda loader, node: tuple(loader.construct_sequence(node, deep=True)),
-    )
-    RunLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
     try:
-        return yaml.load(path.read_text(), Loader=RunLoader)
+        return yaml.load(path.read_text(), Loader=run_loader())
     except yaml.YAMLError as error:
-        raise ValueError(f"{path}: not a plain rl_zoo3 run file ({str(error).splitlines()[0]})") from error
+        raise ValueError(f"{path}: not a plain rl_zoo3 run file ({str(error).splitlines()[0]})") from None
+
+
+_RUN_LOADER: type | None = None
+
+
+def run_loader() -> type:
+    """The YAML loader of :func:`read_run_yaml`: the safe loader plus the two Python tags rl_zoo3 writes. The
+    ``enjoy`` and ``record_video`` commands give it to rl_zoo3 in place of ``yaml.UnsafeLoader``."""
+    global _RUN_LOADER
+    if _RUN_LOADER is None:
+        import yaml
+
+        class RunLoader(yaml.SafeLoader):
+            pass
+
+        def ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
+            (pairs,) = loader.construct_sequence(node, deep=True)  # type: ignore[arg-type]
+            return {key: value for key, value in pairs}
+
+        RunLoader.add_constructor(
+            "tag:yaml.org,2002:python/tuple",
+            lambda loader, node: tuple(loader.construct_sequence(node, deep=True)),  # type: ignore[arg-type]
+        )
+        RunLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
+        _RUN_LOADER = RunLoader
+    return _RUN_LOADER
+
+
+def check_run_folder(args: list[str]) -> None:
+    """Before rl_zoo3's ``enjoy`` or ``record_video`` loads a run: the run's ``config.yml`` and ``args.yml`` read
+    with :func:`read_run_yaml` (a Python tag other than rl_zoo3's refused), an evaluated string of its config
+    refused (:func:`check_config_entry`), a warning line for the classes it names outside the trusted packages,
+    and one for each pickle that rl_zoo3 will load (the model zip, ``vecnormalize.pkl``). The run is found as
+    rl_zoo3 finds it (``-f``, ``--algo``, ``--env``, ``--exp-id``, ``--load-best``, ...); a run it cannot find is
+    left to rl_zoo3's own error.
+
+    Raises:
+        ValueError: a run file with a Python tag, or a config with an evaluated expression (one line).
+    """
+    import argparse
+
+    from rl_zoo3.utils import EnvironmentName, get_model_path
+
+    from npst3_gym.core.files import warn_pickle_once
+
+    parser = argparse.ArgumentParser(add_help=False)
+    parser.add_argument("--env", type=EnvironmentName, default="CartPole-v1")
+    parser.add_argument("-f", "--folder", default="rl-trained-agents")
+    parser.add_argument("--algo", default="ppo")
+    parser.add_argument("--exp-id", type=int, default=0)
+    parser.add_argument("--load-best", action="store_true")
+    parser.add_argument("--load-checkpoint", type=int)
+    parser.add_argument("--load-last-checkpoint", action="store_true")
+    known, _ = parser.parse_known_args(args)
+    try:
+        with contextlib.redirect_stdout(io.StringIO()):  # its "Loading latest experiment" line: rl_zoo3 prints it
+            _, model_path, log_path = get_model_path(
+                known.exp_id,
+                known.folder,
+                known.algo,
+                known.env,
+                known.load_best,
+                None if known.load_checkpoint is None else str(known.load_checkpoint),
+                known.load_last_checkpoint,
+            )
+    except (AssertionError, ValueError, OSError):
+        return  # rl_zoo3 says what is missing
+    stats = Path(log_path, known.env)
+    config = stats / "config.yml"
+    if config.is_file():
+        entry = read_run_yaml(config)
+        if not isinstance(entry, dict):
+            raise ValueError(f"{config}: not a plain rl_zoo3 run file (not a mapping)")
+        _warn_named_code(check_config_entry(entry, str(config)), str(config))
+    if (stats / "args.yml").is_file():
+        read_run_yaml(stats / "args.yml")
+    if Path(model_path).is_file():
+        warn_pickle_once(model_path, "SB3 model zip")
+    if (stats / "vecnormalize.pkl").is_file():
+        warn_pickle_once(stats / "vecnormalize.pkl", "rl_zoo3 VecNormalize statistics")
 
 
 def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
@@ -413,6 +652,19 @@ def _resume_arguments(rest: list[str]) -> tuple[Path | None, int, list[str]]:
     return resume, every, [*rest, "--trained-agent", str(model)]
 
 
+def _warn_trained_agent_pickles(train_args: list[str]) -> None:
+    """train ``-i``/``--resume``: the one-line warnings for the zip and the replay buffer rl_zoo3 will unpickle."""
+    from npst3_gym.core.files import warn_pickle_once
+
+    agent = _option(train_args, "-i", "--trained-agent")
+    if agent is None or not Path(agent).is_file():
+        return
+    warn_pickle_once(agent, "SB3 model zip")
+    buffer = Path(agent).parent / "replay_buffer.pkl"  # rl_zoo3 loads the one beside the agent
+    if buffer.is_file():
+        warn_pickle_once(buffer, "SB3 replay buffer")
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = list(sys.argv[1:] if argv is None else argv)
     if not args or args[0] in ("-h", "--help"):
@@ -435,39 +687,64 @@ def main(argv: Sequence[str] | None = None) -> int:
             print(f"npst3_gym.zoo best_trial: error: {error}", file=sys.stderr)
             return 2
     if command == "optimize":
-        from npst3_gym.sb3.search import optimize
+        from npst3_gym.sb3.search import optimize, prepare_study
 
         try:
+            trial_timeout, rest = _trial_timeout_argument(rest)
             heartbeat, fixed, train_args = _optimize_arguments(rest)
+            # the tables and the study made here, once and safely, before rl_zoo3 (workers may start together)
+            storage = prepare_study(
+                str(_option(train_args, "--storage")), str(_option(train_args, "--study-name")), heartbeat
+            )
         except ValueError as error:
             print(f"npst3_gym.zoo optimize: error: {error}", file=sys.stderr)
             return 2
         sys.argv = ["rl_zoo3.train", *train_args]
-        optimize(heartbeat, fixed)
+        optimize(heartbeat, fixed, storage=storage, trial_timeout_s=trial_timeout)
         return 0
     resume, every = None, 0
-    if command == "train":
-        try:
+    try:
+        if command == "train":
             resume, every, rest = _resume_arguments(rest)
-        except ValueError as error:
-            print(f"npst3_gym.zoo train: error: {error}", file=sys.stderr)
-            return 2
-    sys.argv = [f"rl_zoo3.{command}", *_with_defaults(rest, command)]
+        if command in ("train", "enjoy", "record_video"):
+            check_command_line(_with_defaults(rest, "enjoy"))
+        train_args = _with_defaults(rest, command)
+        if command in ("enjoy", "record_video"):
+            check_run_folder(train_args)
+    except ValueError as error:
+        print(f"npst3_gym.zoo {command}: error: {error}", file=sys.stderr)
+        return 2
+    sys.argv = [f"rl_zoo3.{command}", *train_args]
     if command == "train":
+        _warn_trained_agent_pickles(train_args)
         _resumable_train(resume, every)
-    elif command == "enjoy":
-        from rl_zoo3.enjoy import enjoy
-
-        enjoy()
-    elif command == "plot_train":
+        return 0
+    if command == "plot_train":
         try:
             _plot_train_to_file(out)
         except (RuntimeError, OSError, ValueError) as error:
             print(f"npst3_gym.zoo plot_train: error: {error}", file=sys.stderr)
             return 2
-    else:  # record_video is a script: run it here, where npst3_gym is already imported
-        _quiet_moviepy()
-        runpy.run_module("rl_zoo3.record_video", run_name="__main__", alter_sys=True)
+        return 0
+    import yaml
+
+    unsafe, yaml.UnsafeLoader = yaml.UnsafeLoader, run_loader()  # type: ignore[misc]  # rl_zoo3 reads run files so
+    try:
+        if command == "enjoy":
+            from rl_zoo3.enjoy import enjoy
+
+            enjoy()
+        else:  # record_video is a script: run it here, where npst3_gym is already imported
+            _quiet_moviepy()
+            runpy.run_module("rl_zoo3.record_video", run_name="__main__", alter_sys=True)
+    except yaml.YAMLError as error:  # a run file that check_run_folder did not see (rl_zoo3 found another)
+        print(
+            f"npst3_gym.zoo {command}: error: not a plain rl_zoo3 run file ({str(error).splitlines()[0]})",
+            file=sys.stderr,
+        )
+        return 2
+    finally:
+        yaml.UnsafeLoader = unsafe  # type: ignore[misc]
     return 0
 
 
