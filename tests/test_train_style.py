@@ -5,10 +5,10 @@ import json
 import signal
 import subprocess
 import sys
-import time
 
 import numpy as np
 import pytest
+from processes import run, started, wait_for_file
 from stable_baselines3 import TD3
 
 import npst3_gym
@@ -20,6 +20,11 @@ from npst3_gym.motions.style_generator import generate_style
 from npst3_gym.motions.styles import load_style
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+#: A step budget (no wall-clock: the same run on a fast and a slow machine): one cloning round of 32 episodes,
+#: then one check's worth of refinement steps (about 20 s on a 2-core machine).
+SMALL = {"steps": 25, "clone_episodes": 32, "dagger_rounds": 0}
+SMALL_FLAGS = ["--steps", "25", "--clone-episodes", "32", "--dagger-rounds", "0"]
 
 
 def _write_csv(path, motion_mm, rate_hz=10.0):
@@ -38,7 +43,7 @@ def demo_csv(tmp_path_factory):
 @pytest.fixture(scope="module")
 def trained(demo_csv, tmp_path_factory):
     out = tmp_path_factory.mktemp("trained") / "mine"
-    train_style(demo_csv, "mine", out=out, minutes=0.3, progress=False)
+    train_style(demo_csv, "mine", out=out, **SMALL, progress=False)
     return out
 
 
@@ -67,14 +72,14 @@ def test_bad_demos_are_refused_with_what_to_change(tmp_path, motion, window, mes
 def test_a_file_that_is_not_motion_is_refused_by_the_cli(tmp_path, capsys):
     bad = tmp_path / "noise.csv"
     bad.write_bytes(b"\x00\xff not a motion\n")
-    assert main(["train-style", "--demo", str(bad), "--name", "x", "--minutes", "1", "--out", str(tmp_path)]) == 2
+    assert main(["train-style", "--demo", str(bad), "--name", "x", *SMALL_FLAGS, "--out", str(tmp_path)]) == 2
     assert "npst3-gym train-style: error:" in capsys.readouterr().err
 
 
 def test_a_short_budget_writes_a_card_curve_and_log_and_beats_following(trained, demo_csv):
     card = json.loads((trained / "actor.json").read_text())
     assert card["demo"]["source"] == "my_demo.csv" and len(card["demo"]["sha256"]) == 64
-    assert card["method"] == "refine" and card["budget_minutes"] == 0.3
+    assert card["method"] == "refine" and card["budget_steps"] == 25 and card["budget_minutes"] is None
     assert card["validation"]["gain"] > 0.0 and 0.0 <= card["validation"]["recognised"] <= 1.0
     assert (trained / "curve.png").stat().st_size > 0 and any((trained / "tb").iterdir())
     policy = npst3_gym.load_policy(trained)
@@ -93,12 +98,11 @@ def test_resuming_with_a_longer_budget_goes_on_from_the_checkpoint(trained, demo
     copy = tmp_path / "again"
     shutil.copytree(trained, copy)
     before = json.loads((copy / "progress.json").read_text())
-    # the budget is total wall-clock: give 40 s beyond what the first run took, however loaded the machine is
-    train_style(demo_csv, "mine", out=copy, minutes=before["wall_clock_s"] / 60 + 2 / 3, resume=True, progress=False)
+    train_style(demo_csv, "mine", out=copy, **(SMALL | {"steps": 50}), resume=True, progress=False)  # one more check
     after = json.loads((copy / "progress.json").read_text())
     assert after["wall_clock_s"] > before["wall_clock_s"] and len(after["curve"]) > len(before["curve"])
     assert after["curve"][: len(before["curve"])] == before["curve"]
-    assert after["best"]["gain"] >= before["best"]["gain"]
+    assert after["best"]["gain"] >= before["best"]["gain"] and after["refine_step"] == 50
 
 
 def test_resuming_another_style_into_the_same_folder_is_refused(trained, tmp_path):
@@ -107,7 +111,7 @@ def test_resuming_another_style_into_the_same_folder_is_refused(trained, tmp_pat
     copy = tmp_path / "other"
     shutil.copytree(trained, copy)
     with pytest.raises(ValueError, match="another style window"):
-        train_style("calm", "mine", out=copy, minutes=0.5, resume=True, progress=False)
+        train_style("calm", "mine", out=copy, **SMALL, resume=True, progress=False)
 
 
 def test_stylize_and_online_take_the_trained_folder(trained, tmp_path, capsys):
@@ -137,16 +141,15 @@ def test_a_bundled_policy_runs_in_the_env_it_makes():
 def test_train_style_cli_resumes_after_a_kill(demo_csv, tmp_path):
     out = tmp_path / "killed"
     command = [sys.executable, "-m", "npst3_gym", "train-style", "--demo", str(demo_csv), "--name", "mine"]
-    command += ["--minutes", "0.6", "--out", str(out), "--no-held-out"]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    deadline = time.time() + 120
-    while time.time() < deadline and not (out / "model.zip").is_file():  # the first checkpoint
-        time.sleep(0.5)
-    process.send_signal(signal.SIGKILL)
-    process.wait()
+    command += [*SMALL_FLAGS, "--out", str(out), "--no-held-out"]
+    with started(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL) as process:
+        # progress.json is written last in every checkpoint: once it is there, the first checkpoint is complete
+        wait_for_file(out / "progress.json", process=process)
+        process.send_signal(signal.SIGKILL)
+        process.wait()
     killed = json.loads((out / "progress.json").read_text())
     assert killed["phase"] != "done"
-    result = subprocess.run([*command, "--resume"], capture_output=True, text=True, timeout=300)
+    result = run([*command, "--resume"])
     assert result.returncode == 0, result.stderr
     done = json.loads((out / "progress.json").read_text())
     assert done["phase"] == "done" and done["curve"][: len(killed["curve"])] == killed["curve"]
@@ -229,9 +232,9 @@ def test_several_envs_run_in_the_batched_vector_env_and_feed_a_reward_critic(dem
 
 @pytest.mark.slow
 def test_the_td3_method_trains_stock_td3_and_never_keeps_worse_than_following(demo_csv, tmp_path):
-    actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", minutes=0.25, progress=False)
+    actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", steps=500, progress=False)
     card = json.loads(actor.with_suffix(".json").read_text())
     assert card["method"] == "td3" and card["settings"]["batch_size"] == 256
     assert card["validation"]["gain"] >= 0.0  # it starts as follow and keeps the best
     stages = [row["stage"] for row in json.loads((tmp_path / "td3" / "progress.json").read_text())["curve"]]
-    assert stages[0] == "td3 step 0" and len(stages) >= 2
+    assert stages == ["td3 step 0", "td3 step 500"]

@@ -162,6 +162,9 @@ def _train_style(args: argparse.Namespace) -> int:
         max_shrink=args.max_shrink,
         method=args.method,
         minutes=args.minutes,
+        steps=args.steps,
+        clone_episodes=args.clone_episodes,
+        dagger_rounds=args.dagger_rounds,
         resume=args.resume,
         seed=args.seed,
         threads=args.threads,
@@ -334,6 +337,18 @@ def build_parser() -> argparse.ArgumentParser:
     )
     train_style.add_argument("--method", choices=TRAIN_METHODS, default="refine")
     train_style.add_argument("--minutes", type=float, default=None, help="wall-clock budget; default: the full recipe")
+    train_style.add_argument(
+        "--steps",
+        type=_positive_int,
+        default=None,
+        help="step budget: refinement steps (refine) or env steps (td3); with --minutes, whichever ends first",
+    )
+    train_style.add_argument(
+        "--clone-episodes", type=_positive_int, default=None, help="refine: cloning episodes (default: planned)"
+    )
+    train_style.add_argument(
+        "--dagger-rounds", type=_non_negative, default=None, help="refine: DAgger rounds (default: planned)"
+    )
     train_style.add_argument("--resume", action="store_true", help="go on from the checkpoints in --out")
     train_style.add_argument("--seed", type=int, default=0)
     train_style.add_argument("--out", required=True, help="output folder")

@@ -172,6 +172,9 @@ def train_style(
     max_shrink: float = MAX_SHRINK,
     method: str = "refine",
     minutes: float | None = None,
+    steps: int | None = None,
+    clone_episodes: int | None = None,
+    dagger_rounds: int | None = None,
     resume: bool = False,
     seed: int = 0,
     progress: bool = True,
@@ -189,6 +192,11 @@ def train_style(
         max_shrink: the most the window may be scaled down to fit +-RT (see :func:`style_window`).
         method: ``"refine"`` or ``"td3"`` (see the module docstring).
         minutes: the wall-clock budget (min), summed over resumes; None runs the full recipe.
+        steps: a step budget, summed over resumes: refinement steps (method refine) or env steps (method td3,
+            in place of the config's ``n_timesteps``); with ``minutes`` too, whichever ends first. A step budget
+            gives the same result on a fast and a slow machine (tests use it).
+        clone_episodes, dagger_rounds: method refine: the cloning's round-0 episodes and its DAgger rounds, in
+            place of those of the full recipe or of the plan made from ``minutes``.
         resume: go on from the checkpoints in ``out``.
         seed: the training seed (contents, initialisation).
         progress: show a progress bar (ETA, current validation gain).
@@ -207,6 +215,15 @@ def train_style(
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
     if minutes is not None and not (isinstance(minutes, (int, float)) and math.isfinite(minutes) and minutes > 0):
         raise ValueError(f"minutes must be a positive number (or None for the full recipe); got {minutes!r}")
+    for label, value, least in (
+        ("steps", steps, 1),
+        ("clone_episodes", clone_episodes, 1),
+        ("dagger_rounds", dagger_rounds, 0),
+    ):
+        if value is not None and (isinstance(value, bool) or not isinstance(value, int) or value < least):
+            raise ValueError(f"{label} must be a whole number >= {least} (or None); got {value!r}")
+    if method != "refine" and (clone_episodes is not None or dagger_rounds is not None):
+        raise ValueError("clone_episodes and dagger_rounds are for method 'refine' (td3 does not clone)")
     if td3_config is not None:
         if method != "td3":
             raise ValueError(f"td3_config is for method 'td3'; method {method!r} has its own recipe")
@@ -224,6 +241,9 @@ def train_style(
     if run.resuming and state.get("minutes") != minutes:  # a new budget: refinement replans its remaining steps
         state["minutes"] = minutes
         state.pop("refine_steps", None)
+    if run.resuming and state.get("steps") != steps:  # a new step budget: the same
+        state["steps"] = steps
+        state.pop("refine_steps", None)
     budget = Budget(None if minutes is None else 60.0 * float(minutes), run.elapsed_s)
     if not run.resuming:
         state.update(
@@ -231,6 +251,7 @@ def train_style(
             method=method,
             seed=seed,
             minutes=minutes,
+            steps=steps,
             demo={
                 "source": Path(chosen.source).name if chosen.sha256 else chosen.source,
                 "sha256": chosen.sha256,
@@ -246,6 +267,7 @@ def train_style(
     validation = Validation.prepare(chosen.window_mm)
     state["validation"] = {"follow": validation.follow, "optimize": validation.optimize, "contents": 16}
     trainer = _Trainer(run, state, validation, chosen, budget, seed, progress, td3_config)
+    trainer.clone_sizes = {"episodes": clone_episodes, "rounds": dagger_rounds}
     try:
         if method == "refine":
             trainer.refine_recipe()
@@ -288,6 +310,8 @@ class _Trainer:
             seed,
         )
         self.td3_config = td3_config
+        #: clone sizes given in place of the plan's (None: planned)
+        self.clone_sizes: dict[str, int | None] = {}
         self.writer = SummaryWriter(str(run.file("tb")))
         total = None if budget.seconds is None else round(budget.seconds)
         form = "{l_bar}{bar}| {n:.0f}/{total_fmt} s [{elapsed}<{remaining}{postfix}]" if total else None
@@ -330,6 +354,7 @@ class _Trainer:
             "method": self.state["method"],
             "seed": self.seed,
             "budget_minutes": self.state["minutes"],
+            "budget_steps": self.state.get("steps"),
             "settings": self.state.get("settings", {}),
             "trained_on": "point",
             "wall_clock_s": self.run.elapsed_s(),
@@ -387,8 +412,9 @@ class _Trainer:
         from npst3_gym.learn.refine import RefineSettings, refine_actor
 
         state, run, budget = self.state, self.run, self.budget
-        label_seconds = self._label_seconds()
-        plan = state.setdefault("plan", self._clone_plan(label_seconds))
+        if "plan" not in state:
+            state["plan"] = self._clone_plan()
+        plan = state["plan"]
         state["settings"] = {"clone": plan, "jerk_weight": JERK_WEIGHT}
         if run.resuming and run.exists("model.zip"):
             model = TD3.load(run.file("model.zip"), device="cpu")
@@ -435,7 +461,8 @@ class _Trainer:
             actor.load_state_dict(saved["actor"])
             optimizer_state = saved["optimizer"]
         first = int(state.get("refine_step", 0))
-        steps = int(state.get("refine_steps", FULL_REFINE_STEPS if budget.seconds is None else 10**6))
+        limit = state.get("steps")
+        steps = int(state.get("refine_steps", limit or (FULL_REFINE_STEPS if budget.seconds is None else 10**6)))
         while first < steps and budget.left() > 0:
             settings = RefineSettings(steps=steps, seed=self.seed, jerk_weight=JERK_WEIGHT)
             chunk_start = time.perf_counter()
@@ -452,7 +479,7 @@ class _Trainer:
             if "refine_steps" not in state and budget.seconds is not None:
                 per_step = (time.perf_counter() - chunk_start) / (stop - first)
                 steps = max(stop + 1, stop + int(budget.left() / (per_step * (1 + 1 / CHECK_EVERY))))
-                state["refine_steps"] = steps
+                steps = steps if limit is None else min(steps, int(limit))
             state["refine_steps"] = steps
             state["settings"]["refine"] = settings.as_dict() | {"steps": steps}
             first = stop
@@ -478,19 +505,28 @@ class _Trainer:
         self.state["label_seconds"] = seconds
         return seconds
 
-    def _clone_plan(self, label_seconds: float) -> dict[str, Any]:
+    def _clone_plan(self) -> dict[str, Any]:
+        """The cloning's sizes: the full recipe's, or planned from the budget's minutes (the optimiser's measured
+        seconds per window), with :attr:`clone_sizes`' entries in their place."""
+        given = {key: value for key, value in self.clone_sizes.items() if value is not None}
         if self.budget.seconds is None:
-            return {
+            plan = {
                 "episodes": FULL_EPISODES,
                 "rounds": FULL_DAGGER_ROUNDS,
                 "dagger_episodes": FULL_DAGGER_EPISODES,
                 "epochs": list(FULL_EPOCHS),
             }
+            if given:  # a smaller clone than the full recipe's: DAgger rounds in proportion, 20 epochs
+                episodes = int(given.get("episodes", FULL_EPISODES))
+                dagger = int(np.clip(episodes * FULL_DAGGER_EPISODES // FULL_EPISODES, 8, FULL_DAGGER_EPISODES))
+                plan.update(dagger_episodes=dagger, epochs=[20])
+            return plan | given
+        label_seconds = self._label_seconds()
         budget = self.budget.seconds
-        episodes = int(np.clip(0.2 * budget / label_seconds, 32, FULL_EPISODES))
+        episodes = int(given.get("episodes", np.clip(0.2 * budget / label_seconds, 32, FULL_EPISODES)))
         dagger = int(np.clip(0.08 * budget / (label_seconds * len(DAGGER_PREFIXES)), 8, FULL_DAGGER_EPISODES))
         rounds = int(np.clip((0.4 * budget - episodes * label_seconds) / (dagger * 3 * label_seconds), 0, 6))
-        return {"episodes": episodes, "rounds": rounds, "dagger_episodes": dagger, "epochs": [20]}
+        return {"episodes": episodes, "rounds": rounds, "dagger_episodes": dagger, "epochs": [20]} | given
 
     def _checkpoint_clone(self, model: Any, data: Any) -> None:
         self.run.save_model("model.zip", model)
@@ -517,8 +553,12 @@ class _Trainer:
         ours = ("env_wrapper", "callback", "monitor_kwargs", "policy", "init_policy", "critic_warmup", "n_envs")
         settings = {k: v for k, v in config.items() if k not in ours}
         total = int(settings.pop("n_timesteps"))
+        if state.get("steps") is not None:  # the step budget in place of the config's
+            total = int(state["steps"])
         if budget.seconds is not None:  # a replay buffer no larger than the run (it is saved with each checkpoint)
             settings["buffer_size"] = int(min(settings["buffer_size"], max(10_000, 300 * budget.seconds)))
+        if state.get("steps") is not None:
+            settings["buffer_size"] = int(min(settings["buffer_size"], max(10_000, total)))
         noise_std = float(settings.pop("noise_std"))
         settings.pop("noise_type")
         warmup = int(config.get("critic_warmup", 0))
