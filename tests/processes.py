@@ -44,10 +44,16 @@ def started(command: Sequence[str], **kwargs: Any) -> Iterator[subprocess.Popen[
 
 
 def run(
-    command: Sequence[str], *, timeout: float = DEADLINE_S, input: str | None = None, **kwargs: Any
+    command: Sequence[str],
+    *,
+    timeout: float = DEADLINE_S,
+    input: str | None = None,
+    check: bool = False,
+    **kwargs: Any,
 ) -> subprocess.CompletedProcess[str]:
-    """Like ``subprocess.run(command, capture_output=True, text=True, timeout=timeout)``, in a new session: on a
-    timeout (or any error) the process and every child of it are killed before the error propagates."""
+    """Like ``subprocess.run(command, capture_output=True, text=True, timeout=timeout, check=check)``, in a new
+    session: on a timeout (or any error) the process and every child of it are killed before the error propagates;
+    ``check`` fails with the command's output."""
     kwargs.setdefault("stdout", subprocess.PIPE)
     kwargs.setdefault("stderr", subprocess.PIPE)
     with started(command, stdin=subprocess.PIPE if input is not None else None, text=True, **kwargs) as process:
@@ -60,6 +66,8 @@ def run(
                 f"{' '.join(map(str, command))} ran past {timeout:.0f} s and was killed; its output:\n{stdout}{stderr}"
             ) from None
         kill_group(process)  # children it left behind
+    if check and process.returncode != 0:
+        raise AssertionError(f"{' '.join(map(str, command))} exited {process.returncode}:\n{stdout}{stderr}")
     return subprocess.CompletedProcess(list(command), process.returncode, stdout, stderr)
 
 

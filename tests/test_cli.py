@@ -1,8 +1,8 @@
-import subprocess
 import sys
 
 import pandas as pd
 import pytest
+from processes import run
 
 from npst3_gym.cli import main
 from npst3_gym.cli.demo import style_overlay
@@ -11,10 +11,8 @@ from npst3_gym.core.motion import ACTION_BOUND_MM
 
 @pytest.mark.slow
 def test_demo_writes_terms_for_every_bundled_style(tmp_path):
-    result = subprocess.run(
+    result = run(
         [sys.executable, "-m", "npst3_gym", "demo", "--out", str(tmp_path), "--robot", "teo"],
-        capture_output=True,
-        text=True,
         check=True,
     )
     assert "terms.csv" in result.stdout
@@ -50,7 +48,7 @@ def test_stylize_on_panda_writes_csv_png_and_video(tmp_path):
     out = tmp_path / "out"
     command = [sys.executable, "-m", "npst3_gym", "stylize", "--content", "line", "--style", "happy"]
     command += ["--method", "optimize", "--robot", "panda", "--iterations", "3", "--out", str(out)]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=300)
+    done = run(command, timeout=300)
     assert done.returncode == 0, done.stderr
     motions = pd.read_csv(out / "stylized.csv")
     assert len(motions) == 50 and {"content_x_mm", "happy_z_mm"} <= set(motions.columns)

@@ -167,11 +167,12 @@ def test_a_truncated_bvh_raises_instead_of_hanging(tmp_path, text):
 
 @pytest.mark.slow
 def test_making_a_robot_env_prints_nothing():
-    import subprocess
     import sys
 
+    from processes import run
+
     code = "import gymnasium as gym, npst3_gym; gym.make('NPST3-TEO-v0').reset(seed=0)"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    result = run([sys.executable, "-c", code], check=True)
     assert "pybullet build time" not in result.stdout + result.stderr
 
 

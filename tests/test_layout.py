@@ -1,12 +1,12 @@
 """The layered layout keeps what users already hold working: old dotted paths and models saved before it."""
 
 import importlib
-import subprocess
 import sys
 from pathlib import Path
 
 import gymnasium as gym
 import pytest
+from processes import run
 
 from npst3_gym._moved import MOVED, new_name
 
@@ -65,8 +65,7 @@ def test_a_model_saved_by_the_flat_layout_loads_and_trains():
     env.close()
 
 
+@pytest.mark.slow
 def test_old_module_paths_run_with_python_m():
-    result = subprocess.run(
-        [sys.executable, "-m", "npst3_gym.zoo", "--help"], capture_output=True, text=True, check=True
-    )
+    result = run([sys.executable, "-m", "npst3_gym.zoo", "--help"], check=True)
     assert "npst3_gym.sb3.zoo" in result.stdout

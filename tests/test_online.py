@@ -1,9 +1,9 @@
 import io
-import subprocess
 import sys
 
 import numpy as np
 import pytest
+from processes import run
 
 from npst3_gym.stylize import stylize
 from npst3_gym.stylize.online import OnlineStylizer, filter_stream
@@ -87,7 +87,7 @@ def test_cli_filter_round_trips_a_csv_in_a_subprocess(untrained_policy, tmp_path
     content = _content(60)
     lines = "x,y,z\n" + "".join(",".join(f"{v:.3f}" for v in p) + "\n" for p in content)
     command = [sys.executable, "-m", "npst3_gym", "online", "--policy", str(untrained_policy), "--ramp-ticks", "0"]
-    done = subprocess.run(command, input=lines, capture_output=True, text=True, timeout=120)
+    done = run(command, input=lines, timeout=120)
     assert done.returncode == 0, done.stderr
     rows = done.stdout.strip().splitlines()
     assert rows[0] == "x,y,z" and len(rows) == 61
@@ -99,6 +99,6 @@ def test_cli_filter_round_trips_a_csv_in_a_subprocess(untrained_policy, tmp_path
 @pytest.mark.slow
 def test_cli_filter_bad_line_exits_2(untrained_policy):
     command = [sys.executable, "-m", "npst3_gym", "online", "--policy", str(untrained_policy)]
-    done = subprocess.run(command, input="0,0,0\n1,2\n", capture_output=True, text=True, timeout=120)
+    done = run(command, input="0,0,0\n1,2\n", timeout=120)
     assert done.returncode == 2
     assert "line 2" in done.stderr and "Traceback" not in done.stderr

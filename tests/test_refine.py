@@ -138,16 +138,17 @@ def test_rollout_rejects_wrong_shapes(untrained_policy):
 @pytest.mark.slow
 def test_refine_script_checkpoints_resumes_and_writes_an_actor_file(untrained_policy, tmp_path):
     import json
-    import subprocess
     import sys
     from pathlib import Path
+
+    from processes import run
 
     script = Path(__file__).resolve().parents[1] / "zoo_scripts" / "refine_styles.py"
     command = [sys.executable, str(script), "--styles", "calm", "--init", str(untrained_policy), "--out", str(tmp_path)]
     command += ["--batch", "2", "--checkpoint-every", "1"]
-    first = subprocess.run([*command, "--steps", "1"], capture_output=True, text=True, timeout=600)
+    first = run([*command, "--steps", "1"], timeout=600)
     assert first.returncode == 0, first.stderr[-2000:]
-    second = subprocess.run([*command, "--steps", "2", "--resume"], capture_output=True, text=True, timeout=600)
+    second = run([*command, "--steps", "2", "--resume"], timeout=600)
     assert second.returncode == 0, second.stderr[-2000:]
     assert "resuming at step 1" in second.stdout
     progress = json.loads((tmp_path / "calm" / "progress.json").read_text())

@@ -1,13 +1,13 @@
 """The environments run without torch: the bundled encoder in safetensors format, NumpyEncoder, load_numpy_encoder."""
 
 import json
-import subprocess
 import sys
 
 import gymnasium as gym
 import numpy as np
 import pytest
 import torch
+from processes import run
 
 import npst3_gym  # noqa: F401 - registers the env ids
 from npst3_gym.core.files import sha256
@@ -57,8 +57,9 @@ def _episode_rewards(env: gym.Env, seed: int = 3) -> list[float]:
     return rewards
 
 
+@pytest.mark.slow
 def test_default_env_runs_an_episode_without_torch_and_matches_the_torch_encoder():
-    result = subprocess.run([sys.executable, "-c", EPISODE], capture_output=True, text=True, check=False)
+    result = run([sys.executable, "-c", EPISODE])
     assert result.returncode == 0, result.stderr
     out = json.loads(result.stdout)
     assert out["heavy"] == [], f"the default env imported {out['heavy']}"

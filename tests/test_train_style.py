@@ -76,6 +76,7 @@ def test_a_file_that_is_not_motion_is_refused_by_the_cli(tmp_path, capsys):
     assert "npst3-gym train-style: error:" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_a_short_budget_writes_a_card_curve_and_log_and_beats_following(trained, demo_csv):
     card = json.loads((trained / "actor.json").read_text())
     assert card["demo"]["source"] == "my_demo.csv" and len(card["demo"]["sha256"]) == 64
@@ -105,6 +106,7 @@ def test_resuming_with_a_longer_budget_goes_on_from_the_checkpoint(trained, demo
     assert after["best"]["gain"] >= before["best"]["gain"] and after["refine_step"] == 50
 
 
+@pytest.mark.slow
 def test_resuming_another_style_into_the_same_folder_is_refused(trained, tmp_path):
     import shutil
 
@@ -114,6 +116,7 @@ def test_resuming_another_style_into_the_same_folder_is_refused(trained, tmp_pat
         train_style("calm", "mine", out=copy, **SMALL, resume=True, progress=False)
 
 
+@pytest.mark.slow
 def test_stylize_and_online_take_the_trained_folder(trained, tmp_path, capsys):
     out = tmp_path / "stylized"
     command = ["stylize", "--content", "line", "--method", "policy", "--policy", str(trained), "--out", str(out)]

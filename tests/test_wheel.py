@@ -1,12 +1,12 @@
 """The bundled files reach users: build a wheel, install it (not editable) in a fresh venv, load them."""
 
-import subprocess
 import sys
 import sysconfig
 import venv
 from pathlib import Path
 
 import pytest
+from processes import run
 
 from conftest import PROJECT
 
@@ -34,7 +34,7 @@ print("ok", npst3_gym.__file__)
 @pytest.mark.slow
 def test_wheel_ships_encoder_styles_and_policies(tmp_path):
     wheels = tmp_path / "wheels"
-    subprocess.run(
+    run(
         [
             sys.executable,
             "-m",
@@ -56,11 +56,7 @@ def test_wheel_ships_encoder_styles_and_policies(tmp_path):
     # The fresh venv borrows this environment's dependencies (torch, numpy, ...) but not its editable npst3-gym.
     (site / "borrowed.pth").write_text(sysconfig.get_path("purelib") + "\n")
     python = target / "bin" / "python"
-    subprocess.run(
-        [sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q", str(wheel)], check=True
-    )
-    result = subprocess.run(
-        [str(python), "-c", CHECK.format(project=PROJECT)], cwd=tmp_path, capture_output=True, text=True
-    )
+    run([sys.executable, "-m", "pip", "--python", str(python), "install", "--no-deps", "-q", str(wheel)], check=True)
+    result = run([str(python), "-c", CHECK.format(project=PROJECT)], cwd=tmp_path)
     assert result.returncode == 0, result.stderr
     assert result.stdout.startswith("ok")

@@ -5,6 +5,7 @@ import sys
 
 import numpy as np
 import pytest
+from processes import run, started, wait_for
 from stable_baselines3 import TD3
 
 from conftest import PROJECT
@@ -32,7 +33,7 @@ def _scalars(tb_folder):
 
 
 def _run(args, cwd):
-    result = subprocess.run([sys.executable, *args], cwd=cwd, capture_output=True, text=True, timeout=600)
+    result = run([sys.executable, *args], cwd=cwd, timeout=600)
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     return result
 
@@ -190,8 +191,9 @@ def test_wrapper_short_form_train_enjoy_record_video(tmp_path):
     assert (tmp_path / "curve.png").stat().st_size > 0 and "wrote curve.png" in plotted.stdout
 
 
+@pytest.mark.slow
 def test_wrapper_rejects_unknown_commands():
-    result = subprocess.run([sys.executable, "-m", "npst3_gym.sb3.zoo", "fly"], capture_output=True, text=True)
+    result = run([sys.executable, "-m", "npst3_gym.sb3.zoo", "fly"])
     assert result.returncode == 2 and "train" in result.stderr
 
 
@@ -264,8 +266,9 @@ def test_zoo_scripts_end_to_end(tmp_path):
     assert list((tmp_path / "v" / "sad").glob("*.mp4"))
 
 
+@pytest.mark.slow
 def test_wrapper_help_lists_the_commands():
-    result = subprocess.run([sys.executable, "-m", "npst3_gym.sb3.zoo", "--help"], capture_output=True, text=True)
+    result = run([sys.executable, "-m", "npst3_gym.sb3.zoo", "--help"])
     assert all(command in result.stdout for command in ("train", "enjoy", "record_video", "plot_train"))
 
 
@@ -273,7 +276,7 @@ def test_wrapper_help_lists_the_commands():
 def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
     command = [sys.executable, str(PROJECT / "zoo_scripts" / "results_report.py"), "--docs", str(tmp_path)]
     command += ["--robots", "point", "--random", "0", "--iterations", "5", "--runs", str(tmp_path / "no_runs")]
-    done = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    done = run(command, timeout=600)
     assert done.returncode == 0, done.stderr[-2000:]
     report = (tmp_path / "results.md").read_text()
     assert "## Gain" in report and "## Style recognition" in report
@@ -331,19 +334,23 @@ NPST3-Point-v0:
 @pytest.mark.slow
 def test_a_killed_zoo_run_resumes_with_its_buffer_step_count_and_folder(tmp_path):
     import json
-    import time
 
     (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
     base = ["-m", "npst3_gym.sb3.zoo", "train", "--algo", "td3", "--env", "NPST3-Point-v0", "-f", "logs"]
     base += ["-tb", "tb", "--conf-file", "tiny.yml", "--eval-freq", "-1", "--resume-every", "100"]
     run = tmp_path / "logs" / "td3" / "NPST3-Point-v0_1"
     state = run / "resume" / "state.json"
-    process = subprocess.Popen([sys.executable, *base], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    deadline = time.time() + 300
-    while time.time() < deadline and not (state.is_file() and json.loads(state.read_text())["num_timesteps"] >= 300):
-        time.sleep(0.2)
-    process.kill()  # as a crash would: no final save
-    process.wait()
+    with started(
+        [sys.executable, *base], cwd=tmp_path, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+    ) as process:
+        # state.json is written last in each checkpoint (after the buffer and the model)
+        wait_for(
+            lambda: state.is_file() and json.loads(state.read_text())["num_timesteps"] >= 300,
+            "a resume checkpoint at 300 steps",
+            process=process,
+        )
+        process.kill()  # as a crash would: no final save
+        process.wait()
     killed_at = json.loads(state.read_text())["num_timesteps"]
     assert killed_at >= 300 and not (run / "NPST3-Point-v0.zip").exists()
 
@@ -360,9 +367,10 @@ def test_a_killed_zoo_run_resumes_with_its_buffer_step_count_and_folder(tmp_path
     assert len([line for line in monitor if line[:1].isdigit() or line.startswith("-")]) >= (killed_at + 200) // 49 - 2
 
 
+@pytest.mark.slow
 def test_resume_refuses_a_folder_without_checkpoints(tmp_path):
     args = ["-m", "npst3_gym.sb3.zoo", "train", "--algo", "td3", "--env", "NPST3-Point-v0", "--resume", str(tmp_path)]
-    result = subprocess.run([sys.executable, *args], capture_output=True, text=True, timeout=120)
+    result = run([sys.executable, *args], timeout=120)
     assert result.returncode == 2 and "no resume/model.zip" in result.stderr and "Traceback" not in result.stderr
-    result = subprocess.run([sys.executable, *args[:-2], "--resume-every", "-5"], capture_output=True, text=True)
+    result = run([sys.executable, *args[:-2], "--resume-every", "-5"])
     assert result.returncode == 2 and "--resume-every must be >= 0" in result.stderr
