@@ -110,10 +110,12 @@ def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **b
     gui = render_mode == "human"
     if isinstance(body, Body):
         return body
+    # frames only for rgb_array: only then is the EGL renderer worth loading (RobotBody's renderer)
+    renderer = {"renderer": "auto" if render_mode == "rgb_array" else "tiny"}
     if isinstance(body, Mapping):
         from npst3_gym.envs.bodies.robot import RobotBody
 
-        return RobotBody(**{**dict(body), **body_kwargs, "gui": gui})
+        return RobotBody(**{**renderer, **dict(body), **body_kwargs, "gui": gui})
     if body == "point":
         if body_kwargs:
             raise ValueError(f"the point body takes no options; got {sorted(body_kwargs)}")
@@ -123,11 +125,11 @@ def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **b
     if body == "panda":
         from npst3_gym.envs.bodies.robot import panda_body
 
-        return panda_body(gui=gui, **body_kwargs)
+        return panda_body(gui=gui, **{**renderer, **body_kwargs})
     if body == "teo":
         from npst3_gym.envs.bodies.robot import teo_body
 
-        return teo_body(gui=gui, **body_kwargs)
+        return teo_body(gui=gui, **{**renderer, **body_kwargs})
     raise ValueError(f"unknown body {body!r}; choose one of {list(ROBOTS)}, a dict of RobotBody arguments, or a Body")
 
 

@@ -19,9 +19,10 @@ import os
 import sys
 import warnings
 import weakref
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
@@ -42,6 +43,15 @@ SETTLE_STEPS: int = 30
 PANDA_HOME: tuple[float, ...] = (0.0, -0.3, 0.0, -2.2, 0.0, 1.9, math.pi / 4)
 #: Panda finger opening held during the episode (m, each finger).
 PANDA_FINGERS_M: float = 0.04
+#: Which renderer draws ``rgb_array`` frames: ``"tiny"`` (PyBullet's CPU rasteriser, everywhere),
+#: ``"egl"`` (PyBullet's eglRenderer plugin: OpenGL on the GPU, refused where only a software
+#: OpenGL exists) or ``"auto"`` (EGL where the machine has a GPU OpenGL, else TINY). Both draw the
+#: same scene: the same meshes, colours, floor and camera, without shadows.
+Renderer = Literal["auto", "tiny", "egl"]
+#: Environment variable that overrides ``renderer="auto"`` (``tiny`` or ``egl``), e.g. for a benchmark.
+RENDERER_ENV: str = "NPST3_RENDERER"
+#: Substrings of GL_RENDERER that name a software OpenGL (slower than TINY on a CPU: not used by "auto").
+SOFTWARE_GL: tuple[str, ...] = ("llvmpipe", "softpipe", "swrast", "software")
 
 
 class RobotBody(Body):
@@ -62,6 +72,9 @@ class RobotBody(Body):
         name: the body's name.
         camera: (distance m, yaw deg, pitch deg) of the rgb_array camera.
         camera_aim: where the camera looks, as the fraction of the way from the base to the home end-effector point.
+        renderer: what draws ``rgb_array`` frames (:data:`Renderer`); ``make_body`` passes ``"auto"`` for
+            ``render_mode="rgb_array"``. The EGL plugin is loaded before the robot (it sees only shapes made
+            after it), which costs about 0.7 s: a body that never renders should keep ``"tiny"``.
     """
 
     tracks = True
@@ -82,6 +95,7 @@ class RobotBody(Body):
         name: str = "robot",
         camera: tuple[float, float, float] = (1.2, 50.0, -25.0),
         camera_aim: float = 0.55,
+        renderer: Renderer = "tiny",
     ) -> None:
         import pybullet_data
 
@@ -108,6 +122,7 @@ class RobotBody(Body):
         self._client = pybullet.connect(pybullet.GUI if gui else pybullet.DIRECT)
         # an env dropped without close() still gives its physics server back (~30-80 MB each)
         self._finalizer = weakref.finalize(self, _disconnect, pybullet, self._client)
+        self._hardware_gl = False if gui else _load_egl(pybullet, self._client, renderer)
         self._markers: list[int] = []
         self._floor: list[int] = []
         self._base_m = np.asarray(base_position, dtype=np.float64)
@@ -276,35 +291,89 @@ class RobotBody(Body):
         target = (1 - self.camera_aim) * self._base_m + self.camera_aim * np.asarray(self.home_ee_m)
         view = p.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch, 0.0, 2, physicsClientId=client)
         projection = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 10.0, physicsClientId=client)
-        image = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER, physicsClientId=client)[
-            2
-        ]
+        # no segmentation mask: the frame needs only the colours (the pixels are the same, ~15 % faster)
+        with _c_output() if self._hardware_gl else nullcontext():  # the EGL plugin reports its GL vendor
+            image = p.getCameraImage(
+                width,
+                height,
+                view,
+                projection,
+                shadow=0,
+                renderer=p.ER_BULLET_HARDWARE_OPENGL if self._hardware_gl else p.ER_TINY_RENDERER,
+                flags=p.ER_NO_SEGMENTATION_MASK,
+                physicsClientId=client,
+            )[2]
         frame = np.asarray(image, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
         return annotate(frame, self.name)
 
     def _add_floor(self) -> None:
-        """A visual-only checkerboard floor (no collision shape: the dynamics are unchanged), made at frame one."""
+        """A visual-only checkerboard floor (no collision shape: the dynamics are unchanged), made at frame one.
+
+        One body of 10 x 10 tiles of 0.25 m (it was 100 bodies). For TINY its base is a mesh of the light
+        tiles' top faces and a fixed link the dark ones' (two upward triangles a tile: the same pixels as the
+        thin boxes, in two draws); the EGL plugin cannot draw a mesh given by vertices, so there each tile is
+        a thin box on a fixed link of the one body.
+        """
         p, client = self._p, self._client
         tile = 0.25
         links = range(-1, p.getNumJoints(self._robot, physicsClientId=client))
         floor_z = min(p.getAABB(self._robot, link, physicsClientId=client)[0][2] for link in links)
-        shades = [
-            p.createVisualShape(
-                p.GEOM_BOX, halfExtents=[tile / 2, tile / 2, 0.002], rgbaColor=rgba, physicsClientId=client
-            )
-            for rgba in ([0.82, 0.82, 0.80, 1], [0.70, 0.70, 0.68, 1])
-        ]
-        for i in range(-4, 6):
-            for j in range(-5, 5):
-                centre = [self._base_m[0] + (i + 0.5) * tile, self._base_m[1] + (j + 0.5) * tile, floor_z - 0.002]
-                self._floor.append(
-                    p.createMultiBody(
-                        baseMass=0,
-                        baseVisualShapeIndex=shades[(i + j) % 2],
-                        basePosition=centre,
+        shades = ([0.82, 0.82, 0.80, 1], [0.70, 0.70, 0.68, 1])
+        cells = [(i, j) for i in range(-4, 6) for j in range(-5, 5)]
+        if self._hardware_gl:
+            boxes = [
+                p.createVisualShape(
+                    p.GEOM_BOX, halfExtents=[tile / 2, tile / 2, 0.002], rgbaColor=rgba, physicsClientId=client
+                )
+                for rgba in shades
+            ]
+            origin = [self._base_m[0], self._base_m[1], floor_z - 0.002]
+            base = p.createVisualShape(p.GEOM_SPHERE, radius=1e-6, rgbaColor=[0, 0, 0, 0], physicsClientId=client)
+            placed = [[(i + 0.5) * tile, (j + 0.5) * tile, 0.0] for i, j in cells]
+            shapes = [boxes[(i + j) % 2] for i, j in cells]
+        else:
+            shapes = []
+            for parity, rgba in enumerate(shades):
+                vertices: list[list[float]] = []
+                indices: list[int] = []
+                for i, j in cells:
+                    if (i + j) % 2 == parity:
+                        first, x, y = len(vertices), i * tile, j * tile
+                        vertices += [[x, y, 0.0], [x + tile, y, 0.0], [x + tile, y + tile, 0.0], [x, y + tile, 0.0]]
+                        indices += [first, first + 1, first + 2, first, first + 2, first + 3]
+                shapes.append(
+                    p.createVisualShape(
+                        p.GEOM_MESH,
+                        vertices=vertices,
+                        indices=indices,
+                        normals=[[0.0, 0.0, 1.0]] * len(vertices),
+                        uvs=[[0.0, 0.0]] * len(vertices),
+                        rgbaColor=rgba,
                         physicsClientId=client,
                     )
                 )
+            origin = [self._base_m[0], self._base_m[1], floor_z]
+            base = shapes.pop(0)
+            placed = [[0.0, 0.0, 0.0]]
+        count = len(shapes)
+        self._floor.append(
+            p.createMultiBody(
+                baseMass=0,
+                baseVisualShapeIndex=base,
+                basePosition=origin,
+                linkMasses=[0] * count,
+                linkCollisionShapeIndices=[-1] * count,
+                linkVisualShapeIndices=shapes,
+                linkPositions=placed,
+                linkOrientations=[[0, 0, 0, 1]] * count,
+                linkInertialFramePositions=[[0, 0, 0]] * count,
+                linkInertialFrameOrientations=[[0, 0, 0, 1]] * count,
+                linkParentIndices=[0] * count,
+                linkJointTypes=[p.JOINT_FIXED] * count,
+                linkJointAxis=[[0, 0, 1]] * count,
+                physicsClientId=client,
+            )
+        )
 
     def _place_markers(self, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]) -> None:
         p, client = self._p, self._client
@@ -342,29 +411,83 @@ class RobotBody(Body):
         return getattr(self, "_client", None) is None
 
 
-def _import_pybullet() -> Any:
-    """``import pybullet`` without its "pybullet build time: ..." line (printed by its C code, on stdout or
-    stderr), which would land inside progress bars and piped output. An import error still raises."""
-    if "pybullet" in sys.modules:
-        return sys.modules["pybullet"]
+@contextmanager
+def _c_output() -> Iterator[list[str]]:
+    """Catch what C code prints on stdout and stderr (PyBullet's build-time line, the EGL plugin's GL
+    report), which would land inside progress bars and piped output; the list receives the text."""
     import ctypes
+    import tempfile
 
+    caught: list[str] = []
     sys.stdout.flush()
     sys.stderr.flush()
     saved = {fd: os.dup(fd) for fd in (1, 2)}
-    quiet = os.open(os.devnull, os.O_WRONLY)
-    try:
-        for fd in saved:
-            os.dup2(quiet, fd)
-        import pybullet
+    with tempfile.TemporaryFile() as sink:
+        try:
+            for fd in saved:
+                os.dup2(sink.fileno(), fd)
+            yield caught
+        finally:
+            ctypes.CDLL(None).fflush(None)  # the C library's buffers, before the streams come back
+            for fd, copy in saved.items():
+                os.dup2(copy, fd)
+                os.close(copy)
+            sink.seek(0)
+            caught.append(sink.read().decode(errors="replace"))
 
-        ctypes.CDLL(None).fflush(None)  # the C library's buffers, before the streams come back
-    finally:
-        for fd, copy in saved.items():
-            os.dup2(copy, fd)
-            os.close(copy)
-        os.close(quiet)
+
+def _import_pybullet() -> Any:
+    """``import pybullet`` without its "pybullet build time: ..." line. An import error still raises."""
+    if "pybullet" in sys.modules:
+        return sys.modules["pybullet"]
+    with _c_output():
+        import pybullet
     return pybullet
+
+
+#: Whether this process found only a software OpenGL (then "auto" stops trying EGL); None: not tried yet.
+_SOFTWARE_GL_ONLY: bool | None = None
+
+
+def _has_gpu_device() -> bool:
+    """A GPU's device node (NVIDIA, or a DRI render node): without one an OpenGL can only be software."""
+    return os.path.exists("/dev/nvidia0") or any(Path("/dev/dri").glob("renderD*"))
+
+
+def _load_egl(pybullet: Any, client: int, renderer: str) -> bool:
+    """Load PyBullet's eglRenderer plugin into ``client`` where ``renderer`` asks for it and the OpenGL it
+    finds runs on a GPU; True when frames are then drawn by it. ``"auto"`` falls back to TINY silently."""
+    global _SOFTWARE_GL_ONLY
+    if renderer not in ("auto", "tiny", "egl"):
+        raise ValueError(f"renderer must be 'auto', 'tiny' or 'egl'; got {renderer!r}")
+    if renderer == "auto":
+        renderer = os.environ.get(RENDERER_ENV, "auto")
+        if renderer == "auto" and (_SOFTWARE_GL_ONLY or not _has_gpu_device()):
+            return False
+    if renderer == "tiny":
+        return False
+    import importlib.util
+
+    spec = importlib.util.find_spec("eglRenderer")
+    plugin = -1
+    with _c_output() as report:
+        if spec is not None and spec.origin is not None:
+            plugin = pybullet.loadPlugin(spec.origin, "_eglRendererPlugin", physicsClientId=client)
+    gl = next((line for line in report[0].splitlines() if line.startswith("GL_RENDERER=")), "GL_RENDERER=")
+    software = any(name in gl.lower() for name in SOFTWARE_GL)
+    if plugin >= 0 and not software:
+        return True
+    if plugin >= 0:
+        with _c_output():
+            pybullet.unloadPlugin(plugin, physicsClientId=client)
+    _SOFTWARE_GL_ONLY = True
+    if renderer == "egl":
+        warnings.warn(
+            f"renderer='egl': no GPU OpenGL here ({gl.split('=', 1)[1] or 'no EGL plugin'}); frames are drawn "
+            "by PyBullet's TINY renderer instead",
+            stacklevel=3,
+        )
+    return False
 
 
 def has_display() -> bool:
@@ -376,7 +499,8 @@ def has_display() -> bool:
 
 def _disconnect(pybullet: Any, client: int) -> None:
     try:
-        pybullet.disconnect(physicsClientId=client)
+        with _c_output():  # the EGL plugin says goodbye on stdout
+            pybullet.disconnect(physicsClientId=client)
     except pybullet.error:
         pass
 
