@@ -1,24 +1,89 @@
-"""Shared fixtures: the reference data in ../shared (tests that need it skip when it is absent)."""
+"""Shared fixtures: the reference data in ``shared/`` (see :func:`find_shared`).
+
+Tests that use it are marked ``reference``. They skip when the data is absent, except under CI (``CI=true``),
+where an absent ``shared/`` fails them: CI always compares against the original.
+"""
 
 from __future__ import annotations
 
 import os
+import subprocess
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 PROJECT = Path(__file__).resolve().parents[1]
-SHARED = Path(os.environ.get("NPST3_SHARED", PROJECT.parent / "shared"))
+STYLE_FILES = {"happy": "0_happy", "calm": "1_calm", "sad": "2_sad", "angry": "3_angry"}
+#: The fixtures that read ``shared/``: a test that uses one of them is marked ``reference``.
+REFERENCE_FIXTURES = frozenset({"reference", "human_motion", "authors_encoder", "test_line"})
+
+
+def _origin_folder(project: Path) -> Path | None:
+    """The repository this checkout was cloned from, when ``remote.origin.url`` is a local path (``git clone
+    /work/main X``)."""
+    try:
+        url = subprocess.run(
+            ["git", "-C", str(project), "config", "--get", "remote.origin.url"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+    except (OSError, subprocess.SubprocessError):
+        return None
+    url = url.removeprefix("file://")
+    if not url or "://" in url or (":" in url and not url.startswith("/")):  # a remote (https, ssh, host:path)
+        return None
+    folder = Path(url) if Path(url).is_absolute() else project / url
+    return folder.resolve() if folder.is_dir() else None
+
+
+def shared_candidates(project: Path = PROJECT) -> list[Path]:
+    """Where the reference data is looked for, in order: ``$NPST3_SHARED``; a ``shared/`` folder in the project or
+    beside it or beside any folder above it; the same beside the repository a local clone was made from."""
+    if os.environ.get("NPST3_SHARED"):
+        return [Path(os.environ["NPST3_SHARED"])]
+    roots = [project]
+    origin = _origin_folder(project)
+    if origin is not None and origin != project:
+        roots.append(origin)
+    candidates: list[Path] = []
+    for root in roots:
+        for folder in [root, *root.parents]:  # root/shared is the project's own; the others are beside a folder
+            candidate = folder / "shared"
+            if candidate not in candidates:
+                candidates.append(candidate)
+    return candidates
+
+
+def find_shared(project: Path = PROJECT) -> Path | None:
+    """The first of :func:`shared_candidates` that holds the reference data (``reference/npst3``), or None."""
+    return next((path for path in shared_candidates(project) if (path / "reference" / "npst3").is_dir()), None)
+
+
+SHARED = find_shared() or shared_candidates()[0]
 REFERENCE = SHARED / "reference" / "npst3"
 HUMAN_MOTION = SHARED / "data" / "human_motion"
-STYLE_FILES = {"happy": "0_happy", "calm": "1_calm", "sad": "2_sad", "angry": "3_angry"}
 
 
 def _need(path: Path) -> Path:
-    if not path.exists():
-        pytest.skip(f"needs {path} (the project's ../shared reference data, absent here)")
-    return path
+    if path.exists():
+        return path
+    looked = ", ".join(str(candidate) for candidate in shared_candidates())
+    message = (
+        f"needs {path}: the reference data (shared/) was not found; looked in {looked}. "
+        "Point NPST3_SHARED at the folder that holds reference/ and data/"
+    )
+    if os.environ.get("CI", "").lower() == "true":
+        pytest.fail(f"CI=true: {message}", pytrace=False)
+    pytest.skip(message)
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark every test that reads ``shared/`` (through a fixture of :data:`REFERENCE_FIXTURES`) ``reference``."""
+    for item in items:
+        if REFERENCE_FIXTURES & set(getattr(item, "fixturenames", ())):
+            item.add_marker(pytest.mark.reference)
 
 
 @pytest.fixture(scope="session")
