@@ -3,6 +3,7 @@ worker processes and resumed, and a real PostgreSQL server shared by two workers
 
 from __future__ import annotations
 
+import contextlib
 import math
 import os
 import pwd
@@ -12,11 +13,13 @@ import socket
 import subprocess
 import sys
 import tempfile
-import time
 from pathlib import Path
 
 import pytest
 import yaml
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from processes import run, started, wait_for
 
 from conftest import PROJECT
 from npst3_gym.sb3.hyperparams.td3 import CPU, DEFAULTS, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
@@ -52,6 +55,17 @@ STUDY = "NPST3-Point-v0-calm"
 OPTIMIZE = ["-m", "npst3_gym.sb3.zoo", "optimize", "--algo", "td3", "--env", "NPST3-Point-v0"]
 OPTIMIZE += ["--env-kwargs", "style:'calm'", "-n", "150", "--n-evaluations", "1", "--eval-episodes", "1"]
 OPTIMIZE += ["--conf-file", "tiny.yml", "-f", "logs"]
+#: Trial parameters pinned in every subprocess test (``--fix``), so that no draw of the sampler makes a trial slow
+#: (a TPE trial with batch 1024, 4 gradient steps, the loss features and the reward critic once ran > 300 s).
+CHEAP = {"batch_size": "64", "gradient_steps": "1", "loss_features": "false", "reward_critic": "false", "n_steps": "1"}
+
+
+def _cheap(**changes: str) -> list[str]:
+    """``--fix NAME=VALUE`` arguments of :data:`CHEAP`, with ``changes`` (a value of "" unpins that name)."""
+    pinned = {**CHEAP, **changes}
+    return [item for name, value in pinned.items() if value for item in ("--fix", f"{name}={value}")]
+
+
 PARAMS = {
     "learning_rate": 3e-4,
     "actor_lr_scale": 0.1,
@@ -75,25 +89,40 @@ def _env() -> dict[str, str]:
     return {**os.environ, "PYTHONPATH": path, "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}
 
 
-def _run(args: list[str], cwd: Path, timeout: float = 300) -> subprocess.CompletedProcess[str]:
-    result = subprocess.run(
-        [sys.executable, *args], cwd=cwd, env=_env(), capture_output=True, text=True, timeout=timeout
-    )
-    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+def _run(args: list[str], cwd: Path, returncode: int = 0) -> subprocess.CompletedProcess[str]:
+    """``python ARGS`` in ``cwd`` to its end (killed with its children past the deadline), exiting ``returncode``."""
+    from processes import run
+
+    result = run([sys.executable, *args], cwd=cwd, env=_env())
+    assert result.returncode == returncode, result.stdout[-3000:] + result.stderr[-3000:]
     return result
 
 
 def _workers(args: list[str], cwd: Path, count: int) -> None:
-    """``count`` worker processes of the same command at once, each to its end."""
-    processes = [
-        subprocess.Popen(
-            [sys.executable, *args], cwd=cwd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True
-        )
-        for _ in range(count)
-    ]
-    for process in processes:
-        output, _ = process.communicate(timeout=300)
-        assert process.returncode == 0, output[-4000:]
+    """``count`` worker processes of the same command, started at once, each to its end; on a failure or a
+    timeout every worker (and every process it started) is killed."""
+    from processes import DEADLINE_S, started
+
+    with contextlib.ExitStack() as stack:
+        processes = [
+            stack.enter_context(
+                started(
+                    [sys.executable, *args],
+                    cwd=cwd,
+                    env=_env(),
+                    stdout=subprocess.PIPE,
+                    stderr=subprocess.STDOUT,
+                    text=True,
+                )
+            )
+            for _ in range(count)
+        ]
+        for process in processes:
+            try:
+                output, _ = process.communicate(timeout=DEADLINE_S)
+            except subprocess.TimeoutExpired:
+                raise AssertionError(f"a worker ran past {DEADLINE_S:.0f} s (all are killed)") from None
+            assert process.returncode == 0, output[-4000:]
 
 
 def _finished(study):
@@ -227,21 +256,21 @@ def test_a_password_in_the_storage_url_is_warned_about(capsys):
     assert "~/.pgpass" in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_the_old_dotted_path_runs_optimize_and_best_trial(tmp_path):
     for command, message in (
         (["optimize", "--env", "NPST3-Point-v0", "--heartbeat", "-1"], "--heartbeat must be >= 0"),
         (["best_trial", "--env", "NPST3-Point-v0", "-f", str(tmp_path)], "no study journal"),
     ):
-        done = subprocess.run(
-            [sys.executable, "-m", "npst3_gym.zoo", *command], env=_env(), capture_output=True, text=True, timeout=120
-        )
+        done = run([sys.executable, "-m", "npst3_gym.zoo", *command], env=_env(), timeout=120)
         assert done.returncode == 2 and message in done.stderr and "Traceback" not in done.stderr, done.stderr
 
 
+@pytest.mark.slow
 def test_the_search_module_imports_no_torch_rl_zoo3_or_optuna():
     code = "import sys, npst3_gym.sb3.search, npst3_gym.sb3.zoo\n"
     code += "print(sorted({'torch', 'rl_zoo3', 'optuna'} & set(sys.modules)))"
-    done = subprocess.run([sys.executable, "-c", code], env=_env(), capture_output=True, text=True, timeout=120)
+    done = run([sys.executable, "-c", code], env=_env(), timeout=120)
     assert done.stdout.strip() == "[]", done.stderr
 
 
@@ -300,6 +329,148 @@ def test_best_trial_refuses_a_study_outside_the_space(tmp_path, capsys):
     assert "learning_rate=0.9 is outside" in capsys.readouterr().err
 
 
+# ----------------------------------------------------------------------------- bad input, bounded trials
+
+
+def _zoo_error(args: list[str], capsys) -> str:
+    """The stderr of ``npst3_gym.zoo ARGS`` run in this process, which must exit 2 with one line and no traceback."""
+    from npst3_gym.sb3.zoo import main
+
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    return err
+
+
+def _psycopg_url(port: int) -> str:
+    pytest.importorskip("psycopg", reason="needs psycopg 3 (pip install npst3-gym[scale])")
+    return f"postgresql+psycopg://postgres@127.0.0.1:{port}/npst3"
+
+
+@pytest.mark.parametrize(
+    ("given", "message"),
+    [
+        (["--n-trials", "0"], "--n-trials must be a whole number of trials >= 1"),
+        (["--n-trials", "-1"], "--n-trials must be a whole number of trials >= 1"),
+        (["--max-total-trials", "0"], "--max-total-trials must be"),
+        (["-f", "A_FILE"], "is a file"),
+        (["--env", "NPST3-Nothing-v0"], "--env NPST3-Nothing-v0: no such env"),
+        (["--env-kwargs", "style:'nope'"], "unknown style 'nope'"),
+        (["--conf-file", "missing.yml"], "--conf-file missing.yml: no such file"),
+        (["--conf-file", "no_such_module.conf"], "no such file or importable module"),
+        (["--storage", "CLOSED_PORT"], "cannot open it"),
+        (["--storage", "/proc/npst3-read-only/study.log"], "cannot open it"),  # not writable, even by root
+        (["--storage", "sqlite:////proc/npst3-read-only.db"], "cannot open it"),
+        (["--storage", "nosuchdialect://host/db"], "cannot open it"),
+        (["--storage", "study.db"], "cannot open it"),  # neither a .log path nor a URL
+        (["--trial-timeout", "-1"], "--trial-timeout must be a number of seconds >= 0"),
+        (["--trial-timeout", "soon"], "--trial-timeout must be a number of seconds >= 0"),
+    ],
+)
+def test_optimize_refuses_bad_input_in_one_line(tmp_path, monkeypatch, capsys, given, message):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "A_FILE").write_text("not a folder")
+    given = [_psycopg_url(_free_port()) if item == "CLOSED_PORT" else item for item in given]
+    args = ["optimize", "--algo", "td3", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'", "-n", "100"]
+    assert message in _zoo_error([*args, *given], capsys)
+    assert not (tmp_path / "logs").exists()  # nothing started
+
+
+def test_best_trial_does_not_overwrite_a_file_without_force(tmp_path, capsys):
+    from npst3_gym.sb3.zoo import main
+
+    _study_of_two_trials(default_storage(tmp_path / "logs", STUDY))
+    capsys.readouterr()  # Optuna's log lines
+    out = tmp_path / "best.yml"
+    out.write_text("# my own notes\n")
+    args = ["best_trial", "--env", "NPST3-Point-v0", "--env-kwargs", "style:'calm'", "-f", str(tmp_path / "logs")]
+    assert "--force" in _zoo_error([*args, "--out", str(out)], capsys)
+    assert out.read_text() == "# my own notes\n"
+    assert main([*args, "--out", str(out), "--force"]) == 0
+    assert "NPST3-Point-v0" in yaml.safe_load(out.read_text()) and "Slowest trial: " in out.read_text()
+    assert "is a folder" in _zoo_error([*args, "--out", str(tmp_path), "--force"], capsys)
+
+
+def test_the_summary_names_the_slowest_trial():
+    import datetime
+
+    import optuna
+
+    from npst3_gym.sb3.search import slowest_trial_line
+
+    study = optuna.create_study(direction="maximize")
+    assert slowest_trial_line(study) == "Slowest trial: none finished yet"
+    start = datetime.datetime(2026, 1, 1)
+    for seconds, state in ((3.0, "COMPLETE"), (41.5, "PRUNED"), (7.25, "COMPLETE")):
+        study.add_trial(
+            optuna.trial.FrozenTrial(
+                number=0,
+                state=optuna.trial.TrialState[state],
+                value=1.0 if state == "COMPLETE" else None,
+                datetime_start=start,
+                datetime_complete=start + datetime.timedelta(seconds=seconds),
+                params={},
+                distributions={},
+                user_attrs={},
+                system_attrs={},
+                intermediate_values={},
+                trial_id=0,
+            )
+        )
+    assert slowest_trial_line(study) == "Slowest trial: 1 (PRUNED), 41.5 s"
+
+
+def test_the_trial_time_limit_stops_training_on_the_first_step_past_it():
+    """A fake clock: no wall-clock timing in the test."""
+    from npst3_gym.sb3.search import TrialTimeout, trial_time_limit
+
+    now = [100.0]
+    callback = trial_time_limit(5.0, clock=lambda: now[0])
+    assert callback._on_step() is True
+    now[0] = 105.0
+    assert callback._on_step() is True  # at the limit: not past it
+    now[0] = 105.5
+    with pytest.raises(TrialTimeout, match=r"stopped after 5\.5 s \(--trial-timeout 5\)") as stopped:
+        callback._on_step()
+    assert stopped.value.spent_s == pytest.approx(5.5)
+
+
+def test_the_trial_timeout_is_taken_out_of_optimize_arguments():
+    from npst3_gym.sb3.zoo import _trial_timeout_argument
+
+    assert _trial_timeout_argument(["-n", "5", "--trial-timeout", "2.5"]) == (2.5, ["-n", "5"])
+    assert _trial_timeout_argument(["-n", "5"]) == (0.0, ["-n", "5"])
+    for bad in ("-1", "nan", "inf", "x"):
+        with pytest.raises(ValueError, match="--trial-timeout"):
+            _trial_timeout_argument(["--trial-timeout", bad])
+
+
+@settings(max_examples=40, deadline=None)
+@given(count=st.one_of(st.integers(-(10**6), 10**6).map(str), st.text(max_size=6)))
+def test_n_trials_is_a_whole_number_at_least_one_or_a_one_line_error(count):
+    from npst3_gym.sb3.zoo import _optimize_arguments
+
+    try:
+        _optimize_arguments(["--env", "NPST3-Point-v0", "--n-trials", count])
+    except ValueError as error:
+        assert "\n" not in str(error)
+        assert not (count.isdigit() and int(count) >= 1) or "--n-trials" not in str(error)
+    else:
+        assert count.lstrip("+").isdigit() and int(count) >= 1
+
+
+def test_prepare_study_makes_the_study_once_and_opens_it_again(tmp_path):
+    import optuna
+
+    from npst3_gym.sb3.search import prepare_study
+
+    for storage in (str(tmp_path / "j" / "s.log"), f"sqlite:///{tmp_path / 's.db'}"):
+        for _ in range(2):
+            opened = prepare_study(storage, STUDY, heartbeat_s=0)
+        assert optuna.get_all_study_names(opened) == [STUDY]
+        assert optuna.load_study(study_name=STUDY, storage=opened).direction == optuna.study.StudyDirection.MAXIMIZE
+
+
 # ----------------------------------------------------------------------------- one machine: the journal file
 
 
@@ -312,15 +483,13 @@ def test_two_workers_share_the_journal_study_and_a_second_run_resumes_it(tmp_pat
     from npst3_gym.sb3.search import load_study, open_storage
 
     (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
-    _workers([*OPTIMIZE, "--n-trials", "1"], tmp_path, count=2)
+    _workers([*OPTIMIZE, "--n-trials", "1", *_cheap()], tmp_path, count=2)
     storage = str(tmp_path / default_storage("logs", STUDY))
     trials = _finished(load_study(storage, STUDY))
     assert len(trials) == 2 and _distinct(trials)  # the same --seed, but each worker samples its own
 
     # two trials at once, in threads, with two parameters pinned
-    done = _run(
-        [*OPTIMIZE, "--n-trials", "2", "--n-jobs", "2", "--fix", "batch_size=64", "--fix", "relative=true"], tmp_path
-    )
+    done = _run([*OPTIMIZE, "--n-trials", "2", "--n-jobs", "2", *_cheap(), "--fix", "relative=true"], tmp_path)
     assert "Number of finished trials:  4" in done.stdout
     study = load_study(storage, STUDY)
     assert len(_finished(study)) == 4 and _distinct(_finished(study))
@@ -335,11 +504,27 @@ def test_a_reward_critic_trial_completes_on_a_config_without_its_setup_callback(
     from npst3_gym.sb3.search import load_study
 
     (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
-    pinned = ["--fix", "reward_critic=true", "--fix", "relative=true"]
-    pinned += ["--fix", "batch_size=64", "--fix", "gradient_steps=1"]  # a cheap trial
+    pinned = [*_cheap(reward_critic="true"), "--fix", "relative=true"]  # otherwise a cheap trial
     _run([*OPTIMIZE, "--n-trials", "1", *pinned], tmp_path)
     trials = _finished(load_study(str(tmp_path / default_storage("logs", STUDY)), STUDY))
     assert len(trials) == 1 and trials[0].params["reward_critic"] is True
+
+
+@pytest.mark.slow
+def test_a_trial_past_its_time_limit_is_pruned_and_the_summary_names_it(tmp_path):
+    """A trial of 100,000 env steps (far past the test's deadline if it ran) with a limit it passes at its first
+    step: it is stopped and pruned, not timed."""
+    import optuna
+
+    from npst3_gym.sb3.search import load_study
+
+    (tmp_path / "tiny.yml").write_text(TINY_CONFIG)
+    long_trial = [*OPTIMIZE, "-n", "100000", "--n-trials", "1", *_cheap(), "--trial-timeout", "0.000001"]
+    done = _run(long_trial, tmp_path)
+    (trial,) = load_study(str(tmp_path / default_storage("logs", STUDY)), STUDY).trials
+    assert trial.state == optuna.trial.TrialState.PRUNED and trial.user_attrs["timed_out_s"] > 0
+    assert "Trial 0 pruned: trial stopped after" in done.stdout and "No trial of study" in done.stdout
+    assert "Slowest trial: 0 (PRUNED), " in done.stdout
 
 
 @pytest.mark.slow
@@ -428,27 +613,36 @@ def postgres_url():
 
 @pytest.fixture(scope="module")
 def postgres_study(postgres_url, tmp_path_factory):
-    """The study after two workers ran two tiny trials each against the server: (URL, folder, trials)."""
+    """The study after three workers, started at the same moment on the fresh database (no tables, no study, no
+    ``optuna create-study`` first), ran one tiny trial each: (URL, folder, trials)."""
     from npst3_gym.sb3.search import load_study
 
     folder = tmp_path_factory.mktemp("pg_workers")
     (folder / "tiny.yml").write_text(TINY_CONFIG)
-    # the tables and the study made once, before the workers (several creating them at once can collide)
-    optuna_cli = Path(sys.executable).with_name("optuna")
-    if not optuna_cli.is_file():
-        pytest.skip(f"needs Optuna's command line {optuna_cli}")
-    create = [str(optuna_cli), "create-study", "--skip-if-exists", "--storage", postgres_url]
-    done = subprocess.run([*create, "--study-name", STUDY, "--direction", "maximize"], capture_output=True, text=True)
-    assert done.returncode == 0, done.stderr
-    _workers([*OPTIMIZE, "--n-trials", "2", "--storage", postgres_url, "--study-name", STUDY], folder, count=2)
+    _workers([*OPTIMIZE, "--n-trials", "1", *_cheap(), "--storage", postgres_url, "--study-name", STUDY], folder, 3)
     return postgres_url, folder, _finished(load_study(postgres_url, STUDY))
 
 
 @pytest.mark.slow
-def test_two_workers_on_postgresql_share_one_study(postgres_study):
+def test_three_workers_started_together_on_a_fresh_postgresql_database_all_finish(postgres_study):
     _, _, trials = postgres_study
-    assert len(trials) == 4 and _distinct(trials)
+    assert len(trials) == 3 and _distinct(trials)
     assert all(math.isfinite(trial.value) for trial in trials)
+
+
+def _running_heartbeat_ages(url: str) -> list[float]:
+    """The seconds since the last heartbeat of each RUNNING trial of the study's server (Optuna's tables)."""
+    import sqlalchemy
+
+    # Optuna stores the server's now() in a column without a time zone: the session's local time, as LOCALTIMESTAMP
+    query = "SELECT EXTRACT(EPOCH FROM LOCALTIMESTAMP - h.heartbeat) FROM trial_heartbeats h "
+    query += "JOIN trials t ON t.trial_id = h.trial_id WHERE t.state = 'RUNNING'"
+    engine = sqlalchemy.create_engine(url)
+    try:
+        with engine.connect() as connection:
+            return [float(age) for (age,) in connection.execute(sqlalchemy.text(query))]
+    finally:
+        engine.dispose()
 
 
 @pytest.mark.slow
@@ -458,17 +652,11 @@ def test_a_killed_postgresql_worker_leaves_the_study_intact_and_its_trial_is_fai
     from npst3_gym.sb3.search import load_study
 
     url, folder, before = postgres_study
-    worker = [*OPTIMIZE, "--n-trials", "1", "--storage", url, "--study-name", STUDY, "--heartbeat", "1"]
+    worker = [*OPTIMIZE, "--n-trials", "1", *_cheap(), "--storage", url, "--study-name", STUDY, "--heartbeat", "1"]
     killed = [*worker, "-n", "5000"]  # a long trial, to be killed in it
-    process = subprocess.Popen([sys.executable, *killed], cwd=folder, env=_env(), stdout=subprocess.DEVNULL)
-    try:
-        deadline = time.time() + 120
-        while time.time() < deadline and not load_study(url, STUDY).get_trials(
-            states=(optuna.trial.TrialState.RUNNING,)
-        ):
-            time.sleep(0.5)
-        time.sleep(2.0)  # in its training
-    finally:
+    with started([sys.executable, *killed], cwd=folder, env=_env(), stdout=subprocess.DEVNULL) as process:
+        # in its trial: RUNNING, with a first heartbeat on the server (a trial without one never goes stale)
+        wait_for(lambda: bool(_running_heartbeat_ages(url)), "the worker's trial to beat", process=process)
         process.send_signal(signal.SIGKILL)  # as a crash or a lost machine: no clean-up
         process.wait()
     study = load_study(url, STUDY)
@@ -477,7 +665,8 @@ def test_a_killed_postgresql_worker_leaves_the_study_intact_and_its_trial_is_fai
     after = _finished(study)
     assert [(t.number, t.params, t.value) for t in after] == [(t.number, t.params, t.value) for t in before]
 
-    time.sleep(2.5)  # past the grace period (2 x the 1-s heartbeat) since the killed worker's last heartbeat
+    # past the grace period (2 x the 1-s heartbeat) since the killed worker's last heartbeat, by the server's clock
+    wait_for(lambda: min(_running_heartbeat_ages(url)) > 2.5, "the killed worker's heartbeat to be 2.5 s old")
     _run(worker, folder)
     study = load_study(url, STUDY)
     assert study.trials[running[0].number].state == optuna.trial.TrialState.FAIL

@@ -247,7 +247,7 @@ def _merge_env_kwargs(args: list[str], defaults: dict[str, Any]) -> list[str]:
     if "--env-kwargs" not in args:
         extra = [f"{key}:{value!r}" for key, value in defaults.items()]
         return [*args, "--env-kwargs", *extra] if extra else args
-    start = args.index("--env-kwargs") + 1
+    start = len(args) - list(reversed(args)).index("--env-kwargs")  # the last one: rl_zoo3 keeps it
     end = start
     while end < len(args) and not args[end].startswith("-"):
         end += 1
@@ -263,7 +263,8 @@ def _env_kwarg(args: Sequence[str], key: str) -> Any:
 
     if "--env-kwargs" not in args:
         return None
-    for token in args[list(args).index("--env-kwargs") + 1 :]:
+    last = len(args) - 1 - list(reversed(args)).index("--env-kwargs")  # rl_zoo3 keeps the last --env-kwargs
+    for token in args[last + 1 :]:
         if token.startswith("-"):
             break
         name, _, text = token.partition(":")
