@@ -374,3 +374,127 @@ def test_resume_refuses_a_folder_without_checkpoints(tmp_path):
     assert result.returncode == 2 and "no resume/model.zip" in result.stderr and "Traceback" not in result.stderr
     result = run([sys.executable, *args[:-2], "--resume-every", "-5"])
     assert result.returncode == 2 and "--resume-every must be >= 0" in result.stderr
+
+
+# ----------------------------------------------------------------------------- code from files
+
+
+def _run_folder(tmp_path, config="n_timesteps: 100\n", args="env: NPST3-Point-v0\nenv_kwargs: null\n"):
+    """An rl_zoo3 run folder ``logs/td3/NPST3-Point-v0_1`` with these run files; its zip is never loaded here (the
+    checks refuse the run first), so it holds no model."""
+    run = tmp_path / "logs" / "td3" / "NPST3-Point-v0_1"
+    (run / "NPST3-Point-v0").mkdir(parents=True)
+    (run / "NPST3-Point-v0.zip").write_bytes(b"not loaded")
+    (run / "NPST3-Point-v0" / "config.yml").write_text(config)
+    (run / "NPST3-Point-v0" / "args.yml").write_text(args)
+    return run
+
+
+def _zoo_error(args, capsys):
+    from npst3_gym.sb3.zoo import main
+
+    assert main(args) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "Traceback" not in err, err
+    return err
+
+
+@pytest.mark.parametrize("command", ["enjoy", "record_video"])
+@pytest.mark.parametrize("file", ["config.yml", "args.yml"])
+def test_enjoy_and_record_video_refuse_a_run_file_with_a_python_tag(tmp_path, monkeypatch, capsys, command, file):
+    """rl_zoo3 reads run files with yaml.UnsafeLoader: the wrapper refuses the tag before rl_zoo3 gets the file."""
+    monkeypatch.chdir(tmp_path)
+    marker = tmp_path / "MARKER"
+    payload = f"!!python/object/apply:os.system ['touch {marker}']\n"
+    run = _run_folder(tmp_path, **{file.split(".")[0]: payload})
+    args = [command, "--algo", "td3", "--env", "NPST3-Point-v0", "-f", "logs", "-n", "1"]
+    error = _zoo_error([*args, *(["--no-render"] if command == "enjoy" else ["-o", "videos"])], capsys)
+    assert f"{(run / 'NPST3-Point-v0' / file).relative_to(tmp_path)}: not a plain rl_zoo3 run file" in error
+    assert not marker.exists()
+
+
+def test_rl_zoo3_reads_run_files_with_the_safe_loader_under_the_wrapper(tmp_path):
+    """Whatever path rl_zoo3 takes to a run file, yaml.UnsafeLoader is the run loader while enjoy runs."""
+    import yaml
+
+    from npst3_gym.sb3.zoo import run_loader
+
+    path = tmp_path / "args.yml"
+    path.write_text("!!python/object/apply:os.system ['true']\n")
+    with pytest.raises(yaml.YAMLError):
+        yaml.load(path.read_text(), Loader=run_loader())
+    assert yaml.load("!!python/tuple [1, 2]\n", Loader=run_loader()) == (1, 2)
+
+
+@pytest.mark.parametrize(
+    ("config", "key"),
+    [
+        ("monitor_kwargs: \"__import__('os').system('touch MARKER')\"\n", "monitor_kwargs"),
+        ('normalize: "exec(\'open(\\"MARKER\\", \\"w\\")\')"\n', "normalize"),
+        ("policy_kwargs: \"dict(net_arch=open('MARKER', 'w'))\"\n", "policy_kwargs"),
+        ('replay_buffer_kwargs: "().__class__.__base__"\n', "replay_buffer_kwargs"),
+    ],
+)
+def test_a_config_string_rl_zoo3_would_evaluate_is_refused(tmp_path, monkeypatch, capsys, config, key):
+    monkeypatch.chdir(tmp_path)
+    entry = "NPST3-Point-v0:\n  n_timesteps: 100\n  policy: MlpPolicy\n" + "".join(f"  {line}\n" for line in [config])
+    (tmp_path / "evil.yml").write_text(entry.replace("\n\n", "\n"))
+    train = ["train", "--algo", "td3", "--env", "NPST3-Point-v0", "--conf-file", "evil.yml", "-n", "1"]
+    assert f"{key} is a Python expression that rl_zoo3 would evaluate" in _zoo_error(train, capsys)
+    _run_folder(tmp_path, config=config)  # the same in a saved run's config.yml
+    enjoy = ["enjoy", "--algo", "td3", "--env", "NPST3-Point-v0", "-f", "logs", "--no-render", "-n", "1"]
+    assert f"{key} is a Python expression" in _zoo_error(enjoy, capsys)
+    assert not (tmp_path / "MARKER").exists()
+
+
+def test_plain_config_expressions_pass_and_named_code_is_listed():
+    from npst3_gym.sb3.hyperparams.td3 import hyperparams
+    from npst3_gym.sb3.zoo import check_config_entry
+
+    for entry in hyperparams.values():  # the project's own configs: no warning, no refusal
+        assert check_config_entry(dict(entry), "td3") == []
+    plain = {
+        "normalize": "dict(norm_obs=True, norm_reward=False)",
+        "policy_kwargs": "dict(net_arch=[64, 64], activation_fn=nn.ReLU, log_std_init=-2)",
+        "monitor_kwargs": "dict(info_keywords=('end_error_mm',))",
+        "replay_buffer_class": "HerReplayBuffer",
+    }
+    assert check_config_entry(plain, "c") == []
+    named = {
+        "env_wrapper": ["gymnasium.wrappers.TimeLimit", {"mypackage.wrappers.Wrap": {"a": 1}}, "os.system"],
+        "vec_env_wrapper": "stable_baselines3.common.vec_env.VecFrameStack",
+        "callback": "evil.Callback",
+        "policy": "mypackage.Policy",
+    }
+    assert check_config_entry(named, "c") == [
+        "env_wrapper mypackage.wrappers.Wrap",
+        "env_wrapper os.system",
+        "callback evil.Callback",
+        "policy mypackage.Policy",
+    ]
+
+
+def test_a_config_naming_code_outside_the_trusted_packages_is_warned_about(tmp_path, capsys):
+    from npst3_gym.sb3.zoo import _with_defaults
+
+    config = tmp_path / "c.yml"
+    config.write_text("NPST3-Point-v0:\n  env_wrapper:\n  - os.system\n  policy: MlpPolicy\n")
+    _with_defaults(["--env", "NPST3-Point-v0", "--conf-file", str(config)], "train")
+    err = capsys.readouterr().err
+    assert len(err.splitlines()) == 1 and "names env_wrapper os.system: rl_zoo3 imports those modules" in err
+
+
+def test_enjoy_warns_once_about_the_pickles_it_loads(tmp_path, monkeypatch, capsys):
+    from npst3_gym.core.files import warn_pickle_once
+    from npst3_gym.sb3.zoo import check_run_folder
+
+    monkeypatch.chdir(tmp_path)
+    run = _run_folder(tmp_path)
+    (run / "NPST3-Point-v0" / "vecnormalize.pkl").write_bytes(b"")
+    args = ["--algo", "td3", "--env", "NPST3-Point-v0", "-f", "logs"]
+    check_run_folder(args)
+    check_run_folder(args)  # a second load in the same process: no second line
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and all("a pickle, whose loading runs any code it carries" in line for line in lines)
+    assert "NPST3-Point-v0.zip (SB3 model zip)" in lines[0] and "vecnormalize.pkl" in lines[1]
+    assert warn_pickle_once(run / "NPST3-Point-v0.zip") is False
