@@ -6,7 +6,7 @@ floor up (each imports only those below it; docs/README.md has the table):
 ``core`` → ``motions`` → ``encoder`` → ``envs`` → ``sb3`` → ``learn`` → ``stylize`` → ``evaluation`` → ``cli``.
 """
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from gymnasium.envs.registration import register, registry
 
@@ -14,6 +14,9 @@ from npst3_gym._moved import install_aliases
 from npst3_gym._version import __version__
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RATE_HZ, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, ENV_IDS, ROBOTS, STYLES
+
+if TYPE_CHECKING:  # for type checkers and IDEs; at run time __getattr__ below imports it on first use
+    from npst3_gym.sb3.style_policy import load_policy
 
 _ENTRY_POINTS = {
     "NPST3-Point-v0": "npst3_gym.envs.core:NPST3PointEnv",
@@ -34,14 +37,15 @@ for _env_id in ENV_IDS:
 install_aliases()
 
 
-def load_policy(source: Any, robot: str = "point", **kwargs: Any) -> Any:
-    """A style policy by bundled style name or file; see :func:`npst3_gym.sb3.style_policy.load_policy`.
+def __getattr__(name: str) -> Any:
+    """``npst3_gym.load_policy`` is :func:`npst3_gym.sb3.style_policy.load_policy` itself (its real signature
+    and ``StylePolicy`` return type), imported at first use (PEP 562) so that importing the package stays cheap."""
+    if name == "load_policy":
+        from npst3_gym.sb3.style_policy import load_policy
 
-    Returns a :class:`~npst3_gym.sb3.style_policy.StylePolicy` (``predict(obs, deterministic=True)``).
-    """
-    from npst3_gym.sb3.style_policy import load_policy as _load_policy
-
-    return _load_policy(source, robot, **kwargs)
+        globals()["load_policy"] = load_policy  # later lookups find it without this hook
+        return load_policy
+    raise AttributeError(f"module 'npst3_gym' has no attribute {name!r}")
 
 
 __all__ = [

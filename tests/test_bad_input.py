@@ -2,6 +2,7 @@
 
 import json
 import shutil
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -136,3 +137,182 @@ def test_max_shrink_below_one_is_refused(tmp_path, capsys, value):
     assert refused.value.code == 2 and "--max-shrink: must be a number >= 1" in capsys.readouterr().err
     with pytest.raises(ValueError, match="max_shrink must be a number >= 1"):
         style_window("happy", max_shrink=float(value) if value != "x" else value)
+
+
+# ----------------------------------------------------------------------------- the online filter
+@pytest.mark.parametrize("text", ["0,0,O\n1,1,1\n", "\x8b\x00\x1f,\x07\n1,1,1\n", "nan,inf,x\n", "1,2\n"])
+def test_the_online_filter_refuses_a_bad_first_line_instead_of_echoing_it(untrained_policy, text):
+    import io
+
+    from npst3_gym.stylize.online import OnlineStylizer, filter_stream
+
+    out: list[str] = []
+    with pytest.raises(ValueError, match="^line 1: expected"):
+        filter_stream(OnlineStylizer(untrained_policy), io.StringIO(text), out.append)
+    assert out == []
+
+
+def test_the_online_filter_echoes_a_header_of_names_only(untrained_policy):
+    import io
+
+    from npst3_gym.stylize.online import OnlineStylizer, filter_stream
+
+    for header in ("x,y,z", "X_mm; Y_mm; Z_mm", "x y z", "pos.x,pos.y,pos.z"):
+        out: list[str] = []
+        assert filter_stream(OnlineStylizer(untrained_policy), io.StringIO(f"\n{header}\n0,0,0\n"), out.append) == 1
+        assert out[0] == header + "\n"
+    with pytest.raises(ValueError, match="line 2"):  # a second header is a bad line
+        filter_stream(OnlineStylizer(untrained_policy), io.StringIO("x,y,z\nx,y,z\n"), [].append)
+
+
+def test_the_online_cli_names_undecodable_bytes_on_one_line(untrained_policy, monkeypatch, capsys):
+    import io
+
+    from npst3_gym.cli import main
+
+    monkeypatch.setattr(sys, "stdin", io.TextIOWrapper(io.BytesIO(b"0,0,0\n\xff\xfe\xfa\n"), encoding="utf-8"))
+    assert main(["online", "--policy", str(untrained_policy)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err[-1].startswith("npst3-gym online: error: line 2: not UTF-8 text")
+
+
+# ----------------------------------------------------------------------------- motion files
+@pytest.mark.parametrize("first", ["1.5,1.5,2", "0,0,0", "7,7,7"])
+def test_a_headerless_csv_whose_first_row_repeats_a_value_is_read(tmp_path, first):
+    from npst3_gym.motions.readers import read_csv
+
+    path = tmp_path / "m.csv"
+    path.write_text(f"{first}\n2,3,4\n3,4,5\n")
+    recording = read_csv(path, rate_hz=10.0)
+    np.testing.assert_allclose(recording.positions_mm[0], [float(v) for v in first.split(",")])
+    assert recording.positions_mm.shape == (3, 3)
+
+
+def test_a_headerless_csv_of_two_columns_says_it_needs_three(tmp_path):
+    from npst3_gym.motions.readers import read_csv
+
+    path = tmp_path / "m.csv"
+    path.write_text("1,1\n2,2\n")
+    with pytest.raises(ValueError, match="without a header needs exactly three columns"):
+        read_csv(path, rate_hz=10.0)
+
+
+def test_a_c3d_without_point_units_is_read_as_mm_with_a_warning(tmp_path):
+    import ezc3d
+
+    from npst3_gym.motions.readers import read_c3d
+
+    c3d = ezc3d.c3d()  # ezc3d writes no POINT:UNITS value by default
+    c3d["parameters"]["POINT"]["RATE"]["value"] = [100]
+    c3d["parameters"]["POINT"]["LABELS"]["value"] = ("RFIN",)
+    points = np.ones((4, 1, 200))
+    points[:3, 0, :] = np.linspace(0.0, 100.0, 200)
+    c3d["data"]["points"] = points
+    c3d.write(str(tmp_path / "plain.c3d"))
+    with pytest.warns(UserWarning, match="no POINT:UNITS value; reading the points as mm"):
+        recording = read_c3d(tmp_path / "plain.c3d", "RFIN")
+    np.testing.assert_allclose(recording.positions_mm[-1], [100.0, 100.0, 100.0])
+
+
+# ----------------------------------------------------------------------------- the demo's output folder
+def test_the_demo_refuses_to_replace_an_earlier_run_without_force(tmp_path, capsys, monkeypatch):
+    from npst3_gym.cli import main
+
+    (tmp_path / "terms.csv").write_text("edited by hand\n")
+    assert main(["demo", "--out", str(tmp_path), "--no-stylize"]) == 2
+    assert "pass --force" in capsys.readouterr().err
+    assert (tmp_path / "terms.csv").read_text() == "edited by hand\n"
+    assert main(["demo", "--out", str(tmp_path), "--no-stylize", "--force"]) == 0
+    assert (tmp_path / "terms.csv").read_text().startswith("style,motion")
+
+
+# ----------------------------------------------------------------------------- pickles and costs
+def test_loading_an_sb3_zip_says_once_that_it_runs_code(monkeypatch, capsys):
+    from pathlib import Path
+
+    from npst3_gym.core import files
+    from npst3_gym.sb3.style_policy import load_policy
+
+    monkeypatch.setattr(files, "_PICKLES_WARNED", set())
+    zip_path = Path(__file__).parent / "fixtures" / "td3_point_flat_layout.zip"
+    load_policy(zip_path)
+    load_policy(zip_path)
+    err = capsys.readouterr().err
+    assert err.count("a pickle, whose loading runs any code it carries") == 1 and zip_path.name in err
+
+
+def test_the_policy_help_says_a_zip_runs_code():
+    from npst3_gym.cli.main import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    for command in ("stylize", "online"):
+        assert "runs any code" in " ".join(commands[command].format_help().split())
+
+
+def test_a_long_stylize_job_says_its_cost_first(tmp_path, monkeypatch, capsys):
+    import npst3_gym.stylize
+    from npst3_gym.cli.stylize_job import run_stylize
+    from npst3_gym.stylize.offline import estimate_seconds
+
+    t = np.arange(100_000) / 10.0
+    content = np.stack([t, 50.0 * np.sin(t / 5.0), 0.0 * t, 0.0 * t], axis=1)
+    np.savetxt(tmp_path / "long.csv", content, delimiter=",", header="t,x,y,z", comments="", fmt="%.3f")
+
+    def stop(*args, **kwargs):
+        raise KeyboardInterrupt  # stands for the work: the estimate must come before it
+
+    monkeypatch.setattr(npst3_gym.stylize, "stylize", stop)
+    with pytest.raises(KeyboardInterrupt):
+        run_stylize(str(tmp_path / "long.csv"), ["happy"], out=tmp_path / "out")
+    err = capsys.readouterr().err
+    minutes = estimate_seconds(100_000) / 60
+    assert "npst3-gym stylize: 100000 samples" in err and f"expect about {minutes:.0f} min" in err
+    assert 5 < minutes < 60  # 2041 windows of 60 iterations
+
+
+def test_a_short_stylize_job_says_nothing_of_its_cost():
+    from npst3_gym.cli.stylize_job import LONG_JOB_S
+    from npst3_gym.stylize.offline import estimate_seconds
+
+    assert estimate_seconds(50) < LONG_JOB_S and estimate_seconds(2000, method="policy") < LONG_JOB_S
+
+
+# ----------------------------------------------------------------------------- argument errors cost no torch import
+ARGUMENT_ERRORS = [
+    ["stylize", "--style", "nope"],
+    ["stylize", "--content", "missing.csv"],
+    ["stylize", "--method", "policy", "--policy", "missing.pt"],
+    ["stylize", "--policy", "x.pt"],
+    ["stylize", "--iterations", "1.5"],
+    ["demo", "--encoder", "missing.pt", "--out", "fresh"],
+    ["online", "--style", "nope"],
+    ["evaluate", "--style", "nope"],
+    ["train-style", "--demo", "nope", "--name", "x", "--out", "run"],
+    ["train-style", "--demo", "happy", "--name", "x", "--out", "run", "--max-shrink", "-3"],
+]
+
+
+@pytest.mark.slow
+def test_an_argument_error_does_not_import_torch(tmp_path):
+    import subprocess
+
+    script = (
+        "import json, sys\n"
+        "from npst3_gym.cli import main\n"
+        "for argv in json.loads(sys.argv[1]):\n"
+        "    try:\n"
+        "        code = main(argv)\n"
+        "    except SystemExit as stop:\n"
+        "        code = stop.code\n"
+        "    assert code == 2, (argv, code)\n"
+        "    assert 'torch' not in sys.modules, argv\n"
+        "print('ok')\n"
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script, json.dumps(ARGUMENT_ERRORS)],
+        cwd=tmp_path,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]

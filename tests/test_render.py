@@ -6,9 +6,9 @@ import pytest
 
 pytest.importorskip("pybullet")
 
-from benchmarks.render_speed import BeforeBody, panda  # noqa: E402
-from npst3_gym.envs.bodies import robot  # noqa: E402
-from npst3_gym.envs.core import make_body  # noqa: E402
+from benchmarks.render_speed import BeforeBody, panda
+from npst3_gym.envs.bodies import robot
+from npst3_gym.envs.core import make_body
 
 
 def _frame(body: robot.RobotBody) -> np.ndarray:

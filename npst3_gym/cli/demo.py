@@ -34,12 +34,42 @@ def style_overlay(content_mm: NDArray[np.float64], style_mm: NDArray[np.float64]
     return out
 
 
+#: What the demo writes (relative to its output folder): a second run refuses to replace them unless forced.
+DEMO_OUTPUTS: tuple[str, ...] = (
+    "terms.csv",
+    "motions.csv",
+    "stylized/stylized.csv",
+    "stylized/summary.csv",
+    "stylized/stylized.png",
+    "stylized/optimize/stylized.csv",
+    "stylized/optimize/summary.csv",
+    "stylized/optimize/stylized.png",
+)
+
+
 def run_demo(
-    out_dir: Path, encoder: str | None = None, seed: int = 0, robot: str = "panda", stylize: bool = True
+    out_dir: Path,
+    encoder: str | None = None,
+    seed: int = 0,
+    robot: str = "panda",
+    stylize: bool = True,
+    force: bool = False,
 ) -> list[dict[str, float | str]]:
     """Score follow and overlay motions for every bundled style; write CSVs to ``out_dir``; then (``stylize``)
-    stylize the line in every style on ``robot`` into ``out_dir/stylized``; return the score rows."""
+    stylize the line in every style on ``robot`` into ``out_dir/stylized``; return the score rows.
+
+    Raises FileExistsError, before any work, when ``out_dir`` holds a result of an earlier run (a user may have
+    edited it) and ``force`` is False."""
     import pandas as pd
+
+    existing = [name for name in DEMO_OUTPUTS if (Path(out_dir) / name).exists()]
+    if existing and not force:
+        raise FileExistsError(
+            f"{out_dir} already holds {', '.join(existing[:3])}{' ...' if len(existing) > 3 else ''} from an earlier "
+            "demo; choose another --out or pass --force to replace them"
+        )
+    if encoder is not None and not Path(encoder).is_file():  # before the encoder module imports torch (seconds)
+        raise FileNotFoundError(f"encoder weight file not found: {encoder}")
 
     from npst3_gym.encoder import load_encoder
     from npst3_gym.motions.styles import list_styles, load_style

@@ -7,6 +7,7 @@ Commands import what they need when they run, so ``--help`` is instant. Errors i
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -25,7 +26,12 @@ def _demo(args: argparse.Namespace) -> int:
     from npst3_gym.cli.demo import run_demo
 
     run_demo(
-        out_dir=Path(args.out), encoder=args.encoder, seed=args.seed, robot=args.robot, stylize=not args.no_stylize
+        out_dir=Path(args.out),
+        encoder=args.encoder,
+        seed=args.seed,
+        robot=args.robot,
+        stylize=not args.no_stylize,
+        force=args.force,
     )
     return 0
 
@@ -101,7 +107,8 @@ def _online(args: argparse.Namespace) -> int:
         sys.stdout.flush()
 
     try:
-        filter_stream(stylizer, sys.stdin, write)
+        # bytes, decoded line by line: a line that is not UTF-8 is named by its number
+        filter_stream(stylizer, getattr(sys.stdin, "buffer", sys.stdin), write)
     except BrokenPipeError:  # the reader went away: stop quietly, as Unix filters do
         sys.stderr.close()
     return 0
@@ -126,6 +133,11 @@ def _evaluate(args: argparse.Namespace) -> int:
     from npst3_gym.evaluation import held_out_contents, run_evaluation, write_evaluation
 
     styles = _style_names(args.style)
+    from npst3_gym.motions.styles import list_styles
+
+    unknown = [s for s in styles if s not in list_styles()]
+    if unknown:  # before any work (and before torch's import)
+        raise ValueError(f"unknown style(s) {unknown}; bundled styles are {list_styles()} (or 'all')")
     if args.policy_dir is None:
         policies: dict[str, str | None] = {s: (None if args.no_policy else s) for s in styles}
     else:
@@ -209,6 +221,16 @@ def _window_index(text: str) -> int:
         raise ValueError(f"--window must be 'auto' or a window index (0, 1, ...); got {text!r}") from None
 
 
+def _positive_float(text: str) -> float:
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be a positive number; got {text!r}") from None
+    if not 0.0 < value < float("inf"):  # NaN fails too
+        raise argparse.ArgumentTypeError(f"must be a positive number; got {text}")
+    return value
+
+
 def _shrink_factor(text: str) -> float:
     try:
         value = float(text)
@@ -254,6 +276,7 @@ def build_parser() -> argparse.ArgumentParser:
     demo.add_argument("--seed", type=int, default=0, help="seed of the generated content motion")
     demo.add_argument("--robot", choices=ROBOTS, default="panda", help="robot of the stylization")
     demo.add_argument("--no-stylize", action="store_true", help="only the scores, no stylization")
+    demo.add_argument("--force", action="store_true", help="replace the results of an earlier demo in --out")
     demo.set_defaults(handler=_demo)
 
     stylize = commands.add_parser(
@@ -273,14 +296,19 @@ def build_parser() -> argparse.ArgumentParser:
     )
     stylize.add_argument("--method", choices=METHODS, default="optimize")
     stylize.add_argument(
-        "--policy", default=None, help="policy (.pt actor, train-style folder or SB3 .zip); default: bundled"
+        "--policy",
+        default=None,
+        help="policy (.pt actor, train-style folder or SB3 .zip); default: bundled. An SB3 .zip is unpickled, "
+        "which runs any code it carries: pass only zips you trust",
     )
     stylize.add_argument("--robot", choices=ROBOTS, default="point")
     stylize.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
     stylize.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
     stylize.add_argument("--iterations", type=_positive_int, default=60, help="optimiser iterations per window")
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
-    stylize.add_argument("--rate-hz", type=float, default=None, help="a CSV content's rate when it has no t column")
+    stylize.add_argument(
+        "--rate-hz", type=_positive_float, default=None, help="a CSV content's rate when it has no t column"
+    )
     stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
     stylize.add_argument("--force", action="store_true", help="overwrite the results already in --out")
     stylize.add_argument("--marker", default="RFIN", help="C3D marker of content and style files (default RFIN)")
@@ -294,7 +322,12 @@ def build_parser() -> argparse.ArgumentParser:
         "point for each on stdout as it comes (flushed), for a pipe between a teleoperation device and a robot.",
     )
     online.add_argument("--style", default="happy", help="bundled style whose policy to use (default: happy)")
-    online.add_argument("--policy", default=None, help="policy (.pt actor, train-style folder or SB3 .zip)")
+    online.add_argument(
+        "--policy",
+        default=None,
+        help="policy (.pt actor, train-style folder or SB3 .zip; a .zip is unpickled, which runs any code it "
+        "carries: only zips you trust)",
+    )
     online.add_argument("--robot", choices=ROBOTS, default="point", help="which bundled policy")
     online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
     online.add_argument(
@@ -370,6 +403,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _torch_threads(threads: int) -> None:
+    """Give torch ``threads`` intra-op threads without importing it (4-6 s): torch reads ``OMP_NUM_THREADS`` when
+    it is first imported (it caps the count at the cores), so a command that stops on an argument error before it
+    needs torch never pays for the import. A torch already imported (in-process callers) is set directly."""
+    if "torch" in sys.modules:
+        sys.modules["torch"].set_num_threads(threads)
+    else:
+        os.environ["OMP_NUM_THREADS"] = str(threads)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     given = list(sys.argv[1:] if argv is None else argv)
     if given[:1] == ["train-encoder"]:  # its own parser takes every argument, --help included
@@ -377,9 +420,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(given)
     if args.command in TORCH_COMMANDS:
-        import torch
-
-        torch.set_num_threads(args.threads)
+        _torch_threads(args.threads)
     try:
         return int(args.handler(args))
     except (ValueError, OSError, EOFError) as error:  # bad input, or a file that cannot be read or written

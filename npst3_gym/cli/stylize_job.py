@@ -13,6 +13,7 @@ Output folder contents:
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -50,6 +51,7 @@ def run_stylize(
     from npst3_gym.motions.contents import load_content
     from npst3_gym.stylize import score as score_motion
     from npst3_gym.stylize import stylize
+    from npst3_gym.stylize.offline import estimate_seconds
     from npst3_gym.stylize.playback import playback
     from npst3_gym.stylize.plots import plot_stylized, save
 
@@ -69,6 +71,15 @@ def run_stylize(
         raise FileExistsError(f"{out} already holds {', '.join(existing)}; choose another --out or pass --force")
     motion = load_content(content, rate_hz=rate_hz, marker=marker, joint=joint)
     label = Path(content).stem if Path(content).suffix else content
+    expected = len(named) * estimate_seconds(len(motion), method=method, robot=robot, iterations=iterations)
+    if expected >= LONG_JOB_S:  # say the cost before a long job starts (a 100k-sample content: tens of minutes)
+        print(
+            f"npst3-gym stylize: {len(motion)} samples ({len(motion) / RATE_HZ / 60:.0f} min of motion) in "
+            f"{len(named)} style(s) with {method}: expect about {_duration(expected)} on a quiet 2-core machine "
+            "(a busy one: several times that); the progress bar shows the real ETA. Ctrl-C stops it",
+            file=sys.stderr,
+            flush=True,
+        )
     out.mkdir(parents=True, exist_ok=True)
     stylized: dict[str, np.ndarray] = {}
     rows: list[dict[str, Any]] = []
@@ -113,6 +124,19 @@ def run_stylize(
     print(summary.to_string(index=False, float_format=lambda v: f"{v:.4g}"))
     print(f"wrote {', '.join(sorted(p.name for p in out.iterdir()))} to {out}")
     return rows
+
+
+#: A job expected to take at least this long (s) says so before it starts.
+LONG_JOB_S = 60.0
+
+
+def _duration(seconds: float) -> str:
+    """A duration for people: ``"45 s"``, ``"12 min"``, ``"3.1 h"``."""
+    if seconds < 90:
+        return f"{seconds:.0f} s"
+    if seconds < 5400:
+        return f"{seconds / 60:.0f} min"
+    return f"{seconds / 3600:.1f} h"
 
 
 def _style_label(style: str) -> str:

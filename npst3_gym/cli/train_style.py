@@ -206,11 +206,6 @@ def train_style(
             :data:`npst3_gym.sb3.hyperparams.td3.REWARD_CRITIC` (``NPST3-Point-v0``'s entry of
             ``hyperparams/td3.yml``); keys it leaves out keep the default's values.
     """
-    import torch
-
-    from npst3_gym.learn.cloning import Validation
-    from npst3_gym.learn.runs import RunFolder
-
     if method not in METHODS:
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
     if minutes is not None and not (isinstance(minutes, (int, float)) and math.isfinite(minutes) and minutes > 0):
@@ -231,6 +226,11 @@ def train_style(
     if not name or "/" in name:
         raise ValueError(f"name must be a non-empty word without '/'; got {name!r}")
     chosen = style_window(demo, window, marker=marker, joint=joint, max_shrink=max_shrink)
+    import torch  # after the checks above: an argument error does not pay torch's import (seconds)
+
+    from npst3_gym.learn.cloning import Validation
+    from npst3_gym.learn.runs import RunFolder
+
     torch.set_num_threads(threads)
     run = RunFolder(out, resume=resume, requires=("checkpoint.pt",))
     state: dict[str, Any] = run.progress

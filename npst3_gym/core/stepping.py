@@ -6,12 +6,17 @@ Pure numpy, shared by the environments (:mod:`npst3_gym.envs.core`) and the onli
 
 from __future__ import annotations
 
+from typing import Literal, TypeAlias
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 
-ACTION_MODES: tuple[str, ...] = ("absolute", "residual")
+#: How an action becomes a commanded point: ``"absolute"`` (a step from the previous point) or ``"residual"``
+#: (a correction of the content's own step); see :func:`commanded_point`.
+ActionMode: TypeAlias = Literal["absolute", "residual"]
+ACTION_MODES: tuple[ActionMode, ...] = ("absolute", "residual")
 
 
 def commanded_point(

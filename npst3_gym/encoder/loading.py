@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TypeAlias
 
 from npst3_gym.core.files import PathLike
 from npst3_gym.encoder.numpy_encoder import BUNDLED_SAFETENSORS, NumpyEncoder, bundled_safetensors_path
@@ -18,8 +18,12 @@ from npst3_gym.encoder.numpy_encoder import BUNDLED_SAFETENSORS, NumpyEncoder, b
 if TYPE_CHECKING:
     from npst3_gym.encoder.model import Encoder
 
+#: What names an encoder: None (the bundled weights), a weight file (``.safetensors``, ``.pt``, Keras ``.h5``),
+#: a :class:`NumpyEncoder` or a torch :class:`~npst3_gym.encoder.model.Encoder` (a string: no torch at import).
+EncoderSource: TypeAlias = "PathLike | NumpyEncoder | Encoder | None"
 
-def load_numpy_encoder(source: PathLike | NumpyEncoder | Encoder | None = None) -> NumpyEncoder:
+
+def load_numpy_encoder(source: EncoderSource = None) -> NumpyEncoder:
     """Load the encoder features the environments use.
 
     Args:

@@ -116,20 +116,28 @@ def read_csv(
 
     file = _existing(path)
     factor = _unit_factor(unit)
-    table = pd.read_csv(file, sep=None, engine="python") if file.suffix == ".txt" else pd.read_csv(file)
-    columns = {str(c).strip().lower(): c for c in table.columns}
-    if all(axis in columns for axis in "xyz"):
-        xyz = table[[columns["x"], columns["y"], columns["z"]]]
+    # Whether the first row is a header is read from the row itself: pandas renames repeated names
+    # (``1.5,1.5,2`` -> ``1.5``, ``1.5.1``, ``2``), which made a headerless first row look like a bad header.
+    first = pd.read_csv(file, header=None, nrows=1, dtype=str, sep=None, engine="python")
+    first_row = [str(value).strip() for value in first.iloc[0]] if len(first) else []
+    if first_row and all(_is_number(value) for value in first_row):  # no header: three unnamed columns
+        if len(first_row) != 3:
+            raise ValueError(
+                f"{file}: a CSV without a header needs exactly three columns x, y, z; its first row has "
+                f"{len(first_row)} numbers (add a header line such as t,x,y,z to name the columns)"
+            )
+        table = pd.read_csv(file, header=None, sep=None, engine="python")
+        columns: dict[str, Any] = {}
+        xyz = table
     else:
-        numeric_header = all(_is_number(str(c)) for c in table.columns)
-        if numeric_header and table.shape[1] == 3:
-            table = pd.read_csv(file, header=None, sep=None, engine="python")
-            xyz = table
-        else:
+        table = pd.read_csv(file, sep=None, engine="python") if file.suffix == ".txt" else pd.read_csv(file)
+        columns = {str(c).strip().lower(): c for c in table.columns}
+        if not all(axis in columns for axis in "xyz"):
             raise ValueError(
                 f"{file}: expected columns named x, y, z (and optionally t), or exactly three unnamed "
                 f"columns; found columns {list(table.columns)}"
             )
+        xyz = table[[columns["x"], columns["y"], columns["z"]]]
     try:
         positions = xyz.to_numpy(dtype=np.float64) * factor
     except (TypeError, ValueError) as error:
@@ -233,6 +241,22 @@ def _c3d_label_list(c3d: object) -> list[str]:
     return [label.strip() for label in labels]
 
 
+def _c3d_unit(c3d: Any, file: Path) -> str:
+    """The file's ``POINT:UNITS``; a file without a value (ezc3d writes none by default) is read as mm, the
+    C3D convention, with a warning that says so."""
+    entry = c3d["parameters"]["POINT"].get("UNITS", {}).get("value", [])
+    text = str(entry[0]).strip().lower() if len(entry) else ""
+    if not text:
+        warnings.warn(
+            f"{file}: no POINT:UNITS value; reading the points as mm (the C3D convention). If they are in m or "
+            "cm, set POINT:UNITS in the file or scale the motion",
+            UserWarning,
+            stacklevel=3,
+        )
+        return "mm"
+    return text
+
+
 def read_c3d(path: PathLike, marker: str = "RFIN") -> Recording:
     """Read one marker's trajectory from a C3D file (with ezc3d).
 
@@ -241,7 +265,8 @@ def read_c3d(path: PathLike, marker: str = "RFIN") -> Recording:
         marker: the marker label; a subject prefix in the file (``Male:RFIN``) is ignored.
 
     Occluded samples (NaN) are filled by linear interpolation when they are at most
-    :data:`MAX_GAP_FRACTION` of the trial. The file's ``POINT:UNITS`` gives the unit.
+    :data:`MAX_GAP_FRACTION` of the trial. The file's ``POINT:UNITS`` gives the unit; a file without a
+    ``POINT:UNITS`` value (ezc3d writes none by default) is read as mm, with a UserWarning.
     """
     import ezc3d
 
@@ -261,7 +286,7 @@ def read_c3d(path: PathLike, marker: str = "RFIN") -> Recording:
         raise ValueError(f"{file}: no marker {marker!r}; the file has {', '.join(labels)}")
     points = c3d["data"]["points"]  # (4, markers, frames)
     positions = np.asarray(points[:3, labels.index(marker), :], dtype=np.float64).T
-    unit = str(c3d["parameters"]["POINT"]["UNITS"]["value"][0]).strip().lower() or "mm"
+    unit = _c3d_unit(c3d, file)
     positions = _fill_gaps(positions * _unit_factor(unit), f"{file} marker {marker}")
     rate = float(c3d["parameters"]["POINT"]["RATE"]["value"][0])
     return _finish(positions, f"{file}#{marker}", rate_hz=rate)

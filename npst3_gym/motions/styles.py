@@ -13,7 +13,7 @@ import json
 import os
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -41,6 +41,10 @@ PAPER_STYLES: dict[str, tuple[str, int]] = {
 }
 #: Nominal rate of the original Vicon logs (Hz); the original keeps every 10th sample.
 PAPER_LOG_RATE_HZ: float = 100.0
+
+#: What names a style: a bundled name (``list_styles()``), a demo file (any format ``load_demo`` reads) or a
+#: (50, 3) window in mm.
+StyleSource: TypeAlias = PathLike | ArrayLike
 
 
 def demo_motion(
@@ -183,7 +187,7 @@ def _read_bundled_csv(path: Path) -> Recording:
 
 
 def load_style(
-    style: PathLike | ArrayLike,
+    style: StyleSource,
     window: int | None = None,
     *,
     fit: bool = True,

@@ -31,7 +31,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal, TypeAlias
 
 import numpy as np
 from numpy.typing import NDArray
@@ -39,7 +39,7 @@ from numpy.typing import NDArray
 from npst3_gym.core.files import sha256, warn_pickle_once
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
-from npst3_gym.core.stepping import ACTION_MODES
+from npst3_gym.core.stepping import ACTION_MODES, ActionMode
 from npst3_gym.envs.spaces import action_space, observation_space
 from npst3_gym.motions.styles import list_styles, load_style
 from npst3_gym.sb3.zoo import saved_env_kwargs
@@ -301,7 +301,9 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
 
 #: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode
 #: loss) and ``"td3"`` (stock SB3 TD3, bundled for the styles where it reaches held-out gain >= 0.5).
-POLICY_KINDS: tuple[str, ...] = ("refined", "td3")
+#: Which bundled policy of a style: the refined actor, or stock TD3's (where bundled).
+PolicyKind: TypeAlias = Literal["refined", "td3"]
+POLICY_KINDS: tuple[PolicyKind, ...] = ("refined", "td3")
 
 
 def _bundled_folder(kind: str = "refined") -> Path:
@@ -337,8 +339,17 @@ def _agreeing(policy: StylePolicy, action_mode: str | None) -> StylePolicy:
     return policy
 
 
+#: What names a style policy: a bundled style name, an actor ``.pt`` (with its ``.json`` card), a ``train-style``
+#: output folder, an SB3 TD3 ``.zip``, or a :class:`StylePolicy`.
+PolicySource: TypeAlias = "str | os.PathLike[str] | StylePolicy"
+
+
 def load_policy(
-    source: Any, robot: str = "point", *, action_mode: str | None = None, kind: str = "refined"
+    source: PolicySource,
+    robot: str = "point",
+    *,
+    action_mode: ActionMode | None = None,
+    kind: PolicyKind = "refined",
 ) -> StylePolicy:
     """Load a style policy.
 
@@ -370,7 +381,8 @@ def load_policy(
             raise FileNotFoundError(
                 f"no bundled {'' if kind == 'refined' else kind + ' '}policy for style {source!r} "
                 f"(bundled: {list_policies(kind) or 'none'}); "
-                "train one with zoo_scripts/train_styles.py and pass its .zip, or use method='optimize'"
+                "train one with `npst3-gym train-style --demo FILE --name NAME --out DIR` and pass that folder, "
+                "or use method='optimize'"
             )
         return _agreeing(_load_actor_file(bundled), action_mode)
     path = Path(source)

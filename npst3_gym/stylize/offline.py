@@ -114,6 +114,21 @@ def _window_layout(samples: int) -> tuple[int, int]:
     return windows, windows * SPAN + 1
 
 
+#: Seconds per window on a quiet 2-core x86_64 machine with one torch thread (docs/performance.md: the
+#: optimiser's 0.33 s for 60 iterations; a policy's 49 steps on the point body, or on a PyBullet robot).
+SECONDS_PER_WINDOW: dict[str, float] = {"optimize": 0.33 / 60, "policy point": 0.1, "policy robot": 0.4}
+
+
+def estimate_seconds(samples: int, *, method: str = "optimize", robot: str = "point", iterations: int = 60) -> float:
+    """The expected wall-clock (s) of stylizing a 10-Hz content of ``samples`` samples in one style: windows times
+    :data:`SECONDS_PER_WINDOW` (per iteration for ``optimize``). A rough figure for a quiet 2-core machine; a busy
+    or slower one takes up to several times longer."""
+    windows = _window_layout(int(samples))[0]
+    if method == "optimize":
+        return windows * iterations * SECONDS_PER_WINDOW["optimize"]
+    return windows * SECONDS_PER_WINDOW["policy point" if robot == "point" else "policy robot"]
+
+
 def stylize_windows(
     content_mm: NDArray[np.float64], window_stylizer: WindowStylizer, *, progress: bool = False
 ) -> NDArray[np.float64]:

@@ -19,6 +19,7 @@ well under a millisecond on a 2-core machine even while another core is busy.
 
 from __future__ import annotations
 
+import re
 from typing import Any
 
 import numpy as np
@@ -118,23 +119,42 @@ class OnlineStylizer:
 def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision: int = 3) -> int:
     """Stylize CSV points line by line: each input line ``x,y,z`` (mm) gives one output line, flushed.
 
-    A first line that is not numeric (a header such as ``x,y,z``) is echoed; blank lines are skipped.
-    Raises ValueError naming the line for anything else that is not three numbers. Returns the
-    number of points written.
+    ``lines``: text lines, or bytes lines (decoded as UTF-8 one by one, so an undecodable line is named).
+
+    A header before the first point (a line of names such as ``x,y,z``: every field starts with a
+    letter and none is a number) is echoed; blank lines are skipped. Raises ValueError naming the line
+    for anything else that is not three numbers: a first line with a typo (``0,0,O``) is an error, not
+    a header, so no point is dropped. Returns the number of points written.
     """
     written = 0
-    for number, raw in enumerate(lines, start=1):
-        text = raw.strip()
+    header_allowed = True
+    iterator = iter(lines)
+    number = 0
+    while True:
+        number += 1
+        try:
+            raw = next(iterator)
+            text = (raw.decode("utf-8") if isinstance(raw, bytes) else raw).strip()
+        except StopIteration:
+            break
+        except UnicodeDecodeError as error:  # bytes that are not text: say where, as for any bad line
+            raise ValueError(f"line {number}: not UTF-8 text ({error.reason}); expected x,y,z in mm") from None
         if not text:
             continue
         fields = [f.strip() for f in text.replace(";", ",").split(",")] if "," in text or ";" in text else text.split()
         try:
             point = np.array([float(f) for f in fields], dtype=np.float64)
         except ValueError:
-            if number == 1:
+            if header_allowed and all(_HEADER_NAME.fullmatch(f) and not _is_number(f) for f in fields):
+                header_allowed = False
                 write(text + "\n")
                 continue
-            raise ValueError(f"line {number}: expected three numbers x,y,z in mm; got {_shown(text)}") from None
+            raise ValueError(
+                f"line {number}: expected three numbers x,y,z in mm"
+                + (" (or a header of names such as x,y,z)" if header_allowed else "")
+                + f"; got {_shown(text)}"
+            ) from None
+        header_allowed = False
         if point.shape != (3,) or not np.all(np.isfinite(point)):
             raise ValueError(f"line {number}: expected three finite numbers x,y,z in mm; got {_shown(text)}")
         try:
@@ -144,6 +164,18 @@ def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision
         write(",".join(f"{v:.{precision}f}" for v in out) + "\n")
         written += 1
     return written
+
+
+#: A header field: a name (a letter or ``_`` first, then letters, digits and ``_ .()[]/-``), e.g. ``x``, ``x_mm``.
+_HEADER_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_ .()\[\]/-]*")
+
+
+def _is_number(text: str) -> bool:
+    try:
+        float(text)
+    except ValueError:
+        return False
+    return True
 
 
 def _shown(value: Any, limit: int = 60) -> str:
