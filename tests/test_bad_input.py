@@ -147,7 +147,7 @@ def test_the_online_filter_refuses_a_bad_first_line_instead_of_echoing_it(untrai
     from npst3_gym.stylize.online import OnlineStylizer, filter_stream
 
     out: list[str] = []
-    with pytest.raises(ValueError, match="^line 1: expected"):
+    with pytest.raises(ValueError, match=r"^line 1: expected"):
         filter_stream(OnlineStylizer(untrained_policy), io.StringIO(text), out.append)
     assert out == []
 
