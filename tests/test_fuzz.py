@@ -122,3 +122,75 @@ def test_the_online_filter_writes_points_or_raises_valueerror(untrained_policy, 
         assert str(error) and len(str(error)) < 300
     else:
         assert count <= len(written)
+
+
+FLAG_VALUES = st.one_of(
+    st.sampled_from(["false", "False", "true", "0", "1", "", "no"]),
+    st.text(max_size=5),
+    st.integers(-2, 2),
+    st.none(),
+    st.floats(allow_nan=True),
+)
+
+
+@given(value=FLAG_VALUES, where=st.sampled_from(["make", "set_options", "vector", "wrapper"]))
+def test_a_boolean_option_that_is_not_a_bool_is_refused(value, where):
+    from npst3_gym.envs.vector import NPST3PointVectorEnv
+    from npst3_gym.envs.wrappers import EnvOptions
+
+    if value is None and where != "make":  # None means "keep the current one" in set_options
+        value = "None"
+    with pytest.raises(ValueError, match="time_feature must be True or False"):
+        if where == "make":
+            gym.make("NPST3-Point-v0", time_feature=value)
+        elif where == "set_options":
+            gym.make("NPST3-Point-v0").unwrapped.set_options(time_feature=value)
+        elif where == "vector":
+            NPST3PointVectorEnv(2, time_feature=value)
+        else:
+            EnvOptions(gym.make("NPST3-Point-v0"), time_feature=value)
+
+
+@given(value=FLAG_VALUES, name=st.sampled_from(["loss_features", "reward_critic", "afterstate_critic"]))
+def test_a_policy_flag_that_is_not_a_bool_is_refused(value, name):
+    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.style_policy import policy_spaces
+
+    kwargs = {"features_extractor_kwargs": {name: value}} if name == "loss_features" else {name: value}
+    with pytest.raises(ValueError, match=f"{name} must be True or False"):
+        NPST3Policy(*policy_spaces(True), lambda _: 0.0, preset="cpu", **kwargs)
+
+
+_FIELD = st.one_of(
+    st.sampled_from(["x", "y", "z", "t", "O", "0", "1.5", "nan", "inf", "-3", "x_mm", "1e3", "0x1"]),
+    st.text(max_size=4),
+)
+
+
+@given(
+    first=st.lists(_FIELD, min_size=1, max_size=4).map(",".join),
+    rest=st.lists(st.tuples(*[st.integers(-50, 50)] * 3).map(lambda p: ",".join(map(str, p))), max_size=4),
+)
+def test_the_online_filter_drops_no_line_silently(untrained_policy, first, rest):
+    import io
+
+    from npst3_gym.stylize.online import _HEADER_NAME, OnlineStylizer, filter_stream
+
+    lines = [first, *rest]
+    written: list[str] = []
+    try:
+        filter_stream(OnlineStylizer(untrained_policy), io.StringIO("\n".join(lines) + "\n"), written.append)
+    except ValueError as error:
+        assert str(error).startswith("line ")
+        return
+    kept = [line.strip() for line in lines if line.strip()]
+    assert len(written) == len(kept)  # every line gave one output line: a point, or the echoed header
+    if not written:
+        return
+    for line in written[1:]:  # after the first line, only points
+        assert len([float(v) for v in line.split(",")]) == 3
+    try:
+        [float(v) for v in written[0].split(",")]
+    except ValueError:  # the first line was echoed: it must be a header of names
+        fields = [f.strip() for f in kept[0].replace(";", ",").split(",")] if "," in kept[0] else kept[0].split()
+        assert all(_HEADER_NAME.fullmatch(f) for f in fields), kept[0]

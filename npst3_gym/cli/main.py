@@ -178,6 +178,8 @@ def _train_style(args: argparse.Namespace) -> int:
         clone_episodes=args.clone_episodes,
         dagger_rounds=args.dagger_rounds,
         resume=args.resume,
+        force=args.force,
+        rate_hz=args.rate_hz,
         seed=args.seed,
         threads=args.threads,
         td3_config=None if args.td3_config is None else _read_td3_config(Path(args.td3_config)),
@@ -369,7 +371,13 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-shrink", type=_shrink_factor, default=5.0, help="most a too-big window is scaled down (>= 1)"
     )
     train_style.add_argument("--method", choices=TRAIN_METHODS, default="refine")
-    train_style.add_argument("--minutes", type=float, default=None, help="wall-clock budget; default: the full recipe")
+    train_style.add_argument(
+        "--minutes",
+        type=float,
+        default=None,
+        help="wall-clock budget of the training, set-up included (the final scoring comes after it); default: the "
+        "full recipe",
+    )
     train_style.add_argument(
         "--steps",
         type=_positive_int,
@@ -383,6 +391,8 @@ def build_parser() -> argparse.ArgumentParser:
         "--dagger-rounds", type=_non_negative, default=None, help="refine: DAgger rounds (default: planned)"
     )
     train_style.add_argument("--resume", action="store_true", help="go on from the checkpoints in --out")
+    train_style.add_argument("--force", action="store_true", help="replace the run already in --out")
+    train_style.add_argument("--rate-hz", type=float, default=None, help="a CSV demo's rate when it has no t column")
     train_style.add_argument("--seed", type=int, default=0)
     train_style.add_argument("--out", required=True, help="output folder")
     train_style.add_argument("--no-held-out", action="store_true", help="skip the held-out evaluation at the end")

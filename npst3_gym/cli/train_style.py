@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 import os
+import sys
 import time
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
@@ -100,11 +101,13 @@ def style_window(
     marker: str = "RFIN",
     joint: str = "Hand_R",
     max_shrink: float = MAX_SHRINK,
+    rate_hz: float | None = None,
 ) -> StyleWindow:
     """The style window of a demo: a bundled style name or a motion file (CSV, Vicon log, C3D marker, BVH joint).
 
     ``window``: ``"auto"`` (the most typical window) or the index of a consecutive 5-s window. A window
     that leaves +-RT is divided by (its largest |value| / RT), as the original does, up to ``max_shrink``.
+    ``rate_hz``: the sampling rate of a CSV demo without a time column (Hz).
     Raises ValueError with what to change for a demo shorter than 5 s, a window out of range, one that
     barely moves or is more than ``max_shrink`` times too big, or a file that is not a motion.
     """
@@ -121,7 +124,7 @@ def style_window(
         path = Path(demo)
         if not path.is_file():
             raise FileNotFoundError(f"demo {name!r} is neither a bundled style {list_styles()} nor a file")
-        motion = demo_motion(path, marker=marker, joint=joint)
+        motion = demo_motion(path, marker=marker, joint=joint, rate_hz=rate_hz)
         digest = sha256(path)
         auto = -1
     windows = split_windows(motion)
@@ -176,6 +179,8 @@ def train_style(
     clone_episodes: int | None = None,
     dagger_rounds: int | None = None,
     resume: bool = False,
+    force: bool = False,
+    rate_hz: float | None = None,
     seed: int = 0,
     progress: bool = True,
     threads: int = 1,
@@ -197,7 +202,11 @@ def train_style(
             gives the same result on a fast and a slow machine (tests use it).
         clone_episodes, dagger_rounds: method refine: the cloning's round-0 episodes and its DAgger rounds, in
             place of those of the full recipe or of the plan made from ``minutes``.
-        resume: go on from the checkpoints in ``out``.
+        resume: go on from the checkpoints in ``out`` (only files this run wrote: see
+            :meth:`npst3_gym.learn.runs.RunFolder.verify`).
+        force: replace the run already in ``out`` (without it, and without ``resume``, a folder that holds a
+            run is refused: nothing is lost silently).
+        rate_hz: the sampling rate of a CSV demo without a time column (Hz).
         seed: the training seed (contents, initialisation).
         progress: show a progress bar (ETA, current validation gain).
         threads: torch threads (1: the networks are small; more threads than free cores slow them down).
@@ -225,7 +234,10 @@ def train_style(
         _td3_config(td3_config)
     if not name or "/" in name:
         raise ValueError(f"name must be a non-empty word without '/'; got {name!r}")
-    chosen = style_window(demo, window, marker=marker, joint=joint, max_shrink=max_shrink)
+    if rate_hz is not None and not (isinstance(rate_hz, (int, float)) and 0 < rate_hz < math.inf):
+        raise ValueError(f"rate_hz must be a positive number of Hz; got {rate_hz!r}")
+    chosen = style_window(demo, window, marker=marker, joint=joint, max_shrink=max_shrink, rate_hz=rate_hz)
+    _claim_out_folder(Path(out), resume=resume, force=force)
     import torch  # after the checks above: an argument error does not pay torch's import (seconds)
 
     from npst3_gym.learn.cloning import Validation
@@ -233,6 +245,8 @@ def train_style(
 
     torch.set_num_threads(threads)
     run = RunFolder(out, resume=resume, requires=("checkpoint.pt",))
+    if run.resuming:  # before anything is loaded: model.zip and replay.pkl are pickles
+        run.verify(CHECKED_FILES)
     state: dict[str, Any] = run.progress
     if run.resuming and state.get("style_sha256") != _array_digest(chosen.window_mm):
         raise ValueError(f"{out}: its checkpoint was trained on another style window; use a new --out or drop --resume")
@@ -244,6 +258,8 @@ def train_style(
     if run.resuming and state.get("steps") != steps:  # a new step budget: the same
         state["steps"] = steps
         state.pop("refine_steps", None)
+    if progress:  # the cost, before the work starts
+        print(describe_budget(method, minutes, steps), file=sys.stderr)
     budget = Budget(None if minutes is None else 60.0 * float(minutes), run.elapsed_s)
     if not run.resuming:
         state.update(
@@ -276,6 +292,76 @@ def train_style(
     finally:
         trainer.close()
     return trainer.finish()
+
+
+#: What a train-style run writes in its folder (``--force`` removes these, and nothing else).
+RUN_FILES = (
+    "progress.json",
+    "checksums.json",
+    "checkpoint.pt",
+    "model.zip",
+    "replay.pkl",
+    "data.npz",
+    "actor.pt",
+    "actor.json",
+    "curve.png",
+    "tb",
+)
+#: The files a resume loads, checked against the run's checksums first.
+CHECKED_FILES = ("checkpoint.pt", "model.zip", "replay.pkl", "data.npz")
+
+
+def _claim_out_folder(out: Path, *, resume: bool, force: bool) -> None:
+    """Refuse an output folder that holds a run unless ``resume`` (go on with it) or ``force`` (replace it: its
+    run files are removed, so that no file of the old run, ``tb/`` included, mixes with the new one)."""
+    import json
+    import shutil
+
+    held = [name for name in RUN_FILES if (out / name).exists()]
+    if resume and force:
+        raise ValueError("give --resume (go on with the run in --out) or --force (replace it), not both")
+    if not held or resume:
+        return
+    if force:
+        for name in held:
+            path = out / name
+            if path.is_dir():
+                shutil.rmtree(path)
+            else:
+                path.unlink()
+        return
+    what = "a train-style run"
+    try:
+        progress = json.loads((out / "progress.json").read_text())
+        what += f" of demo {progress['demo']['source']!r} (method {progress['method']}, phase {progress['phase']})"
+    except (OSError, ValueError, KeyError, TypeError):
+        pass
+    raise ValueError(
+        f"{out} holds {what}; --resume goes on with it (the same demo), --force replaces it, or give a new --out"
+    )
+
+
+def describe_budget(method: str, minutes: float | None, steps: int | None) -> str:
+    """What a train-style run of this budget will cost, said before it starts (one line)."""
+    parts = []
+    if steps is not None:
+        parts.append(f"at most {steps} {'refinement' if method == 'refine' else 'env'} steps")
+    if minutes is not None:
+        span = minutes * 60.0
+        human = f"{span:.0f} s" if span < 120 else f"{minutes:.0f} min" if minutes < 120 else f"{minutes / 60:.1f} h"
+        if minutes > 60 * 24 * 365:
+            human = f"{minutes / (60 * 24 * 365.25):.3g} years"
+        elif minutes > 60 * 48:
+            human = f"{minutes / (60 * 24):.1f} days"
+        parts.append(f"at most {human} of wall-clock, set-up included")
+    if not parts:
+        parts.append(
+            "the full recipe (about 40 min on 2 cores)" if method == "refine" else "the config's n_timesteps env steps"
+        )
+    line = f"train-style ({method}): {' and '.join(parts)}"
+    if minutes is not None and minutes > 60 * 24:
+        line += "; it runs until then or until killed (--resume goes on; --steps bounds it)"
+    return line + ". The final scoring (recognition, held-out gain) comes after it, outside the budget."
 
 
 def _array_digest(array: NDArray[np.float64]) -> str:
@@ -629,7 +715,7 @@ class _Trainer:
                 actor_optimizer.lr_scale = 0.0 if self.model._n_updates < warmup else actor_scale
                 if self.num_timesteps % TD3_CHECK_EVERY == 0:
                     trainer.score(self.model, f"td3 step {self.num_timesteps}")
-                    model.save_replay_buffer(run.file("replay.pkl"))
+                    run.save_replay_buffer("replay.pkl", model)
                     run.save_model("model.zip", self.model)
                     state["td3_steps"] = self.num_timesteps
                     state["td3_updates"] = int(self.model._n_updates)
@@ -754,4 +840,4 @@ def held_out_gain(policy: Any, style_mm: NDArray[np.float64], *, random: int = 2
     return float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
 
 
-__all__ = ["METHODS", "StyleWindow", "held_out_gain", "style_window", "train_style"]
+__all__ = ["METHODS", "StyleWindow", "describe_budget", "held_out_gain", "style_window", "train_style"]
