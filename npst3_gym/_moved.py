@@ -1,10 +1,13 @@
-"""The dotted paths of the flat layout (npst3-gym before the layered one), kept importable.
+"""The dotted paths of the flat layout (npst3-gym before the layered one): deprecated, removed in :data:`REMOVAL`.
 
 SB3 zips pickle the policy class by its dotted path, zoo configs and saved rl_zoo3 runs name the
 callback, the wrapper and the hyperparameter modules, and users' code imports the modules the
 README showed. Each old path is an *alias* of the module that now holds it: importing it returns
 that same module object (so classes are identical, pickles load, ``python -m`` runs it), and its
-submodules follow (``npst3_gym.hyperparams.td3``). New code imports the new paths.
+submodules follow (``npst3_gym.hyperparams.td3``). Importing an old path warns (``DeprecationWarning``,
+naming the new path and the version that removes it), as Gymnasium and SB3 do. The package itself
+reads every dotted name it is given (a zoo config's wrappers, callbacks and hyperparameter modules)
+through :func:`normalise`, which warns once per old name and returns the new one.
 """
 
 from __future__ import annotations
@@ -14,8 +17,12 @@ import importlib.abc
 import importlib.machinery
 import importlib.util
 import sys
+import warnings
 from collections.abc import Sequence
 from types import CodeType, ModuleType
+
+#: The version that removes the old paths (they were never in a published release).
+REMOVAL = "0.2.0"
 
 #: Old dotted path -> the module that holds it now.
 MOVED: dict[str, str] = {
@@ -53,11 +60,39 @@ def new_name(old: str) -> str | None:
     return None
 
 
+def _deprecation(old: str, new: str) -> str:
+    return (
+        f"{old} is the flat layout's path, deprecated and removed in npst3-gym {REMOVAL}: use {new} (an SB3 zip "
+        "that stores the old path: load it and save it again; a zoo config: write the new path)"
+    )
+
+
+def _outside_the_package() -> int:
+    """The stacklevel of the first caller outside npst3_gym: the warning names the user's line (their config
+    reader, their script), not the package's own."""
+    frame, level = sys._getframe(1), 1
+    while frame.f_back is not None and frame.f_globals.get("__name__", "").startswith("npst3_gym"):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+def normalise(dotted: str) -> str:
+    """A dotted name (a module, or ``module.Attribute``) with an old path rewritten to the new one, warning
+    (DeprecationWarning, at the first caller outside the package) when it rewrites; any other name as it is."""
+    moved = new_name(dotted)
+    if moved is None:
+        return dotted
+    warnings.warn(_deprecation(dotted, moved), DeprecationWarning, stacklevel=_outside_the_package())
+    return moved
+
+
 class _AliasLoader(importlib.abc.Loader):
     def __init__(self, target: str) -> None:
         self.target = target
 
     def create_module(self, spec: importlib.machinery.ModuleSpec) -> ModuleType:
+        # stacklevel 2: warnings skips importlib's own frames, so this names the line that imports the old path
+        warnings.warn(_deprecation(spec.name, self.target), DeprecationWarning, stacklevel=2)
         return importlib.import_module(self.target)
 
     def exec_module(self, module: ModuleType) -> None:

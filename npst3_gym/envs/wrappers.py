@@ -21,6 +21,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from npst3_gym._moved import normalise
 from npst3_gym.envs.core import NPST3Env
 from npst3_gym.envs.spaces import flat_observation_space, flatten_observation
 
@@ -93,10 +94,14 @@ def entry_items(
     entry: Sequence[str | Mapping[str, Any]] | str | Mapping[str, Any] | None,
 ) -> list[str | Mapping[str, Any]]:
     """An rl_zoo3 config's ``env_wrapper`` or ``callback`` entry (None, a dotted class name, a one-key mapping
-    ``{dotted name: keyword arguments}``, or a list of them) as a list of its items, in order."""
+    ``{dotted name: keyword arguments}``, or a list of them) as a list of its items, in order; a dotted name of
+    the flat layout (``npst3_gym.wrappers.EnvOptions``) is given its new path, with a DeprecationWarning."""
     if entry is None:
         return []
-    return [entry] if isinstance(entry, (str, Mapping)) else list(entry)
+    items = [entry] if isinstance(entry, (str, Mapping)) else list(entry)
+    return [
+        normalise(item) if isinstance(item, str) else {normalise(str(k)): v for k, v in item.items()} for item in items
+    ]
 
 
 def wrapper_entries(

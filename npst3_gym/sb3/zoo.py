@@ -49,10 +49,12 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from npst3_gym._moved import normalise
+
 DEFAULT_CONFIG = "npst3_gym.sb3.hyperparams.td3"
 COMMANDS = ("train", "optimize", "best_trial", "enjoy", "record_video", "plot_train")
-#: How zoo configs name :class:`npst3_gym.envs.wrappers.EnvOptions` (runs saved before the layered layout: the first).
-ENV_OPTIONS_WRAPPERS = frozenset({"npst3_gym.wrappers.EnvOptions", "npst3_gym.envs.wrappers.EnvOptions"})
+#: How zoo configs name :class:`npst3_gym.envs.wrappers.EnvOptions` (an old run's flat-layout name is normalised to it).
+ENV_OPTIONS_WRAPPER = "npst3_gym.envs.wrappers.EnvOptions"
 
 
 def _option(args: list[str], *names: str) -> str | None:
@@ -86,7 +88,7 @@ def config_entry(config: str, env_id: str) -> dict[str, Any]:
         entries = scope.get("hyperparams")
     else:
         try:
-            entries = getattr(importlib.import_module(config), "hyperparams", None)
+            entries = getattr(importlib.import_module(normalise(config)), "hyperparams", None)
         except ImportError:
             raise ValueError(
                 f"--conf-file {config}: no such file or importable module (give a zoo config .yml/.py or a module name)"
@@ -510,8 +512,9 @@ def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
         entries = dict(read_run_yaml(config))
         kwargs.update(entries.get("env_kwargs") or {})
     for wrapper in entries.get("env_wrapper") or []:
-        for name in ENV_OPTIONS_WRAPPERS & set(wrapper if isinstance(wrapper, dict) else ()):
-            kwargs.update({k: v for k, v in (wrapper[name] or {}).items() if v is not None})
+        for name, options in wrapper.items() if isinstance(wrapper, dict) else ():
+            if normalise(name) == ENV_OPTIONS_WRAPPER:
+                kwargs.update({k: v for k, v in (options or {}).items() if v is not None})
     args = run / env_id / "args.yml"
     if args.is_file():
         kwargs.update(dict(read_run_yaml(args)).get("env_kwargs") or {})
