@@ -171,7 +171,56 @@ def test_an_sb3_model_is_saved_under_its_own_name(tmp_path, one_torch_thread):
     model = TD3("MlpPolicy", "Pendulum-v1", device="cpu", buffer_size=10, policy_kwargs={"net_arch": [8]}, seed=0)
     run = RunFolder(tmp_path, resume=False)
     run.save_model("model.zip", model)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["model.zip"]  # no model.zip.zip, no temp file
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["checksums.json", "model.zip"]  # no model.zip.zip, no temp
     loaded = TD3.load(tmp_path / "model.zip", device="cpu")
     for key, value in model.policy.state_dict().items():
         assert (loaded.policy.state_dict()[key] == value).all()
+
+
+def test_a_resume_accepts_only_files_the_run_wrote(tmp_path):
+    run = RunFolder(tmp_path, resume=False)
+    run.save_arrays("data.npz", a=np.arange(3.0))
+    run.save_progress()
+    again = RunFolder(tmp_path, resume=True)
+    again.verify(["data.npz", "model.zip"])  # written by the run; absent
+    (tmp_path / "model.zip").write_bytes(b"PK not ours")  # copied in from elsewhere
+    with pytest.raises(ValueError, match=r"model.zip is not a file this run wrote") as error:
+        again.verify(["data.npz", "model.zip"])
+    assert "\n" not in str(error.value)
+    np.savez_compressed(tmp_path / "data.npz", a=np.arange(4.0))  # replaced by hand
+    with pytest.raises(ValueError, match=r"data.npz is not a file this run wrote"):
+        RunFolder(tmp_path, resume=True).verify(["data.npz"])
+
+
+def test_a_kill_between_the_checksum_and_the_replace_leaves_a_folder_that_resumes(tmp_path, monkeypatch):
+    run = RunFolder(tmp_path, resume=False)
+    run.save_arrays("data.npz", a=np.arange(3.0))
+    run.save_progress()
+    monkeypatch.setattr(runs.os, "replace", _fail_for("data.npz"))
+    with pytest.raises(OSError):
+        run.save_arrays("data.npz", a=np.arange(5.0))  # the new digest is recorded, the old file stays
+    monkeypatch.undo()
+    RunFolder(tmp_path, resume=True).verify(["data.npz"])
+
+
+def _fail_for(name):
+    replace = runs.os.replace
+
+    def fail(source, target):
+        if str(target).endswith(name):
+            raise OSError("killed")
+        replace(source, target)
+
+    return fail
+
+
+def test_a_damaged_torch_file_is_a_one_line_error(tmp_path, one_torch_thread):
+    run = RunFolder(tmp_path, resume=False)
+    run.save_torch("checkpoint.pt", {"step": 3})
+    (tmp_path / "checkpoint.pt").write_bytes((tmp_path / "checkpoint.pt").read_bytes()[:40])
+    with pytest.raises(ValueError, match="checkpoint.pt: damaged") as error:
+        run.load_torch("checkpoint.pt")
+    assert "weights_only" not in str(error.value) and "\n" not in str(error.value)
+    (tmp_path / "checkpoint.pt").write_bytes(b"\x80\x04garbage")
+    with pytest.raises(ValueError, match="checkpoint.pt: damaged"):
+        run.load_torch("checkpoint.pt")

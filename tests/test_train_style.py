@@ -241,3 +241,100 @@ def test_the_td3_method_trains_stock_td3_and_never_keeps_worse_than_following(de
     assert card["validation"]["gain"] >= 0.0  # it starts as follow and keeps the best
     stages = [row["stage"] for row in json.loads((tmp_path / "td3" / "progress.json").read_text())["curve"]]
     assert stages == ["td3 step 0", "td3 step 500"]
+
+
+def _train_style_cli(demo, out, *extra):
+    return main(["train-style", "--demo", str(demo), "--name", "mine", *SMALL_FLAGS, "--out", str(out), *extra])
+
+
+def _one_line_error(capsys):
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err and "weights_only" not in err, err
+    return err
+
+
+def test_an_out_folder_that_holds_another_run_is_refused_unless_resume_or_force(demo_csv, tmp_path, capsys):
+    from npst3_gym.cli.train_style import _claim_out_folder
+
+    out = tmp_path / "run"
+    (out / "tb").mkdir(parents=True)
+    (out / "progress.json").write_text(json.dumps({"demo": {"source": "calm"}, "method": "refine", "phase": "done"}))
+    (out / "actor.pt").write_bytes(b"another run's actor")
+    (out / "notes.txt").write_text("the user's own")
+    assert _train_style_cli(demo_csv, out) == 2
+    err = _one_line_error(capsys)
+    assert "holds a train-style run of demo 'calm'" in err and "--resume" in err and "--force" in err
+    assert (out / "actor.pt").read_bytes() == b"another run's actor"
+    assert _train_style_cli(demo_csv, out, "--resume", "--force") == 2
+    assert "not both" in _one_line_error(capsys)
+    _claim_out_folder(out, resume=False, force=True)  # what --force does before the new run
+    assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
+
+
+def _resumable_folder(out, demo, **files):
+    """A folder that a resume of ``demo`` goes on from (in refinement: progress.json and checkpoint.pt written by a
+    run), then ``files`` put in by hand."""
+    from npst3_gym.cli.train_style import _array_digest
+    from npst3_gym.learn.runs import RunFolder
+
+    run = RunFolder(out, resume=False)
+    run.save_torch("checkpoint.pt", {"actor": {}, "optimizer": {}, "step": 25})
+    run.progress.update(
+        name="mine",
+        method="refine",
+        seed=0,
+        minutes=None,
+        steps=25,
+        demo={"source": "my_demo.csv"},
+        style_sha256=_array_digest(style_window(demo).window_mm),
+        phase="refine",
+        plan={"episodes": 32, "rounds": 0, "dagger_episodes": 12, "epochs": [20]},
+        refine_step=25,
+        curve=[],
+        best={"gain": 0.0},
+    )
+    run.save_progress()
+    for name, payload in files.items():
+        (out / name.replace("_", ".")).write_bytes(payload)
+    return out
+
+
+def test_resume_refuses_a_model_zip_the_run_did_not_write(demo_csv, tmp_path, capsys):
+    out = _resumable_folder(
+        tmp_path / "run", demo_csv, model_zip=b"PK a zip from elsewhere (a pickle: it could run code)"
+    )
+    assert _train_style_cli(demo_csv, out, "--resume") == 2
+    assert "model.zip is not a file this run wrote" in _one_line_error(capsys)
+
+
+def test_resume_on_a_damaged_checkpoint_is_a_one_line_error(demo_csv, tmp_path, capsys):
+    out = _resumable_folder(tmp_path / "run", demo_csv)
+    (out / "checkpoint.pt").write_bytes((out / "checkpoint.pt").read_bytes()[:50])
+    assert _train_style_cli(demo_csv, out, "--resume") == 2
+    assert "checkpoint.pt" in _one_line_error(capsys)
+
+
+def test_the_cost_is_said_before_the_run_starts():
+    from npst3_gym.cli.train_style import describe_budget
+
+    huge = describe_budget("refine", 1e9, None)
+    assert "1.9e+03 years" in huge and "until killed" in huge and "--steps" in huge
+    short = describe_budget("refine", 0.3, None)
+    assert "at most 18 s of wall-clock, set-up included" in short and "outside the budget" in short
+    assert "full recipe (about 40 min" in describe_budget("refine", None, None)
+    assert "at most 500 env steps" in describe_budget("td3", None, 500)
+
+
+def test_a_csv_demo_without_a_time_column_takes_its_rate(tmp_path):
+    from npst3_gym.cli.main import build_parser
+
+    motion = generate_style("sad", seconds=12, seed=7)
+    path = tmp_path / "no_time.csv"
+    path.write_text("x,y,z\n" + "".join(f"{x:.3f},{y:.3f},{z:.3f}\n" for x, y, z in motion))
+    with pytest.raises(ValueError, match="give rate_hz"):
+        style_window(path)
+    assert style_window(path, rate_hz=10.0).windows == 2
+    args = build_parser().parse_args(
+        ["train-style", "--demo", str(path), "--name", "x", "--out", "o", "--rate-hz", "10"]
+    )
+    assert args.rate_hz == 10.0

@@ -4,7 +4,13 @@ A :class:`RunFolder` is one job's output folder. Every file it writes goes first
 in the same folder, which then replaces the old one (:func:`os.replace`, atomic on one file system):
 a crash or an error mid-write leaves the previous version intact, so ``--resume`` always finds a
 complete checkpoint. ``progress.json`` holds the job's own record (rounds, curves, settings) plus, by
-default, ``wall_clock_s``: the job's seconds summed over every resume.
+default, ``wall_clock_s``: the job's seconds summed over every resume. A job writes ``progress.json`` last in
+each checkpoint, so its presence marks a complete one.
+
+``checksums.json`` records the sha256 of every file the folder wrote (updated *before* the file takes its
+place, so a kill between the two leaves both the old and the new file's digest there). :meth:`RunFolder.verify`
+refuses a file the run did not write, e.g. a ``model.zip`` (a pickle, which could run code) copied in from
+elsewhere; it guards against mix-ups, not against someone who can also rewrite ``checksums.json``.
 
     run = RunFolder("runs/refine/calm", resume=args.resume, requires=("checkpoint.pt",))
     if run.resuming:
@@ -28,10 +34,12 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.files import PathLike
+from npst3_gym.core.files import PathLike, sha256
 
 #: The progress file's name inside a run folder.
 PROGRESS_FILE = "progress.json"
+#: The file of the sha256 digests of what the run folder wrote.
+CHECKSUMS_FILE = "checksums.json"
 
 
 class RunFolder:
@@ -59,6 +67,10 @@ class RunFolder:
         needed = [PROGRESS_FILE, *requires]
         self.resuming: bool = resume and all((self.path / name).is_file() for name in needed)
         self.progress: dict[str, Any] = json.loads(self.file(PROGRESS_FILE).read_text()) if self.resuming else {}
+        #: name -> the sha256 digests of the last two versions this run wrote of it (see :meth:`verify`)
+        self.checksums: dict[str, list[str]] = {}
+        if self.resuming and self.exists(CHECKSUMS_FILE):
+            self.checksums = json.loads(self.file(CHECKSUMS_FILE).read_text())
         self._base_s = float(self.progress.get("wall_clock_s", 0.0))
         self._opened = time.perf_counter()
 
@@ -93,10 +105,36 @@ class RunFolder:
         return self._write(name, lambda temp: torch.save(obj, temp))
 
     def load_torch(self, name: str) -> Any:
-        """``torch.load`` the file ``name`` onto the CPU (``weights_only=True``: tensors, dicts, numbers)."""
+        """``torch.load`` the file ``name`` onto the CPU (``weights_only=True``: tensors, dicts, numbers).
+
+        Raises ValueError (one line) for a damaged file or one of another program."""
+        import pickle
+        import zipfile
+
         import torch
 
-        return torch.load(self.file(name), map_location="cpu", weights_only=True)
+        try:
+            return torch.load(self.file(name), map_location="cpu", weights_only=True)
+        except (pickle.UnpicklingError, RuntimeError, EOFError, ValueError, zipfile.BadZipFile, KeyError):
+            raise ValueError(
+                f"{self.file(name)}: damaged, or not a checkpoint this run wrote; start the run afresh (without "
+                "resuming) or in a new folder"
+            ) from None
+
+    def save_replay_buffer(self, name: str, model: Any) -> Path:
+        """``model.save_replay_buffer`` (an SB3 off-policy model's buffer, a pickle) to ``name`` atomically."""
+        return self._write(name, lambda temp: model.save_replay_buffer(temp))
+
+    def verify(self, names: Iterable[str]) -> None:
+        """Check that each of the files ``names`` present in the folder is one this run wrote (its sha256 is in
+        ``checksums.json``); raises ValueError naming the first that is not. Call it before loading them."""
+        for name in names:
+            if self.exists(name) and sha256(self.file(name)) not in self.checksums.get(name, []):
+                why = "it has no checksums.json" if not self.checksums else "its sha256 is not in checksums.json"
+                raise ValueError(
+                    f"{self.path}: {name} is not a file this run wrote ({why}); it is not loaded (a pickle can run "
+                    "code). Start the run afresh (without resuming) or in a new folder"
+                )
 
     def save_model(self, name: str, model: Any) -> Path:
         """``model.save`` an SB3 model to ``name`` atomically (``.zip`` appended if ``name`` has no
@@ -127,11 +165,23 @@ class RunFolder:
             write(temp)
             with temp.open("rb+") as stream:
                 os.fsync(stream.fileno())
+            if name != PROGRESS_FILE:  # the digest first: a kill before the replace leaves the old file's there too
+                self.checksums[name] = [*self.checksums.get(name, [])[-1:], sha256(temp)]
+                self._write_checksums()
             os.replace(temp, target)
         except BaseException:
             temp.unlink(missing_ok=True)
             raise
         return target
+
+    def _write_checksums(self) -> None:
+        target = self.file(CHECKSUMS_FILE)
+        temp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+        with temp.open("w") as stream:
+            stream.write(json.dumps(self.checksums, indent=1) + "\n")
+            stream.flush()
+            os.fsync(stream.fileno())
+        os.replace(temp, target)
 
 
 def _with_suffix(name: str, suffix: str) -> str:
