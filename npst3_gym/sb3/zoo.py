@@ -23,15 +23,20 @@ TensorBoard run (its newest) continue::
 study shared through a storage: by default the journal file ``<-f>/optuna/<env>-<style>.log`` (the processes
 of one machine, and a killed search resumes), or ``--storage postgresql+psycopg://USER@HOST:PORT/DB`` for
 several machines (``pip install npst3-gym[scale]``; ``--heartbeat S``, default 60 s, fails the trials of a dead
-worker); ``--fix NAME=VALUE`` (repeatable) pins a parameter of the space for this worker's trials.
-``best_trial`` prints the config entry of the study's best trial (``--trial N``: that one), or writes it to
-``--out FILE`` for ``train --conf-file FILE`` (docs/scale.md)::
+worker); ``--fix NAME=VALUE`` (repeatable) pins a parameter of the space for this worker's trials;
+``--trial-timeout S`` prunes a trial whose training runs past S seconds. Workers may start together on a fresh
+database: each makes the tables and the study safely itself. ``best_trial`` prints the config entry of the
+study's best trial (``--trial N``: that one), or writes it to ``--out FILE`` (an existing file only with
+``--force``) for ``train --conf-file FILE`` (docs/scale.md)::
 
     python -m npst3_gym.sb3.zoo optimize --algo td3 --env NPST3-Point-v0 --env-kwargs style:"'calm'" -n 20000 \
         --n-trials 20 --n-evaluations 4 --eval-episodes 5 --pruner median
     python -m npst3_gym.sb3.zoo best_trial --env NPST3-Point-v0 --env-kwargs style:"'calm'" --out best.yml
 
-Every other argument goes to rl_zoo3 unchanged. The default config is the Python module
+``enjoy`` and ``record_video`` read the run's ``config.yml`` / ``args.yml`` safely (a Python tag other than
+rl_zoo3's is a one-line error), and every command says so on one line before it loads a pickle (a model zip,
+a replay buffer); a config string rl_zoo3 would evaluate must be a plain expression (docs/README.md, "what is
+safe"). Every other argument goes to rl_zoo3 unchanged. The default config is the Python module
 ``npst3_gym.sb3.hyperparams.td3`` (the CPU profile; ``--conf-file npst3_gym.sb3.hyperparams.td3_paper``
 for the paper's settings, or any YAML file).
 """
@@ -433,12 +438,12 @@ def run_loader() -> type:
             pass
 
         def ordered_dict(loader: yaml.SafeLoader, node: yaml.Node) -> dict[Any, Any]:
-            (pairs,) = loader.construct_sequence(node, deep=True)  # type: ignore[arg-type]
+            (pairs,) = loader.construct_sequence(node, deep=True)
             return {key: value for key, value in pairs}
 
         RunLoader.add_constructor(
             "tag:yaml.org,2002:python/tuple",
-            lambda loader, node: tuple(loader.construct_sequence(node, deep=True)),  # type: ignore[arg-type]
+            lambda loader, node: tuple(loader.construct_sequence(node, deep=True)),
         )
         RunLoader.add_constructor("tag:yaml.org,2002:python/object/apply:collections.OrderedDict", ordered_dict)
         _RUN_LOADER = RunLoader
@@ -732,7 +737,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 0
     import yaml
 
-    unsafe, yaml.UnsafeLoader = yaml.UnsafeLoader, run_loader()  # type: ignore[misc]  # rl_zoo3 reads run files so
+    # rl_zoo3 reads run files with yaml.UnsafeLoader (enjoy, record_video, get_saved_hyperparams): the run loader
+    # instead, whatever path it takes to them
+    unsafe, yaml.UnsafeLoader = yaml.UnsafeLoader, run_loader()
     try:
         if command == "enjoy":
             from rl_zoo3.enjoy import enjoy
@@ -748,7 +755,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         )
         return 2
     finally:
-        yaml.UnsafeLoader = unsafe  # type: ignore[misc]
+        yaml.UnsafeLoader = unsafe
     return 0
 
 
