@@ -9,6 +9,7 @@ import types
 import numpy as np
 import pytest
 
+from npst3_gym.core import files
 from npst3_gym.learn import runs
 from npst3_gym.learn.runs import RunFolder
 
@@ -73,7 +74,7 @@ def test_a_failed_replace_keeps_the_old_progress_file(tmp_path, monkeypatch):
     def crash(*_args, **_kwargs):
         raise OSError("disk gone")
 
-    monkeypatch.setattr(runs.os, "replace", crash)
+    monkeypatch.setattr(files.os, "replace", crash)  # the one atomic write (core.files.atomic_write)
     run.progress["rounds_done"] = 2
     with pytest.raises(OSError, match="disk gone"):
         run.save_progress()
@@ -196,7 +197,7 @@ def test_a_kill_between_the_checksum_and_the_replace_leaves_a_folder_that_resume
     run = RunFolder(tmp_path, resume=False)
     run.save_arrays("data.npz", a=np.arange(3.0))
     run.save_progress()
-    monkeypatch.setattr(runs.os, "replace", _fail_for("data.npz"))
+    monkeypatch.setattr(files.os, "replace", _fail_for("data.npz"))
     with pytest.raises(OSError):
         run.save_arrays("data.npz", a=np.arange(5.0))  # the new digest is recorded, the old file stays
     monkeypatch.undo()
@@ -204,7 +205,7 @@ def test_a_kill_between_the_checksum_and_the_replace_leaves_a_folder_that_resume
 
 
 def _fail_for(name):
-    replace = runs.os.replace
+    replace = files.os.replace
 
     def fail(source, target):
         if str(target).endswith(name):

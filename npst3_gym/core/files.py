@@ -1,14 +1,42 @@
-"""File helpers shared by every layer: the path type the public API accepts, content hashing, and the one-line
-warning before a pickle-bearing file is loaded."""
+"""File helpers shared by every layer: the path type the public API accepts, the one atomic file write, content
+hashing, and the one-line warning before a pickle-bearing file is loaded."""
 
 from __future__ import annotations
 
 import hashlib
 import os
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 #: What the public API accepts as a file path.
 PathLike = str | os.PathLike[str]
+
+
+def atomic_write(
+    path: PathLike, write: Callable[[Path], Any], *, before_replace: Callable[[Path], Any] | None = None
+) -> Path:
+    """Write a file so that a kill at any moment leaves either the old file or the whole new one, never a part.
+
+    ``write(temporary)`` fills a temporary file beside ``path`` (``.NAME.PID.tmp``: a suffix SB3, torch and numpy
+    keep as it is); it is flushed to disk (fsync), ``before_replace(temporary)`` runs if given, and then it takes
+    ``path``'s place (a rename, atomic on one file system). On any error the temporary file is removed and
+    ``path`` is left as it was. Returns ``path``.
+    """
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    temporary = target.with_name(f".{target.name}.{os.getpid()}.tmp")
+    try:
+        write(temporary)
+        with temporary.open("rb+") as stream:
+            os.fsync(stream.fileno())
+        if before_replace is not None:
+            before_replace(temporary)
+        os.replace(temporary, target)
+    except BaseException:
+        temporary.unlink(missing_ok=True)
+        raise
+    return target
 
 
 def sha256(path: PathLike) -> str:

@@ -17,7 +17,6 @@ also what :meth:`Encoder.numpy_features` and :meth:`Encoder.streaming` run.
 from __future__ import annotations
 
 import json
-import os
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -27,7 +26,7 @@ import torch
 from numpy.typing import ArrayLike, NDArray
 from torch import nn
 
-from npst3_gym.core.files import PathLike, sha256
+from npst3_gym.core.files import PathLike, atomic_write, sha256
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.encoder.numpy_encoder import (
     BUNDLED_SAFETENSORS,
@@ -191,10 +190,7 @@ def save_weights(module: MotionAutoencoder, path: PathLike, metadata: dict[str, 
         "metadata": json.dumps(metadata or {}, sort_keys=True),
         "state_dict": {name: tensor.detach().cpu().contiguous() for name, tensor in module.state_dict().items()},
     }
-    temporary = file.with_name(file.name + ".tmp")
-    torch.save(payload, temporary)
-    os.replace(temporary, file)  # never leave a half-written weight file behind
-    return file
+    return atomic_write(file, lambda temporary: torch.save(payload, temporary))
 
 
 def bundled_weights_path() -> Path:

@@ -16,7 +16,6 @@ is the loader that accepts every kind of weight file.
 from __future__ import annotations
 
 import json
-import os
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
@@ -24,7 +23,7 @@ from pathlib import Path
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from npst3_gym.core.files import PathLike
+from npst3_gym.core.files import PathLike, atomic_write
 from npst3_gym.core.motion import WINDOW_SAMPLES
 
 #: Channels of the feature map.
@@ -313,11 +312,8 @@ def save_safetensors(
     length = int.from_bytes(raw[:8], "little")
     header = json.dumps(json.loads(raw[8 : 8 + length]), sort_keys=True, separators=(",", ":")).encode()
     header += b" " * (-len(header) % 8)  # the data stays 8-byte aligned, as safetensors writes it
-    file.parent.mkdir(parents=True, exist_ok=True)
-    temporary = file.with_name(file.name + ".tmp")
-    temporary.write_bytes(len(header).to_bytes(8, "little") + header + raw[8 + length :])
-    os.replace(temporary, file)  # never leave a half-written weight file behind
-    return file
+    data = len(header).to_bytes(8, "little") + header + raw[8 + length :]
+    return atomic_write(file, lambda temporary: temporary.write_bytes(data))
 
 
 def _check_tensors(tensors: Mapping[str, NDArray[np.generic]], where: str) -> None:

@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.files import PathLike, sha256
+from npst3_gym.core.files import PathLike, atomic_write, sha256
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, fit_in_threshold, resample, split_windows
 from npst3_gym.encoder import MotionAutoencoder, bundled_weights_path, export_safetensors, load_encoder, save_weights
 from npst3_gym.motions.readers import Recording, read_motion
@@ -311,19 +311,16 @@ def train_encoder(
             )
             writer.add_scalar("mse_mm2/validation", validation_mse, epoch + 1)
             bar.set_postfix(train=f"{train_loss:.1f}", val=f"{validation_mse:.1f}")
-            torch.save(
-                {
-                    "settings": settings,
-                    "epoch": epoch + 1,
-                    "model": module.state_dict(),
-                    "optimizer": optimizer.state_dict(),
-                    "generator": generator.get_state(),
-                    "torch_rng": torch.get_rng_state(),
-                    "history": json.dumps(history),
-                },
-                checkpoint.with_suffix(".tmp"),
-            )
-            os.replace(checkpoint.with_suffix(".tmp"), checkpoint)
+            state = {
+                "settings": settings,
+                "epoch": epoch + 1,
+                "model": module.state_dict(),
+                "optimizer": optimizer.state_dict(),
+                "generator": generator.get_state(),
+                "torch_rng": torch.get_rng_state(),
+                "history": json.dumps(history),
+            }
+            atomic_write(checkpoint, lambda temporary: torch.save(state, temporary))  # noqa: B023 (called at once)
     writer.close()
 
     card: dict[str, Any] = {

@@ -25,7 +25,6 @@ Only the standard library and numpy are imported here; torch is imported by the 
 from __future__ import annotations
 
 import json
-import os
 import time
 from collections.abc import Callable, Iterable
 from pathlib import Path
@@ -34,7 +33,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.files import PathLike, sha256
+from npst3_gym.core.files import PathLike, atomic_write, sha256
 
 #: The progress file's name inside a run folder.
 PROGRESS_FILE = "progress.json"
@@ -159,29 +158,18 @@ class RunFolder:
     def _write(self, name: str, write: Callable[[Path], Any]) -> Path:
         """Let ``write`` fill a temporary file next to ``name``, flush it to disk, then put it in
         ``name``'s place; on any error the temporary file is removed and ``name`` is left as it was."""
-        target = self.file(name)
-        temp = target.with_name(f".{target.name}.{os.getpid()}.tmp")  # a suffix SB3 and numpy keep as is
-        try:
-            write(temp)
-            with temp.open("rb+") as stream:
-                os.fsync(stream.fileno())
-            if name != PROGRESS_FILE:  # the digest first: a kill before the replace leaves the old file's there too
-                self.checksums[name] = [*self.checksums.get(name, [])[-1:], sha256(temp)]
+
+        def digest_first(temporary: Path) -> None:
+            # the digest first: a kill before the replace leaves the old file's there too
+            if name != PROGRESS_FILE:
+                self.checksums[name] = [*self.checksums.get(name, [])[-1:], sha256(temporary)]
                 self._write_checksums()
-            os.replace(temp, target)
-        except BaseException:
-            temp.unlink(missing_ok=True)
-            raise
-        return target
+
+        return atomic_write(self.file(name), write, before_replace=digest_first)
 
     def _write_checksums(self) -> None:
-        target = self.file(CHECKSUMS_FILE)
-        temp = target.with_name(f".{target.name}.{os.getpid()}.tmp")
-        with temp.open("w") as stream:
-            stream.write(json.dumps(self.checksums, indent=1) + "\n")
-            stream.flush()
-            os.fsync(stream.fileno())
-        os.replace(temp, target)
+        text = json.dumps(self.checksums, indent=1) + "\n"
+        atomic_write(self.file(CHECKSUMS_FILE), lambda temporary: temporary.write_text(text))
 
 
 def _with_suffix(name: str, suffix: str) -> str:

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
+from npst3_gym.core.files import atomic_write
 from npst3_gym.core.losses import TERMS, LossWeights
 
 
@@ -115,17 +116,13 @@ class ResumeCheckpoints(BaseCallback):
     def save(self) -> None:
         """Write the checkpoint now."""
         import json
-        import os
 
         folder = Path(self.folder)
         folder.mkdir(parents=True, exist_ok=True)
         self._last = self.num_timesteps
 
         def replace(name: str, write: Any) -> None:
-            target = folder / name
-            temp = folder / f".{target.stem}.tmp{target.suffix}"  # SB3 keeps a .zip/.pkl suffix as it is
-            write(temp)
-            os.replace(temp, target)
+            atomic_write(folder / name, write)
 
         # The buffer first: a kill between the two leaves a model no newer than its buffer.
         if hasattr(self.model, "save_replay_buffer"):

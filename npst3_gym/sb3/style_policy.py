@@ -36,7 +36,7 @@ from typing import Any, Literal, TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.files import sha256, warn_pickle_once
+from npst3_gym.core.files import atomic_write, sha256, warn_pickle_once
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
 from npst3_gym.core.stepping import ACTION_MODES, ActionMode
@@ -201,13 +201,10 @@ def seal_card(card: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def write_card(path: str | Path, card: Mapping[str, Any]) -> Path:
-    """Write a sealed model card (:func:`seal_card`) to ``path`` atomically (a ``.tmp`` file, then a rename);
+    """Write a sealed model card (:func:`seal_card`) to ``path`` atomically (``core.files.atomic_write``);
     returns the path. To re-seal a card edited on purpose: ``write_card(p, json.loads(p.read_text()))``."""
-    target = Path(path)
-    temporary = target.with_name(target.name + ".tmp")
-    temporary.write_text(json.dumps(seal_card(card), indent=2) + "\n")
-    os.replace(temporary, target)
-    return target
+    text = json.dumps(seal_card(card), indent=2) + "\n"
+    return atomic_write(path, lambda temporary: temporary.write_text(text))
 
 
 def _check_card(card: Any, card_path: Path) -> dict[str, Any]:
@@ -301,7 +298,6 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
 
 #: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode
 #: loss) and ``"td3"`` (stock SB3 TD3, bundled for the styles where it reaches held-out gain >= 0.5).
-#: Which bundled policy of a style: the refined actor, or stock TD3's (where bundled).
 PolicyKind: TypeAlias = Literal["refined", "td3"]
 POLICY_KINDS: tuple[PolicyKind, ...] = ("refined", "td3")
 
