@@ -17,6 +17,7 @@ import numpy as np
 import pandas as pd
 
 import npst3_gym  # noqa: F401
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.learn.optimize import optimize_windows
 from npst3_gym.motions.styles import load_style
 
@@ -26,7 +27,7 @@ def main() -> int:
     parser.add_argument("--eval-csv", required=True)
     parser.add_argument("--style", default="happy")
     parser.add_argument("--episodes", type=int, default=20)
-    parser.add_argument("--iterations", type=int, default=60)
+    parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
     args = parser.parse_args()
     env = gym.make("NPST3-Point-v0", style=args.style)
     contents = []

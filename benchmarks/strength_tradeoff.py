@@ -19,6 +19,7 @@ import numpy as np
 from benchmarks.env_speed import _write_section
 from npst3_gym.core.content import EXAMPLES, example_content
 from npst3_gym.core.losses import TERMS, LossWeights, episode_terms
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.encoder import load_encoder
 from npst3_gym.learn.optimize import optimize_windows
 from npst3_gym.motions.styles import list_styles, load_style
@@ -30,7 +31,7 @@ STRENGTHS = (0.0, 0.25, 0.5, 0.75, 1.0)
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--iterations", type=int, default=60)
+    parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
     parser.add_argument("--out", default=str(ROOT / "docs" / "stylize.md"))
     parser.add_argument("--figure", default=str(ROOT / "docs" / "figures" / "strength_tradeoff.png"))
     args = parser.parse_args()

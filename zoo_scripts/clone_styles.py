@@ -16,7 +16,7 @@ from pathlib import Path
 
 import torch
 
-from npst3_gym.core.names import STYLES
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS, STYLES
 from npst3_gym.learn.cloning import Dataset, Validation, clone_style
 from npst3_gym.learn.runs import RunFolder
 
@@ -115,7 +115,7 @@ def main() -> int:
     parser.add_argument("--dagger-rounds", type=int, default=2)
     parser.add_argument("--dagger-episodes", type=int, default=96, help="rollouts relabelled per DAgger round")
     parser.add_argument("--epochs", type=int, default=20, help="regression epochs after each round")
-    parser.add_argument("--iterations", type=int, default=60, help="optimiser iterations per window")
+    parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS, help="optimiser iterations per window")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument("--resume", action="store_true", help="go on from each style's last finished round")

@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.evaluation import (
     EvaluationResult,
     compare_policies,
@@ -229,7 +230,7 @@ def main() -> int:
     parser.add_argument("--robots", nargs="+", default=["point", "panda", "teo"])
     parser.add_argument("--random", type=int, default=20)
     parser.add_argument("--runs", default=str(ROOT / "runs"), help="training logs (for the curves)")
-    parser.add_argument("--iterations", type=int, default=60)
+    parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
     parser.add_argument("--docs", default=str(DOCS), help="the docs folder to write into")
     args = parser.parse_args()
     torch.set_num_threads(1)

@@ -15,7 +15,7 @@ from typing import Any
 
 from npst3_gym.cli.train_style import METHODS as TRAIN_METHODS  # numpy only
 from npst3_gym.core.motion import RATE_HZ
-from npst3_gym.core.names import ROBOTS
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, ROBOTS
 from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
 
 #: The commands that run torch networks (``--threads`` applies to them).
@@ -306,15 +306,21 @@ def build_parser() -> argparse.ArgumentParser:
     stylize.add_argument("--robot", choices=ROBOTS, default="point")
     stylize.add_argument("--out", default="npst3_out", help="output folder (default: npst3_out)")
     stylize.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
-    stylize.add_argument("--iterations", type=_positive_int, default=60, help="optimiser iterations per window")
+    stylize.add_argument(
+        "--iterations", type=_positive_int, default=OPTIMIZE_ITERATIONS, help="optimiser iterations per window"
+    )
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
     stylize.add_argument(
         "--rate-hz", type=_positive_float, default=None, help="a CSV content's rate when it has no t column"
     )
     stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
     stylize.add_argument("--force", action="store_true", help="overwrite the results already in --out")
-    stylize.add_argument("--marker", default="RFIN", help="C3D marker of content and style files (default RFIN)")
-    stylize.add_argument("--joint", default="Hand_R", help="BVH joint of content and style files (default Hand_R)")
+    stylize.add_argument(
+        "--marker", default=DEFAULT_MARKER, help=f"C3D marker of content and style files (default {DEFAULT_MARKER})"
+    )
+    stylize.add_argument(
+        "--joint", default=DEFAULT_JOINT, help=f"BVH joint of content and style files (default {DEFAULT_JOINT})"
+    )
     stylize.set_defaults(handler=_stylize)
 
     online = commands.add_parser(
@@ -350,7 +356,9 @@ def build_parser() -> argparse.ArgumentParser:
     evaluate.add_argument(
         "--random", type=_non_negative, default=20, help="random linear and smooth contents each (default 20)"
     )
-    evaluate.add_argument("--iterations", type=_positive_int, default=60, help="optimiser iterations per window")
+    evaluate.add_argument(
+        "--iterations", type=_positive_int, default=OPTIMIZE_ITERATIONS, help="optimiser iterations per window"
+    )
     evaluate.add_argument("--out", default="npst3_out/evaluation", help="output folder")
     evaluate.set_defaults(handler=_evaluate)
 
@@ -365,8 +373,8 @@ def build_parser() -> argparse.ArgumentParser:
     train_style.add_argument("--demo", required=True, help="bundled style name or demonstration file")
     train_style.add_argument("--name", required=True, help="the style's name (model card, recognition label)")
     train_style.add_argument("--window", default="auto", help="'auto' (the most typical 5-s window) or its index")
-    train_style.add_argument("--marker", default="RFIN", help="C3D marker (default RFIN)")
-    train_style.add_argument("--joint", default="Hand_R", help="BVH joint (default Hand_R)")
+    train_style.add_argument("--marker", default=DEFAULT_MARKER, help=f"C3D marker (default {DEFAULT_MARKER})")
+    train_style.add_argument("--joint", default=DEFAULT_JOINT, help=f"BVH joint (default {DEFAULT_JOINT})")
     train_style.add_argument(
         "--max-shrink", type=_shrink_factor, default=5.0, help="most a too-big window is scaled down (>= 1)"
     )

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from npst3_gym.core.motion import RATE_HZ
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS
 
 
 def run_stylize(
@@ -32,13 +33,13 @@ def run_stylize(
     policy: str | None = None,
     robot: str = "point",
     strength: float = 1.0,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     video: bool = True,
     rate_hz: float | None = None,
     encoder: Any = None,
     force: bool = False,
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
 ) -> list[dict[str, Any]]:
     """Run the job (see the module docstring); returns the summary rows.
 

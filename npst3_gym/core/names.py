@@ -1,4 +1,5 @@
-"""The project's names, one place each: bodies (robots), their env ids, and the bundled styles."""
+"""The project's names and shared defaults, one place each: bodies (robots), their env ids, the bundled styles,
+the default marker and joint of motion files, and the direct optimiser's default iterations."""
 
 from __future__ import annotations
 
@@ -13,6 +14,14 @@ ENV_IDS: tuple[str, ...] = tuple(ENV_BY_ROBOT[robot] for robot in ROBOTS)
 
 #: The bundled styles (emotions), in the order scripts and reports list them.
 STYLES: tuple[str, ...] = ("angry", "happy", "calm", "sad")
+
+#: The C3D marker read by default: the right hand's finger (the marker the bundled encoder was trained on).
+DEFAULT_MARKER: str = "RFIN"
+#: The BVH joint read by default: the right hand.
+DEFAULT_JOINT: str = "Hand_R"
+
+#: The direct optimiser's default iterations per window (step 0.2; 0.54 s per window on 2 cores).
+OPTIMIZE_ITERATIONS: int = 60
 
 
 def check_robot(robot: str) -> str:

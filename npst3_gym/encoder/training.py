@@ -37,6 +37,7 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike, atomic_write, sha256
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, fit_in_threshold, resample, split_windows
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER
 from npst3_gym.encoder import MotionAutoencoder, bundled_weights_path, export_safetensors, load_encoder, save_weights
 from npst3_gym.motions.readers import Recording, read_motion
 
@@ -56,8 +57,8 @@ class TrainingConfig:
     rotate: bool = True
     mirror: bool = True
     scale_range: tuple[float, float] = (0.7, 1.3)
-    markers: list[str] = field(default_factory=lambda: ["RFIN"])
-    joint: str = "Hand_R"
+    markers: list[str] = field(default_factory=lambda: [DEFAULT_MARKER])
+    joint: str = DEFAULT_JOINT
     checkpoint_every: int = 25
     feature_scale_reference: str | None = None
 
@@ -429,8 +430,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--validation-files", nargs="*", default=[], help="file names held out for validation")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-augment", action="store_true", help="no rotation, mirroring or scaling")
-    parser.add_argument("--markers", nargs="+", default=["RFIN"], help="C3D marker labels to use")
-    parser.add_argument("--joint", default="Hand_R", help="BVH joint name")
+    parser.add_argument("--markers", nargs="+", default=[DEFAULT_MARKER], help="C3D marker labels to use")
+    parser.add_argument("--joint", default=DEFAULT_JOINT, help="BVH joint name")
     parser.add_argument("--checkpoint-every", type=int, default=25, help="epochs between checkpoints")
     parser.add_argument(
         "--match-feature-scale",

@@ -31,7 +31,7 @@ from npst3_gym.core.content import EXAMPLES, HELD_OUT_SEED, example_content, lin
 from npst3_gym.core.kinematics import StyleClassifier, cross_validated_accuracy
 from npst3_gym.core.losses import TERMS
 from npst3_gym.core.motion import WINDOW_SAMPLES
-from npst3_gym.core.names import ENV_BY_ROBOT
+from npst3_gym.core.names import ENV_BY_ROBOT, OPTIMIZE_ITERATIONS
 from npst3_gym.envs.episode import policy_act, run_episode, track
 from npst3_gym.motions.styles import bundled_demo, list_styles, load_style
 from npst3_gym.sb3.style_policy import load_policy
@@ -127,7 +127,7 @@ def evaluate_style(
     contents: Mapping[str, NDArray[np.float64]],
     *,
     robots: Sequence[str] = ("point",),
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     planned: NDArray[np.float64] | None = None,
     encoder: Any = None,
     style_mm: NDArray[np.float64] | None = None,
@@ -242,7 +242,7 @@ def run_evaluation(
     *,
     robots: Sequence[str] = ("point",),
     contents: Mapping[str, NDArray[np.float64]] | None = None,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
     progress: bool = True,
     family: str = "synthetic",

@@ -10,6 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.losses import LossOptions
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.envs.episodes import window_returns
 from npst3_gym.evaluation.metrics import demo_classifier, recognition_rate, reversal_rate
 from npst3_gym.motions.styles import load_style
@@ -19,7 +20,7 @@ def velocity_variants(
     contents: Mapping[str, NDArray[np.float64]],
     styles: Sequence[str],
     *,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
     classifier: Any = None,
 ) -> Any:

@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from npst3_gym.core.content import VALIDATION_SEED, cloning_seed, training_contents
 from npst3_gym.core.losses import LossOptions
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.encoder import load_encoder
 from npst3_gym.envs.episodes import window_returns
 from npst3_gym.learn.optimize import optimize_windows
@@ -128,7 +129,7 @@ def teacher_labels(
     *,
     prefix_mm: NDArray[np.float64] | None = None,
     prefix_samples: NDArray[np.int64] | None = None,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
     chunk: int = 64,
 ) -> tuple[dict[str, NDArray[np.float32]], NDArray[np.float32], NDArray[np.float64]]:
@@ -162,7 +163,7 @@ def clone_style(
     dagger_episodes: int = 96,
     prefixes: tuple[int, ...] = (8, 20, 32),
     epochs: int = 20,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     seed: int = 0,
     encoder: Any = None,
     data: Dataset | None = None,
@@ -229,7 +230,7 @@ class Validation:
         style_mm: NDArray[np.float64],
         count: int = 16,
         seed: int = VALIDATION_SEED,
-        iterations: int = 60,
+        iterations: int = OPTIMIZE_ITERATIONS,
         options: LossOptions | None = None,
     ) -> Validation:
         opts = options or LossOptions()

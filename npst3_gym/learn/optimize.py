@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.losses import LossOptions, LossWeights
 from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.encoder import KERNEL_SIZE, Encoder, load_encoder
 from npst3_gym.envs.episodes import window_returns
 
@@ -255,7 +256,7 @@ def optimize_windows(
     encoder: Any = None,
     weights: LossWeights | dict[str, float] | None = None,
     options: LossOptions | None = None,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     learning_rate: float = 0.2,
     start_mm: ArrayLike | None = None,
     prefix_mm: ArrayLike | None = None,

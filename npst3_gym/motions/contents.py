@@ -10,11 +10,12 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.content import EXAMPLES, example_content
 from npst3_gym.core.motion import RATE_HZ
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER
 from npst3_gym.motions.readers import read_motion
 
 
 def load_content(
-    source: str, *, rate_hz: float | None = None, marker: str = "RFIN", joint: str = "Hand_R"
+    source: str, *, rate_hz: float | None = None, marker: str = DEFAULT_MARKER, joint: str = DEFAULT_JOINT
 ) -> NDArray[np.float64]:
     """A content motion (N, 3) in mm at 10 Hz starting at the origin, from an example name or a file.
 

@@ -24,6 +24,7 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike
 from npst3_gym.core.motion import RATE_HZ, ResampleMethod, resample, validate_motion, validate_timestamps
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER
 
 LengthUnit = Literal["mm", "cm", "m", "in"]
 
@@ -257,7 +258,7 @@ def _c3d_unit(c3d: Any, file: Path) -> str:
     return text
 
 
-def read_c3d(path: PathLike, marker: str = "RFIN") -> Recording:
+def read_c3d(path: PathLike, marker: str = DEFAULT_MARKER) -> Recording:
     """Read one marker's trajectory from a C3D file (with ezc3d).
 
     Args:
@@ -318,7 +319,7 @@ def _bvh_parse_line(file: Any, line_number: int) -> tuple[int, list[str], tuple[
     return line_number, tokens, (file, line_number, len(line) - len(line.lstrip()) + len(tokens[0]), line)
 
 
-def read_bvh(path: PathLike, joint: str = "Hand_R", *, unit: LengthUnit = "cm", z_up: bool = True) -> Recording:
+def read_bvh(path: PathLike, joint: str = DEFAULT_JOINT, *, unit: LengthUnit = "cm", z_up: bool = True) -> Recording:
     """Read one joint's world position from a BVH file by forward kinematics (with bvhio).
 
     Args:
@@ -380,8 +381,8 @@ def _bvh_frame_time(path: Path) -> float:
 def read_motion(
     path: PathLike,
     *,
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
     unit: LengthUnit | None = None,
     rate_hz: float | None = None,
 ) -> Recording:

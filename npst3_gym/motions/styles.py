@@ -30,6 +30,7 @@ from npst3_gym.core.motion import (
     validate_motion,
     validate_timestamps,
 )
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER
 from npst3_gym.motions.readers import LengthUnit, Recording, read_motion, read_vicon_log
 
 #: The paper's styles: name → (file in the original's ``styles/`` folder, chosen window).
@@ -52,8 +53,8 @@ def demo_motion(
     *,
     rate_hz: float | None = None,
     unit: LengthUnit | None = None,
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
     method: ResampleMethod = "lowpass",
 ) -> NDArray[np.float64]:
     """A demonstration as one (N, 3) motion in mm at 10 Hz.
@@ -84,8 +85,8 @@ def load_demo(
     stride: int | None = None,
     rate_hz: float | None = None,
     unit: LengthUnit | None = None,
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
     method: ResampleMethod = "lowpass",
 ) -> NDArray[np.float64]:
     """A demonstration cut into 5-s windows: (K, 50, 3) in mm at 10 Hz, each starting at zero.
@@ -191,8 +192,8 @@ def load_style(
     window: int | None = None,
     *,
     fit: bool = True,
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
 ) -> NDArray[np.float64]:
     """One style window: (50, 3) in mm at 10 Hz, starting at the origin.
 

@@ -30,7 +30,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.motion import EPISODE_STEPS as SPAN
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample, validate_motion
-from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
+from npst3_gym.core.names import ENV_BY_ROBOT, OPTIMIZE_ITERATIONS, check_robot
 from npst3_gym.envs.episode import policy_act, run_episode
 from npst3_gym.envs.episodes import window_returns
 from npst3_gym.motions.styles import load_style
@@ -51,7 +51,7 @@ def stylize(
     rate_hz: float | None = None,
     strength: float = 1.0,
     encoder: Any = None,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     progress: bool = False,
 ) -> NDArray[np.float64]:
     """Stylize a content motion (N, 3) in mm; returns the stylized motion (N', 3) in mm at 10 Hz.
@@ -119,7 +119,9 @@ def _window_layout(samples: int) -> tuple[int, int]:
 SECONDS_PER_WINDOW: dict[str, float] = {"optimize": 0.33 / 60, "policy point": 0.1, "policy robot": 0.4}
 
 
-def estimate_seconds(samples: int, *, method: str = "optimize", robot: str = "point", iterations: int = 60) -> float:
+def estimate_seconds(
+    samples: int, *, method: str = "optimize", robot: str = "point", iterations: int = OPTIMIZE_ITERATIONS
+) -> float:
     """The expected wall-clock (s) of stylizing a 10-Hz content of ``samples`` samples in one style: windows times
     :data:`SECONDS_PER_WINDOW` (per iteration for ``optimize``). A rough figure for a quiet 2-core machine; a busy
     or slower one takes up to several times longer."""

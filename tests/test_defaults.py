@@ -1,0 +1,39 @@
+"""One source per default (issue 26): the marker, the joint and the optimiser's iterations are named once, in
+npst3_gym.core.names, and every public signature and command takes them from there."""
+
+import inspect
+
+from npst3_gym.core import names
+
+
+def _default(function, parameter):
+    return inspect.signature(function).parameters[parameter].default
+
+
+def test_marker_and_joint_defaults_come_from_core_names():
+    from npst3_gym.motions import contents, readers, styles
+
+    for function in (readers.read_c3d, readers.read_motion, styles.load_style, contents.load_content):
+        assert _default(function, "marker") is names.DEFAULT_MARKER
+    for function in (readers.read_bvh, readers.read_motion, styles.load_style, contents.load_content):
+        assert _default(function, "joint") is names.DEFAULT_JOINT
+
+
+def test_the_optimisers_iterations_come_from_core_names():
+    from npst3_gym.learn import cloning, optimize
+    from npst3_gym.stylize import offline
+
+    for function in (optimize.optimize_windows, offline.stylize, offline.estimate_seconds, cloning.clone_style):
+        assert _default(function, "iterations") == names.OPTIMIZE_ITERATIONS
+
+
+def test_the_commands_take_the_same_defaults():
+    from npst3_gym.cli.main import build_parser
+
+    commands = build_parser()._subparsers._group_actions[0].choices  # type: ignore[union-attr]
+    stylize = commands["stylize"].parse_args(["--content", "line", "--style", "happy"])
+    assert (stylize.marker, stylize.joint, stylize.iterations) == (
+        names.DEFAULT_MARKER,
+        names.DEFAULT_JOINT,
+        names.OPTIMIZE_ITERATIONS,
+    )
