@@ -646,6 +646,47 @@ def _running_heartbeat_ages(url: str) -> list[float]:
 
 
 @pytest.mark.slow
+def test_workers_released_at_one_moment_on_fresh_databases_all_open_the_study(postgres_url):
+    """Three processes per fresh database wait at a barrier (a file), then open the study at the same instant: on
+    Optuna alone about 2 in 5 such workers crash on the schema race (IntegrityError creating alembic_version's
+    type); :func:`~npst3_gym.sb3.search.prepare_study` serialises it."""
+    import psycopg
+    from processes import started, wait_for
+
+    from npst3_gym.sb3.search import load_study
+
+    admin = postgres_url.rsplit("/", 1)[0].replace("postgresql+psycopg://postgres@", "")
+    host, port = admin.split(":")
+    folder = Path(tempfile.mkdtemp(prefix="npst3-barrier-"))
+    try:
+        for round_ in range(3):
+            with psycopg.connect(f"host={host} port={port} user=postgres dbname=postgres", autocommit=True) as db:
+                db.execute(f"CREATE DATABASE barrier{round_}")
+            url = postgres_url.rsplit("/", 1)[0] + f"/barrier{round_}"
+            go = folder / f"go{round_}"
+            code = "import pathlib, sys, time\nfrom npst3_gym.sb3.search import prepare_study\n"
+            code += "pathlib.Path(sys.argv[1]).touch()\n"
+            code += f"while not pathlib.Path({str(go)!r}).exists(): time.sleep(0.001)\n"
+            code += f"prepare_study({url!r}, {STUDY!r}, 60)\n"
+            with contextlib.ExitStack() as stack:
+                ready = [folder / f"ready{round_}-{index}" for index in range(3)]
+                workers = [
+                    stack.enter_context(
+                        started([sys.executable, "-c", code, str(path)], env=_env(), stderr=subprocess.PIPE, text=True)
+                    )
+                    for path in ready
+                ]
+                wait_for(lambda paths=ready: all(path.exists() for path in paths), "the three workers at the barrier")
+                go.touch()
+                for worker in workers:
+                    _, err = worker.communicate(timeout=120)
+                    assert worker.returncode == 0, err[-2000:]
+            assert load_study(url, STUDY).direction.name == "MAXIMIZE"
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+@pytest.mark.slow
 def test_a_killed_postgresql_worker_leaves_the_study_intact_and_its_trial_is_failed_later(postgres_study):
     import optuna
 
