@@ -50,6 +50,7 @@ def main() -> int:
     import pandas as pd
     from stable_baselines3 import TD3
 
+    from npst3_gym.core.files import warn_pickle_once
     from npst3_gym.sb3.zoo import find_model, saved_env_kwargs
 
     env_id = ENVS[args.robot]
@@ -63,6 +64,7 @@ def main() -> int:
         kwargs = saved_env_kwargs(model_path)
         kwargs["style"] = style
         env = gym.make(env_id, **kwargs)
+        warn_pickle_once(model_path, "SB3 model zip")
         model = TD3.load(model_path, device="cpu")
         policy = run_episodes(env, policy_act(model), args.episodes)
         follow = run_episodes(env, follow_act(env), args.episodes)
