@@ -1,8 +1,8 @@
-# rl_zoo3 TD3 hyperparameters for the npst3-gym envs: the CPU profile, without the reward critic, for every env id
-# (hyperparams/td3.yml's robot entries; its NPST3-Point-v0 entry adds the reward critic).
-# Same entries as the Python module npst3_gym.sb3.hyperparams.td3_cpu (a test keeps them equal).
+# Generated from the module npst3_gym.sb3.hyperparams.td3_cpu by `python -m tools.hyperparams_yaml`:
+# do not edit; edit the module and run the tool (a test checks that this file is up to date).
+# The CPU profile (without the reward critic) for every env id (``--conf-file npst3_gym.sb3.hyperparams.td3_cpu``); see td3.py (``CPU``).
 # python -m rl_zoo3.train --algo td3 --env NPST3-Point-v0 --gym-packages npst3_gym --conf-file hyperparams/td3_cpu.yml
-NPST3-Point-v0: &cpu
+NPST3-Point-v0:
   n_timesteps: 100000
   policy: npst3_gym.sb3.policies.NPST3Policy
   policy_kwargs: {preset: cpu}
@@ -19,9 +19,49 @@ NPST3-Point-v0: &cpu
   noise_std: 0.1
   target_policy_noise: 0.2
   target_noise_clip: 0.5
-  env_wrapper:  # env options through a wrapper, not env_kwargs: see npst3_gym/wrappers.py
+  env_wrapper:
   - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
   callback: npst3_gym.sb3.callbacks.LossTermsCallback
   monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
-NPST3-Panda-v0: *cpu
-NPST3-TEO-v0: *cpu
+NPST3-Panda-v0:
+  n_timesteps: 100000
+  policy: npst3_gym.sb3.policies.NPST3Policy
+  policy_kwargs: {preset: cpu}
+  learning_rate: 0.001
+  buffer_size: 200000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  policy_delay: 2
+  learning_starts: 980
+  train_freq: 1
+  gradient_steps: 1
+  noise_type: normal
+  noise_std: 0.1
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  env_wrapper:
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+  monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
+NPST3-TEO-v0:
+  n_timesteps: 100000
+  policy: npst3_gym.sb3.policies.NPST3Policy
+  policy_kwargs: {preset: cpu}
+  learning_rate: 0.001
+  buffer_size: 200000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  policy_delay: 2
+  learning_starts: 980
+  train_freq: 1
+  gradient_steps: 1
+  noise_type: normal
+  noise_std: 0.1
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  env_wrapper:
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+  monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))

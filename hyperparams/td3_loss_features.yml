@@ -1,12 +1,14 @@
-# rl_zoo3 TD3 hyperparameters for the npst3-gym envs: the CPU profile with the TD3 study's critic levers.
-# Same entries as the Python module npst3_gym.sb3.hyperparams.td3_loss_features (a test keeps them equal).
-# The afterstate critic and the encoder's loss features (docs/results.md, "Stock TD3"): with them TD3 from scratch
-# beat following on calm within 10,000 steps, at about a third of the CPU profile's updates per second.
+# Generated from the module npst3_gym.sb3.hyperparams.td3_loss_features by `python -m tools.hyperparams_yaml`:
+# do not edit; edit the module and run the tool (a test checks that this file is up to date).
+# The CPU profile with the TD3 study's critic levers, for every env id (``--conf-file npst3_gym.sb3.hyperparams.td3_loss_features``); see td3.py (``LOSS_FEATURES``).
 # python -m rl_zoo3.train --algo td3 --env NPST3-Point-v0 --gym-packages npst3_gym --conf-file hyperparams/td3_loss_features.yml
-NPST3-Point-v0: &features
+NPST3-Point-v0:
   n_timesteps: 100000
   policy: npst3_gym.sb3.policies.NPST3Policy
-  policy_kwargs: {preset: cpu, afterstate_critic: true, features_extractor_kwargs: {loss_features: true}}
+  policy_kwargs:
+    preset: cpu
+    afterstate_critic: true
+    features_extractor_kwargs: {loss_features: true}
   learning_rate: 0.001
   buffer_size: 200000
   batch_size: 256
@@ -20,9 +22,55 @@ NPST3-Point-v0: &features
   noise_std: 0.1
   target_policy_noise: 0.2
   target_noise_clip: 0.5
-  env_wrapper:  # env options through a wrapper, not env_kwargs: see npst3_gym/wrappers.py
+  env_wrapper:
   - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
   callback: npst3_gym.sb3.callbacks.LossTermsCallback
   monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
-NPST3-Panda-v0: *features
-NPST3-TEO-v0: *features
+NPST3-Panda-v0:
+  n_timesteps: 100000
+  policy: npst3_gym.sb3.policies.NPST3Policy
+  policy_kwargs:
+    preset: cpu
+    afterstate_critic: true
+    features_extractor_kwargs: {loss_features: true}
+  learning_rate: 0.001
+  buffer_size: 200000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  policy_delay: 2
+  learning_starts: 980
+  train_freq: 1
+  gradient_steps: 1
+  noise_type: normal
+  noise_std: 0.1
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  env_wrapper:
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+  monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
+NPST3-TEO-v0:
+  n_timesteps: 100000
+  policy: npst3_gym.sb3.policies.NPST3Policy
+  policy_kwargs:
+    preset: cpu
+    afterstate_critic: true
+    features_extractor_kwargs: {loss_features: true}
+  learning_rate: 0.001
+  buffer_size: 200000
+  batch_size: 256
+  gamma: 0.99
+  tau: 0.005
+  policy_delay: 2
+  learning_starts: 980
+  train_freq: 1
+  gradient_steps: 1
+  noise_type: normal
+  noise_std: 0.1
+  target_policy_noise: 0.2
+  target_noise_clip: 0.5
+  env_wrapper:
+  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
+  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+  monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))

@@ -1,3 +1,5 @@
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -108,8 +110,13 @@ def test_saved_policy_reloads_with_its_preset(tmp_path):
         ("hyperparams/td3_cpu.yml", td3_cpu),
     ],
 )
-def test_yaml_and_module_configs_agree(path, module):
-    assert yaml.safe_load((PROJECT / path).read_text()) == module.hyperparams
+def test_yaml_configs_are_generated_from_the_modules(path, module):
+    """hyperparams/*.yml are written by tools/hyperparams_yaml.py from the modules: the one source of the values."""
+    from tools.hyperparams_yaml import render
+
+    text = (PROJECT / path).read_text()
+    assert text == render(Path(path).stem), f"{path} is out of date: run python -m tools.hyperparams_yaml"
+    assert yaml.safe_load(text) == module.hyperparams
     assert set(module.hyperparams) == set(npst3_gym.ENV_IDS)
 
 

@@ -199,21 +199,17 @@ def _train_style(args: argparse.Namespace) -> int:
 
 
 def _read_td3_config(path: Path) -> dict[str, Any]:
-    """A TD3 config for ``train-style --method td3``: a YAML mapping of settings, or a zoo config (its
-    NPST3-Point-v0 entry)."""
-    import yaml
+    """A TD3 config for ``train-style --method td3``: a mapping of settings, or a zoo config (its NPST3-Point-v0
+    entry), read as every zoo config is (:func:`npst3_gym.sb3.zoo.read_config`: YAML, ``.py`` or a module)."""
+    from npst3_gym.sb3.zoo import read_config
 
     if not path.is_file():
         raise ValueError(f"--td3-config {path}: no such file")
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (yaml.YAMLError, UnicodeDecodeError) as error:
-        raise ValueError(f"--td3-config {path}: not a YAML file ({str(error).splitlines()[0]})") from None
-    if isinstance(data, dict) and "NPST3-Point-v0" in data:
-        data = data["NPST3-Point-v0"]
-    if not isinstance(data, dict):
+    data = read_config(str(path), option="--td3-config")
+    entry = data.get("NPST3-Point-v0", data)
+    if not isinstance(entry, dict):
         raise ValueError(f"--td3-config {path}: expected a mapping of TD3 settings (or a zoo config)")
-    return data
+    return dict(entry)
 
 
 def _window_index(text: str) -> int:

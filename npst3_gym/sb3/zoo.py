@@ -70,23 +70,24 @@ def _option(args: list[str], *names: str) -> str | None:
     return None
 
 
-def config_entry(config: str, env_id: str) -> dict[str, Any]:
-    """``env_id``'s entry in a zoo config (a YAML/.py path or a module name), or its ``default`` entry.
+def read_config(config: str, *, option: str = "--conf-file") -> dict[str, Any]:
+    """The mapping a zoo config holds: a YAML file (``.yml``, ``.yaml`` or any other existing file but ``.py``), a
+    ``.py`` file's ``hyperparams`` (executed, as rl_zoo3 does), or an importable module's ``hyperparams``.
 
     Raises:
-        ValueError: no such file or module, a file that is not a zoo config (a mapping of env ids to entries),
-            or an entry that is not a mapping.
+        ValueError: no such file or module, or not a mapping (the message starts with ``option`` and the name).
     """
+    is_yaml = config.endswith((".yml", ".yaml")) or (Path(config).is_file() and not config.endswith(".py"))
     if config.endswith((".yml", ".yaml", ".py")) and not Path(config).is_file():
-        raise ValueError(f"--conf-file {config}: no such file (give a zoo config .yml/.py or a module name)")
-    if config.endswith((".yml", ".yaml")):
+        raise ValueError(f"{option} {config}: no such file (give a zoo config .yml/.py or a module name)")
+    if is_yaml:
         import yaml
 
         try:
             entries = yaml.safe_load(Path(config).read_text())
         except (yaml.YAMLError, OSError, UnicodeDecodeError) as error:
             reason = str(error).splitlines()[0] if str(error) else type(error).__name__
-            raise ValueError(f"--conf-file {config}: not a readable YAML zoo config ({reason})") from None
+            raise ValueError(f"{option} {config}: not a YAML file ({reason})") from None
     elif config.endswith(".py"):
         scope: dict[str, Any] = {}
         exec(Path(config).read_text(), scope)
@@ -96,10 +97,22 @@ def config_entry(config: str, env_id: str) -> dict[str, Any]:
             entries = getattr(importlib.import_module(normalise(config)), "hyperparams", None)
         except ImportError:
             raise ValueError(
-                f"--conf-file {config}: no such file or importable module (give a zoo config .yml/.py or a module name)"
+                f"{option} {config}: no such file or importable module (give a zoo config .yml/.py or a module name)"
             ) from None
     if not isinstance(entries, dict):
-        raise ValueError(f"--conf-file {config}: not a zoo config (a mapping of env ids to entries)")
+        raise ValueError(f"{option} {config}: expected a mapping (a zoo config: env ids to their entries)")
+    return entries
+
+
+def config_entry(config: str, env_id: str) -> dict[str, Any]:
+    """``env_id``'s entry in a zoo config (a YAML/.py path or a module name: :func:`read_config`), or its
+    ``default`` entry.
+
+    Raises:
+        ValueError: no such file or module, a file that is not a zoo config (a mapping of env ids to entries),
+            or an entry that is not a mapping.
+    """
+    entries = read_config(config)
     entry = entries.get(env_id, entries.get("default", {}))
     if not isinstance(entry, dict):
         raise ValueError(f"--conf-file {config}: the entry of {env_id} is not a mapping of hyperparameters")

@@ -1,6 +1,6 @@
 """TD3 hyperparameters for rl_zoo3, one entry per env id (``--conf-file npst3_gym.sb3.hyperparams.td3``).
 
-The same entries are in the top-level ``hyperparams/td3.yml`` (a test keeps them equal).
+The top-level ``hyperparams/td3.yml`` is generated from this module (``python -m tools.hyperparams_yaml``).
 
 ``PAPER`` is the paper's Table 1 in SB3 terms (the paper network; ~4 updates/s on a 2-core CPU,
 so for a GPU). ``CPU`` is the small ``cpu`` network with SB3-default-like settings and the env's
