@@ -255,7 +255,7 @@ def prepare_study(storage: str, study_name: str, heartbeat_s: int | None = None)
             dialect or driver), with a one-line reason.
     """
     import optuna
-    from sqlalchemy.exc import SQLAlchemyError
+    from sqlalchemy.exc import DBAPIError, SQLAlchemyError
 
     def create() -> optuna.storages.BaseStorage:
         opened = open_storage(storage, heartbeat_s)
@@ -274,7 +274,7 @@ def prepare_study(storage: str, study_name: str, heartbeat_s: int | None = None)
         while True:
             try:
                 return create()
-            except SQLAlchemyError:
+            except DBAPIError:  # from the database (a concurrent CREATE TABLE); not a bad URL or a missing driver
                 if attempt >= CREATE_ATTEMPTS:
                     raise
                 time.sleep(0.2 * attempt)  # the other worker's CREATE TABLE ends
