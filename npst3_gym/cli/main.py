@@ -14,12 +14,13 @@ from pathlib import Path
 from typing import Any
 
 from npst3_gym.cli.train_style import METHODS as TRAIN_METHODS  # numpy only
+from npst3_gym.core.losses import PROFILE_NAMES, STYLIZE_PROFILE
 from npst3_gym.core.motion import RATE_HZ
 from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, ROBOTS
 from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
 
 #: The commands that run torch networks (``--threads`` applies to them).
-TORCH_COMMANDS = frozenset({"demo", "stylize", "online", "evaluate", "train-style"})
+TORCH_COMMANDS = frozenset({"demo", "stylize", "online", "evaluate", "train-style", "benchmark-transfer"})
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -88,6 +89,37 @@ def _stylize(args: argparse.Namespace) -> int:
         force=args.force,
         marker=args.marker,
         joint=args.joint,
+        profile=args.profile,
+    )
+    return 0
+
+
+def _policy_entries(entries: Sequence[str]) -> dict[str, dict[str, str]]:
+    """``NAME:LABEL=SOURCE`` entries as name -> label -> source."""
+    policies: dict[str, dict[str, str]] = {}
+    for entry in entries:
+        name, _, rest = entry.partition(":")
+        label, _, source = rest.partition("=")
+        if not (name and label and source):
+            raise ValueError(f"--policy {entry!r}: write NAME:LABEL=SOURCE, e.g. mine:happy=runs/happy")
+        policies.setdefault(name, {})[label] = source
+    return policies
+
+
+def _benchmark_transfer(args: argparse.Namespace) -> int:
+    from npst3_gym.cli.benchmark_job import run_benchmark_job
+
+    run_benchmark_job(
+        data=Path(args.data),
+        out=Path(args.out),
+        profiles=args.profiles,
+        families=args.families,
+        policies=_policy_entries(args.policy),
+        splits=args.splits,
+        iterations=args.iterations,
+        docs=None if args.docs is None else Path(args.docs),
+        force=args.force,
+        command="npst3-gym " + " ".join(sys.argv[1:]) if sys.argv[1:] else "npst3-gym benchmark-transfer",
     )
     return 0
 
@@ -305,6 +337,13 @@ def build_parser() -> argparse.ArgumentParser:
     stylize.add_argument(
         "--iterations", type=_positive_int, default=OPTIMIZE_ITERATIONS, help="optimiser iterations per window"
     )
+    stylize.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=None,
+        help=f"loss profile that optimize minimises and the summary scores (default {STYLIZE_PROFILE}; "
+        "faithful: the original code's, paper: the paper's text, fidelity: transfers acted emotions best)",
+    )
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
     stylize.add_argument(
         "--rate-hz", type=_positive_float, default=None, help="a CSV content's rate when it has no t column"
@@ -407,6 +446,43 @@ def build_parser() -> argparse.ArgumentParser:
         "default's (NPST3-Point-v0's entry of hyperparams/td3.yml: the CPU profile with the reward critic)",
     )
     train_style.set_defaults(handler=_train_style)
+
+    benchmark = commands.add_parser(
+        "benchmark-transfer",
+        help="the ground-truth transfer benchmark on acted emotions (BVH files named <set>_<action>_<style>_<NNN>)",
+        description="Transfer acted emotions between the actions of a BVH dataset laid out like the Bandai-Namco "
+        "Research Motion dataset 1 (the same actions acted normal, angry, happy, sad) and judge the results against "
+        "the truth with kinematic classifiers trained on the real clips (docs/results.md, 'Ground truth'). Writes "
+        "cases.csv, summary.csv, confusion CSVs and transfer_confusion.png to --out.",
+    )
+    benchmark.add_argument("--data", required=True, help="folder of <set>_<action>_<style>_<NNN>.bvh[.gz] files")
+    benchmark.add_argument("--out", default="npst3_out/transfer", help="output folder (default: npst3_out/transfer)")
+    benchmark.add_argument(
+        "--profiles", nargs="*", choices=PROFILE_NAMES, default=list(PROFILE_NAMES), help="optimiser profiles"
+    )
+    benchmark.add_argument(
+        "--families",
+        nargs="*",
+        choices=("synthetic", "paper"),
+        default=["synthetic", "paper"],
+        help="bundled policy families to run (default both; none: --families with no value)",
+    )
+    benchmark.add_argument(
+        "--policy",
+        action="append",
+        default=[],
+        metavar="NAME:LABEL=SOURCE",
+        help="another policy for one label (e.g. mine:happy=runs/happy), repeatable; the same NAME groups labels",
+    )
+    benchmark.add_argument(
+        "--splits", nargs="+", choices=("tune", "held-out", "mixed"), default=["tune", "held-out"], help="case splits"
+    )
+    benchmark.add_argument(
+        "--iterations", type=_positive_int, default=OPTIMIZE_ITERATIONS, help="optimiser iterations per case"
+    )
+    benchmark.add_argument("--docs", default=None, help="also write the section of DOCS/results.md and its figure")
+    benchmark.add_argument("--force", action="store_true", help="overwrite the results already in --out")
+    benchmark.set_defaults(handler=_benchmark_transfer)
 
     styles = commands.add_parser("styles", help="list the bundled styles and policies")
     styles.set_defaults(handler=_styles)

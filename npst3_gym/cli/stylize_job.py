@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from npst3_gym.core.losses import STYLIZE_PROFILE, loss_profile
 from npst3_gym.core.motion import RATE_HZ
 from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS
 
@@ -40,11 +41,13 @@ def run_stylize(
     force: bool = False,
     marker: str = DEFAULT_MARKER,
     joint: str = DEFAULT_JOINT,
+    profile: str | None = None,
 ) -> list[dict[str, Any]]:
     """Run the job (see the module docstring); returns the summary rows.
 
     ``styles``: bundled names or demo files, or name -> anything ``load_style`` takes (a (50, 3) window in mm).
     ``marker``, ``joint``: the C3D marker or BVH joint of content and style files.
+    ``profile``: the loss profile of ``optimize`` and of the summary's losses (default: ``stylize``'s).
     """
     import pandas as pd
     from tqdm.auto import tqdm
@@ -95,10 +98,17 @@ def run_stylize(
             iterations=iterations,
             encoder=encoder,
             progress=True,
+            profile=profile,
         )
         stylized[name] = result
-        row: dict[str, Any] = {"style": name, "method": method, "robot": robot, "strength": strength}
-        row.update(score_motion(result, motion, style, encoder))
+        row: dict[str, Any] = {
+            "style": name,
+            "method": method,
+            "robot": robot,
+            "strength": strength,
+            "profile": loss_profile(STYLIZE_PROFILE if profile is None else profile).name,
+        }
+        row.update(score_motion(result, motion, style, encoder, profile))
         if robot != "point":
             played = playback(
                 result, robot, points=10 * len(result), video=out / f"{name}_{robot}.mp4" if video else None

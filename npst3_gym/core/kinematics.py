@@ -134,11 +134,15 @@ class StyleClassifier:
         self._centroids = np.stack([scaled[names == label].mean(axis=0) for label in self.labels])
         return self
 
+    def transform(self, windows_mm: ArrayLike) -> NDArray[np.float64]:
+        """The standardised features (K, 7) of windows (K, T, 3) in mm: the space the centroids live in."""
+        if not self.labels:
+            raise ValueError("fit the classifier before using it")
+        return (window_features(windows_mm) - self._mean) / self._scale
+
     def predict(self, windows_mm: ArrayLike) -> NDArray[np.str_]:
         """The label of the nearest centroid for each window."""
-        if not self.labels:
-            raise ValueError("fit the classifier before predicting")
-        scaled = (window_features(windows_mm) - self._mean) / self._scale
+        scaled = self.transform(windows_mm)
         distance = np.linalg.norm(scaled[:, None, :] - self._centroids[None], axis=-1)
         return np.asarray(self.labels)[np.argmin(distance, axis=1)]
 

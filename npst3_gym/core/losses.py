@@ -44,6 +44,9 @@ VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
 
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
+#: The velocity weight of the ``fidelity`` profile (the faithful one is 20).
+FIDELITY_VELOCITY_WEIGHT = 20.0
+
 
 if hasattr(np, "vecdot"):  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
 
@@ -106,6 +109,89 @@ class LossOptions:
         for name, valid in (("padding", PADDINGS), ("gram", GRAM_KINDS), ("velocity", VELOCITY_KINDS)):
             if getattr(self, name) not in valid:
                 raise ValueError(f"loss option {name} must be one of {valid}; got {getattr(self, name)!r}")
+
+
+@dataclass(frozen=True)
+class LossProfile:
+    """A named bundle of loss weights and loss options (see :data:`PROFILES`)."""
+
+    name: str
+    weights: LossWeights
+    options: LossOptions
+    description: str = ""
+
+    def as_dict(self) -> dict[str, object]:
+        """The profile as plain values (for policy cards and logs)."""
+        return {"name": self.name, "weights": asdict(self.weights), "options": asdict(self.options)}
+
+
+ProfileName = Literal["faithful", "paper", "fidelity"]
+
+#: The loss profiles. ``faithful``: the original code's loss (the envs' default; matches its reference
+#: numbers). ``paper``: the paper's text (last-sample padding, the channel Gram of Gatys et al., signed steps).
+#: ``fidelity``: the profile that best transfers acted emotions on the ground-truth benchmark
+#: (:mod:`npst3_gym.evaluation.transfer`; docs/results.md, "Ground truth").
+PROFILES: dict[str, LossProfile] = {
+    "faithful": LossProfile("faithful", LossWeights(), LossOptions(), "the original code's loss"),
+    "paper": LossProfile(
+        "paper",
+        LossWeights(),
+        LossOptions(padding="last", gram="channel", velocity="signed"),
+        "the paper's text: last-sample padding, channel Gram, signed velocity",
+    ),
+    "fidelity": LossProfile(
+        "fidelity",
+        LossWeights(velocity=FIDELITY_VELOCITY_WEIGHT),
+        LossOptions(velocity="signed"),
+        "signed velocity at a higher weight: reads as the acted emotion on the ground-truth benchmark",
+    ),
+}
+PROFILE_NAMES: tuple[str, ...] = tuple(PROFILES)
+#: The profile ``stylize`` and ``train-style`` use by default (the envs default to ``faithful``).
+STYLIZE_PROFILE: ProfileName = "faithful"
+
+
+def loss_profile(profile: ProfileName | str | LossProfile | None = None) -> LossProfile:
+    """The :class:`LossProfile` named ``profile`` (None: ``faithful``), or ``profile`` itself."""
+    if profile is None:
+        return PROFILES["faithful"]
+    if isinstance(profile, LossProfile):
+        return profile
+    if not isinstance(profile, str) or profile not in PROFILES:
+        raise ValueError(f"unknown loss profile {profile!r}; choose one of {list(PROFILE_NAMES)}")
+    return PROFILES[profile]
+
+
+def resolve_loss(
+    profile: ProfileName | str | LossProfile | None = None,
+    weights: LossWeights | Mapping[str, float] | None = None,
+    options: LossOptions | Mapping[str, str] | None = None,
+) -> tuple[LossWeights, LossOptions]:
+    """The weights and options of ``profile``, with ``weights`` / ``options`` given explicitly taking precedence.
+
+    A mapping of ``weights`` (term -> weight) or ``options`` (option -> value) overrides only the names it holds.
+    """
+    base = loss_profile(profile)
+    if weights is None:
+        resolved_weights = base.weights
+    elif isinstance(weights, LossWeights):
+        resolved_weights = weights
+    else:
+        resolved_weights = LossWeights.from_any({**asdict(base.weights), **dict(weights)})
+    if options is None:
+        resolved_options = base.options
+    elif isinstance(options, LossOptions):
+        resolved_options = options
+    elif isinstance(options, Mapping):
+        unknown = sorted(set(options) - {f.name for f in fields(LossOptions)})
+        if unknown:
+            raise ValueError(
+                f"unknown loss option(s) {unknown}; valid names are {[f.name for f in fields(LossOptions)]}"
+            )
+        resolved_options = LossOptions(**{**asdict(base.options), **dict(options)})
+    else:
+        raise ValueError(f"options must be None, a LossOptions or a dict; got {options!r}")
+    return resolved_weights, resolved_options
 
 
 def prefix_windows(

@@ -38,7 +38,7 @@ from gymnasium.utils import EzPickle
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import linear_content, smooth_content
-from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
+from npst3_gym.core.losses import TERMS, LossOptions, LossWeights, loss_profile, resolve_loss
 from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, validate_motion
 from npst3_gym.core.names import ROBOTS
 from npst3_gym.core.options import check_flag
@@ -155,6 +155,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         time_feature: add the ``step`` key (steps taken / 49) to the observation.
         render_mode: ``"rgb_array"``, ``"human"`` (robots: the PyBullet GUI) or None.
         render_width, render_height: size of rgb_array frames (px).
+        profile: the loss profile (``"faithful"``, the default and the original code's; ``"paper"``;
+            ``"fidelity"``: :data:`npst3_gym.core.losses.PROFILES`); ``weights`` and ``loss_options`` override it.
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": int(RATE_HZ)}  # noqa: RUF012 - Gymnasium convention
@@ -177,6 +179,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
         render_mode: str | None = None,
         render_width: int = 320,
         render_height: int = 240,
+        profile: str | None = None,
     ) -> None:
         EzPickle.__init__(
             self,
@@ -192,6 +195,7 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             render_mode,
             render_width,
             render_height,
+            profile,
         )
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(f"render_mode must be one of {self.metadata['render_modes']} or None; got {render_mode!r}")
@@ -204,10 +208,8 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 16 <= value <= 4096:
                 raise ValueError(f"{side} must be a whole number of pixels in [16, 4096]; got {value!r}")
         self.render_size = (int(render_width), int(render_height))
-        self.weights = LossWeights.from_any(weights)
-        self.loss_options = (
-            loss_options if isinstance(loss_options, LossOptions) else LossOptions(**dict(loss_options or {}))  # type: ignore[arg-type]
-        )
+        self.profile = loss_profile(profile).name
+        self.weights, self.loss_options = resolve_loss(profile, weights, loss_options)
         self._weights = self.weights.as_array()
         self._weight_list = self._weights.tolist()  # the step's reward in Python floats: cheaper for 5 terms
 

@@ -25,7 +25,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
+from npst3_gym.core.losses import TERMS, LossOptions, LossWeights, loss_profile, resolve_loss
 from npst3_gym.core.motion import EPISODE_STEPS, WINDOW_SAMPLES
 from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES
@@ -52,7 +52,7 @@ class NPST3PointVectorEnv(VectorEnv[dict[str, NDArray[np.float32]], NDArray[np.f
 
     Args:
         num_envs: sub-envs N.
-        style, encoder, content, weights, loss_options, action_mode, time_feature: as
+        style, encoder, content, weights, loss_options, action_mode, time_feature, profile: as
             :class:`~npst3_gym.envs.core.NPST3Env` (one style and encoder for all sub-envs; generated
             contents are drawn per sub-env from its own generator).
         body: None or ``"point"`` (robots need :class:`gymnasium.vector.SyncVectorEnv` or ``AsyncVectorEnv``).
@@ -80,6 +80,7 @@ class NPST3PointVectorEnv(VectorEnv[dict[str, NDArray[np.float32]], NDArray[np.f
         time_feature: bool = False,
         render_mode: str | None = None,
         max_episode_steps: int | None = EPISODE_STEPS,
+        profile: str | None = None,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ValueError(f"num_envs must be a whole number >= 1; got {num_envs!r}")
@@ -97,11 +98,9 @@ class NPST3PointVectorEnv(VectorEnv[dict[str, NDArray[np.float32]], NDArray[np.f
             raise ValueError(f"max_episode_steps must be None or >= 1; got {max_episode_steps!r}")
         self.num_envs = int(num_envs)
         self.max_episode_steps = max_episode_steps
-        self.weights = LossWeights.from_any(weights)
+        self.profile = loss_profile(profile).name
+        self.weights, self.loss_options = resolve_loss(profile, weights, loss_options)
         self._weights = self.weights.as_array()
-        self.loss_options = (
-            loss_options if isinstance(loss_options, LossOptions) else LossOptions(**dict(loss_options or {}))  # type: ignore[arg-type]
-        )
         self.style_mm = _check_window(load_style(style), "style")
         self.encoder = load_numpy_encoder(encoder)
         self._content_source = parse_content(content)

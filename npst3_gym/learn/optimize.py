@@ -23,7 +23,7 @@ import numpy as np
 import torch
 from numpy.typing import ArrayLike, NDArray
 
-from npst3_gym.core.losses import LossOptions, LossWeights
+from npst3_gym.core.losses import LossOptions, LossProfile, LossWeights, ProfileName, resolve_loss
 from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.encoder import KERNEL_SIZE, Encoder, load_encoder
@@ -254,6 +254,7 @@ def optimize_windows(
     style_mm: ArrayLike,
     *,
     encoder: Any = None,
+    profile: ProfileName | str | LossProfile | None = None,
     weights: LossWeights | dict[str, float] | None = None,
     options: LossOptions | None = None,
     iterations: int = OPTIMIZE_ITERATIONS,
@@ -271,7 +272,8 @@ def optimize_windows(
         content_mm: (50, 3) or (B, 50, 3) content windows in mm.
         style_mm: (50, 3) (shared) or (B, 50, 3) style windows in mm.
         encoder: None (bundled), a path, or an Encoder.
-        weights, options: the loss's weights and variants (the paper's and the code's by default).
+        profile: the loss profile (:data:`npst3_gym.core.losses.PROFILES`; default ``faithful``, the code's).
+        weights, options: the loss's weights and variants, overriding the profile's (a dict: some of them).
         start_mm: (3,) or (B, 3) where each generated motion starts (mm); default the content's
             first point (as the envs). A later window of a long motion starts where the previous ended.
         prefix_mm, prefix_samples: (B, 50, 3) motions and (B,) counts k >= 1: the first k samples of
@@ -325,7 +327,7 @@ def optimize_windows(
         fixed_steps = torch.diff(prefix, dim=1).float()
         free = (torch.arange(STEPS)[None, :] >= (counts[:, None] - 1))[..., None]  # (B, 49, 1)
     model = load_encoder(encoder)
-    loss_weights, loss_options = LossWeights.from_any(weights), options or LossOptions()
+    loss_weights, loss_options = resolve_loss(profile, weights, options)
     loss_fn = objective or EpisodeLossTorch(model, content, style, loss_weights, loss_options)  # float32: twice as fast
     content32 = content.float()
     follow_steps = torch.clamp(torch.diff(content32, dim=1) / ACTION_BOUND_MM, -0.999, 0.999)

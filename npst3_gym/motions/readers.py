@@ -15,6 +15,7 @@ import shutil
 import tempfile
 import warnings
 import zlib
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -330,6 +331,17 @@ def read_bvh(path: PathLike, joint: str = DEFAULT_JOINT, *, unit: LengthUnit = "
         z_up: turn the BVH's y-up frame into the z-up frame used by marker data
             (x stays, y becomes -z, z becomes y).
     """
+    return read_bvh_joints(path, (joint,), unit=unit, z_up=z_up)[joint]
+
+
+def read_bvh_joints(
+    path: PathLike, joints: Sequence[str], *, unit: LengthUnit = "cm", z_up: bool = True
+) -> dict[str, Recording]:
+    """Read several joints' world positions from one BVH file in one pass (arguments as :func:`read_bvh`).
+
+    Returns:
+        joint name -> its :class:`Recording` (mm), in the order of ``joints``.
+    """
     with warnings.catch_warnings():
         # bvhio imports PyGLM under its old name; the warning is bvhio's business, not the user's.
         warnings.filterwarnings("ignore", message="Importing PyGLM", category=PendingDeprecationWarning)
@@ -351,20 +363,23 @@ def read_bvh(path: PathLike, joint: str = DEFAULT_JOINT, *, unit: LengthUnit = "
         except Exception as error:  # bvhio raises a mix of errors for malformed files
             raise ValueError(f"{file}: cannot be read as BVH ({error})") from error
         frame_time = _bvh_frame_time(plain)
-    found = root.filter(joint)
-    if not found:
-        names = [j.Name for j, _, _ in root.layout()]
-        raise ValueError(f"{file}: no joint {joint!r}; the hierarchy has {', '.join(names)}")
-    target = found[0]
+    targets = []
+    for joint in joints:
+        found = root.filter(joint)
+        if not found:
+            names = [j.Name for j, _, _ in root.layout()]
+            raise ValueError(f"{file}: no joint {joint!r}; the hierarchy has {', '.join(names)}")
+        targets.append(found[0])
     frames = len(root.Keyframes)
-    positions = np.empty((frames, 3))
+    positions = np.empty((len(joints), frames, 3))
     for frame in range(frames):
         root.loadPose(frame)
-        positions[frame] = tuple(target.PositionWorld)
+        for k, target in enumerate(targets):
+            positions[k, frame] = tuple(target.PositionWorld)
     positions *= factor
     if z_up:
-        positions = np.stack([positions[:, 0], -positions[:, 2], positions[:, 1]], axis=1)
-    return _finish(positions, f"{file}#{joint}", rate_hz=1.0 / frame_time)
+        positions = np.stack([positions[..., 0], -positions[..., 2], positions[..., 1]], axis=-1)
+    return {joint: _finish(positions[k], f"{file}#{joint}", rate_hz=1.0 / frame_time) for k, joint in enumerate(joints)}
 
 
 def _bvh_frame_time(path: Path) -> float:

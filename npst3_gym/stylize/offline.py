@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from npst3_gym.core.losses import STYLIZE_PROFILE, ProfileName, loss_profile
 from npst3_gym.core.motion import EPISODE_STEPS as SPAN
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample, validate_motion
 from npst3_gym.core.names import ENV_BY_ROBOT, OPTIMIZE_ITERATIONS, check_robot
@@ -53,6 +54,7 @@ def stylize(
     encoder: Any = None,
     iterations: int = OPTIMIZE_ITERATIONS,
     progress: bool = False,
+    profile: ProfileName | str | None = None,
 ) -> NDArray[np.float64]:
     """Stylize a content motion (N, 3) in mm; returns the stylized motion (N', 3) in mm at 10 Hz.
 
@@ -69,7 +71,10 @@ def stylize(
         encoder: None (bundled), a path, or an Encoder (the loss's encoder).
         iterations: optimiser iterations per window (``optimize``).
         progress: show a progress bar over the windows (over the iterations when there is one window).
+        profile: the loss profile ``optimize`` minimises (:data:`npst3_gym.core.losses.PROFILES`; default
+            :data:`npst3_gym.core.losses.STYLIZE_PROFILE`); ``policy`` runs the policy as it was trained.
     """
+    loss = loss_profile(STYLIZE_PROFILE if profile is None else profile)
     if method not in METHODS:
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
     check_robot(robot)
@@ -91,6 +96,7 @@ def stylize(
                 window,
                 style_window,
                 encoder=encoder,
+                profile=loss,
                 iterations=iterations,
                 start_mm=start,
                 progress=progress and one_window,
@@ -183,16 +189,22 @@ class PolicyRunner:
 
 
 def score(
-    stylized_mm: NDArray[np.float64], content_mm: NDArray[np.float64], style: Any, encoder: Any = None
+    stylized_mm: NDArray[np.float64],
+    content_mm: NDArray[np.float64],
+    style: Any,
+    encoder: Any = None,
+    profile: ProfileName | str | None = None,
 ) -> dict[str, float]:
     """The NPST3 episode loss (-return, summed over the shared-boundary windows) of a stylized motion and of
-    following the content, with the content fidelity (mm); both motions (N, 3) at 10 Hz.
+    following the content, with the content fidelity (mm); both motions (N, 3) at 10 Hz. ``profile``: the loss
+    profile (default :data:`npst3_gym.core.losses.STYLIZE_PROFILE`).
 
     Windows past the end are padded with the last value, as :func:`stylize` does.
     """
     from npst3_gym.encoder import load_encoder
 
     model = load_encoder(encoder)
+    loss = loss_profile(STYLIZE_PROFILE if profile is None else profile)
     style_window = load_style(style)
     samples = content_mm.shape[0]
     windows, length = _window_layout(samples)
@@ -202,7 +214,12 @@ def score(
     origins = content[index[:, 0]][:, None, :]
     content_windows, stylized_windows = content[index] - origins, stylized[index] - origins
     losses = -window_returns(
-        np.concatenate([stylized_windows, content_windows]), np.tile(content_windows, (2, 1, 1)), style_window, model
+        np.concatenate([stylized_windows, content_windows]),
+        np.tile(content_windows, (2, 1, 1)),
+        style_window,
+        model,
+        loss.options,
+        loss.weights,
     )
     errors = np.linalg.norm(stylized_mm - content_mm, axis=1)
     return {

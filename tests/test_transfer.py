@@ -1,0 +1,144 @@
+"""The ground-truth transfer benchmark (npst3_gym.evaluation.transfer) and the loss profiles it chooses between."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from npst3_gym.core.losses import PROFILES, LossOptions, LossWeights, loss_profile, resolve_loss
+from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM
+
+pytestmark = pytest.mark.usefixtures("one_torch_thread")
+
+ACTIONS = ("bow", "dash", "walk", "guide")
+
+
+def test_profiles_resolve_and_explicit_settings_win() -> None:
+    assert resolve_loss() == (LossWeights(), LossOptions())  # the faithful default
+    weights, options = resolve_loss("paper")
+    assert options == LossOptions(padding="last", gram="channel", velocity="signed") and weights == LossWeights()
+    weights, options = resolve_loss("fidelity", {"style": 3.0}, {"padding": "last"})
+    assert weights.style == 3.0 and weights.velocity == PROFILES["fidelity"].weights.velocity
+    assert options.padding == "last" and options.velocity == PROFILES["fidelity"].options.velocity
+    with pytest.raises(ValueError, match="unknown loss profile 'fast'"):
+        loss_profile("fast")
+    with pytest.raises(ValueError, match="unknown loss option"):
+        resolve_loss("faithful", options={"gramm": "time"})
+
+
+def test_env_takes_a_profile_and_keeps_faithful_by_default() -> None:
+    import gymnasium as gym
+
+    import npst3_gym  # noqa: F401
+
+    env = gym.make("NPST3-Point-v0", profile="fidelity")
+    assert env.unwrapped.profile == "fidelity"
+    assert env.unwrapped.loss_options == PROFILES["fidelity"].options
+    assert gym.make("NPST3-Point-v0").unwrapped.loss_options == LossOptions()
+    with pytest.raises(ValueError, match="unknown loss profile"):
+        gym.make("NPST3-Point-v0", profile="nope")
+
+
+def test_find_clips_needs_actions_acted_in_every_label(tmp_path: Path) -> None:
+    from npst3_gym.evaluation.transfer import find_clips
+
+    for action in ("a", "b", "c", "d"):
+        for label in ("normal", "angry", "happy"):  # no sad
+            (tmp_path / f"set_{action}_{label}_001.bvh").write_text("")
+    with pytest.raises(ValueError, match="0 action"):
+        find_clips(tmp_path)
+    with pytest.raises(ValueError, match="not a folder"):
+        find_clips(tmp_path / "missing")
+
+
+@pytest.fixture(scope="module")
+def small_data(human_motion: Path, tmp_path_factory: pytest.TempPathFactory):
+    """Four actions of the Bandai-Namco dataset 1, linked into a folder of their own."""
+    from npst3_gym.evaluation.transfer import LABELS, load_transfer_data
+
+    source = human_motion / "bandai_namco_bvh" / "dataset-1" / "data"
+    folder = tmp_path_factory.mktemp("transfer")
+    for action in ACTIONS:
+        for label in LABELS:
+            name = f"dataset-1_{action}_{label}_001.bvh.gz"
+            (folder / name).symlink_to(source / name)
+    return folder, load_transfer_data(folder)
+
+
+def test_windows_fit_the_workspace_with_one_scale(small_data) -> None:
+    _, data = small_data
+    windows = np.stack(list(data.windows.values()))
+    assert data.actions == tuple(sorted(ACTIONS)) and windows.shape == (16, 50, 3)
+    assert 0 < data.scale <= 1
+    assert np.allclose(windows[:, 0], 0.0)
+    assert np.abs(windows).max() <= RT_MM + 1e-9 and np.abs(np.diff(windows, axis=1)).max() <= ACTION_BOUND_MM + 1e-9
+    # one factor: the largest step or reach of the folder sits exactly on its bound
+    assert np.isclose(np.abs(np.diff(windows, axis=1)).max(), ACTION_BOUND_MM) or np.isclose(
+        np.abs(windows).max(), RT_MM
+    )
+
+
+def test_judges_score_the_truth_and_the_content_at_the_ends(small_data) -> None:
+    from npst3_gym.evaluation.transfer import Judges, case_windows, transfer_cases
+
+    _, data = small_data
+    judges = Judges(data)
+    case = transfer_cases(data.actions, "forward")[0]
+    content, _, truth = case_windows(data, [case])
+    at_truth, at_content = judges.judge(case, truth[0]), judges.judge(case, content[0])
+    assert at_truth["closed"] == pytest.approx(1.0) and at_content["closed"] == pytest.approx(0.0)
+    assert at_content["content_error_mm"] == 0.0 and at_truth["content_error_mm"] > 0.0
+    assert at_truth["jitter"] == at_truth["truth_jitter"]
+    assert 0.0 <= judges.clip_accuracy() <= 1.0
+
+
+def test_cases_and_splits() -> None:
+    from npst3_gym.evaluation.transfer import HELD_OUT_ACTIONS, TUNE_ACTIONS, transfer_cases
+
+    actions = TUNE_ACTIONS + HELD_OUT_ACTIONS
+    forward = transfer_cases(actions, "forward")
+    assert len(forward) == 10 * 3 * 9
+    held_out = transfer_cases(actions, "forward", splits=("held-out",))
+    assert len(held_out) == 5 * 3 * 4
+    assert all(c.content_action in HELD_OUT_ACTIONS and c.style_action in HELD_OUT_ACTIONS for c in held_out)
+    reverse = transfer_cases(actions, "reverse", splits=("tune",))
+    assert {c.target for c in reverse} == {"normal"} and {c.content_style for c in reverse} == {"angry", "happy", "sad"}
+
+
+def test_benchmark_runs_every_method_and_reports(small_data, tmp_path: Path) -> None:
+    from npst3_gym.evaluation import transfer
+
+    _, data = small_data
+    methods = transfer.benchmark_methods(data, profiles=("faithful",), families=("synthetic",), iterations=2)
+    table = transfer.run_benchmark(data, methods, splits=transfer.SPLITS)
+    summary = transfer.summarise(table)
+    forward = summary[(summary["direction"] == "forward") & (summary["split"] == "tune")].set_index("method")
+    assert set(forward.index) == {"follow", "truth", "optimize faithful", "policy synthetic"}
+    assert forward.loc["truth", "closed_median"] == pytest.approx(1.0)
+    assert forward.loc["follow", "content_error_mm"] == 0.0
+    reverse = summary[summary["direction"] == "reverse"]
+    assert "policy synthetic" not in set(reverse["method"])  # a policy transfers only its own emotion
+    written = transfer.write_report(table, data, tmp_path)
+    assert (tmp_path / "transfer_confusion.png").stat().st_size > 0 and len(written) > 3
+    matrix = transfer.confusion_matrix(table, "truth")
+    assert np.allclose(matrix.sum(axis=1), 1.0)
+
+
+@pytest.mark.slow
+def test_benchmark_command_writes_results_and_docs(small_data, tmp_path: Path) -> None:
+    from npst3_gym.cli.main import main
+
+    folder, _ = small_data
+    docs = tmp_path / "docs"
+    (docs / "figures").mkdir(parents=True)
+    out = tmp_path / "out"
+    argv = ["benchmark-transfer", "--data", str(folder), "--out", str(out), "--profiles", "faithful"]
+    argv += ["--families", "--iterations", "2", "--splits", "tune", "held-out", "mixed", "--docs", str(docs)]
+    assert main(argv) == 0
+    text = (docs / "results.md").read_text()
+    assert "## Ground truth" in text and "optimize faithful" in text
+    assert (docs / "figures" / "transfer_confusion.png").exists()
+    assert main(argv) == 2  # the results are there: --force to replace them
+    assert main(["benchmark-transfer", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "o")]) == 2
