@@ -2,9 +2,12 @@
 
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 from processes import run, started, wait_for
 from stable_baselines3 import TD3
 
@@ -498,3 +501,42 @@ def test_enjoy_warns_once_about_the_pickles_it_loads(tmp_path, monkeypatch, caps
     assert len(lines) == 2 and all("a pickle, whose loading runs any code it carries" in line for line in lines)
     assert "NPST3-Point-v0.zip (SB3 model zip)" in lines[0] and "vecnormalize.pkl" in lines[1]
     assert warn_pickle_once(run / "NPST3-Point-v0.zip") is False
+
+
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(
+    parts=st.lists(
+        st.one_of(
+            st.sampled_from(
+                [
+                    "!!python/object/apply:os.system ['touch MARKER']",
+                    "!!python/object/new:os.system ['touch MARKER']",
+                    "!!python/name:os.system",
+                    "!!python/module:os",
+                    "!!python/tuple [1, 2]",
+                    "!!python/object/apply:collections.OrderedDict [[[a, 1]]]",
+                    "!!binary aGk=",
+                    "{a: 1}",
+                    "[1, 2",
+                    "? [1]\n: 2",
+                    "&a [*a]",
+                    "key: value",
+                    "- x",
+                ]
+            ),
+            st.text(max_size=12),
+        ),
+        max_size=5,
+    ),
+    separator=st.sampled_from(["\n", " ", "\n  ", ": "]),
+)
+def test_a_run_file_is_read_as_data_or_refused_in_one_line(tmp_path, parts, separator):
+    from npst3_gym.sb3.zoo import read_run_yaml
+
+    path = tmp_path / "args.yml"
+    path.write_text(separator.join(parts))
+    try:
+        read_run_yaml(path)
+    except ValueError as error:
+        assert "not a plain rl_zoo3 run file" in str(error) and "\n" not in str(error)
+    assert not (tmp_path / "MARKER").exists() and not Path("MARKER").exists()
