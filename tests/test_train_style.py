@@ -22,9 +22,9 @@ from npst3_gym.motions.styles import load_style
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 
 #: A step budget (no wall-clock: the same run on a fast and a slow machine): one cloning round of 32 episodes,
-#: then one check's worth of refinement steps (about 20 s on a 2-core machine).
-SMALL = {"steps": 25, "clone_episodes": 32, "dagger_rounds": 0}
-SMALL_FLAGS = ["--steps", "25", "--clone-episodes", "32", "--dagger-rounds", "0"]
+#: then 10 refinement steps (about 20 s of CPU in all); cloning alone already beats following.
+SMALL = {"steps": 10, "clone_episodes": 32, "dagger_rounds": 0}
+SMALL_FLAGS = ["--steps", "10", "--clone-episodes", "32", "--dagger-rounds", "0"]
 
 
 def _write_csv(path, motion_mm, rate_hz=10.0):
@@ -80,7 +80,7 @@ def test_a_file_that_is_not_motion_is_refused_by_the_cli(tmp_path, capsys):
 def test_a_short_budget_writes_a_card_curve_and_log_and_beats_following(trained, demo_csv):
     card = json.loads((trained / "actor.json").read_text())
     assert card["demo"]["source"] == "my_demo.csv" and len(card["demo"]["sha256"]) == 64
-    assert card["method"] == "refine" and card["budget_steps"] == 25 and card["budget_minutes"] is None
+    assert card["method"] == "refine" and card["budget_steps"] == 10 and card["budget_minutes"] is None
     assert card["validation"]["gain"] > 0.0 and 0.0 <= card["validation"]["recognised"] <= 1.0
     assert (trained / "curve.png").stat().st_size > 0 and any((trained / "tb").iterdir())
     policy = npst3_gym.load_policy(trained)
@@ -99,11 +99,11 @@ def test_resuming_with_a_longer_budget_goes_on_from_the_checkpoint(trained, demo
     copy = tmp_path / "again"
     shutil.copytree(trained, copy)
     before = json.loads((copy / "progress.json").read_text())
-    train_style(demo_csv, "mine", out=copy, **(SMALL | {"steps": 50}), resume=True, progress=False)  # one more check
+    train_style(demo_csv, "mine", out=copy, **(SMALL | {"steps": 20}), resume=True, progress=False)  # one more check
     after = json.loads((copy / "progress.json").read_text())
     assert after["wall_clock_s"] > before["wall_clock_s"] and len(after["curve"]) > len(before["curve"])
     assert after["curve"][: len(before["curve"])] == before["curve"]
-    assert after["best"]["gain"] >= before["best"]["gain"] and after["refine_step"] == 50
+    assert after["best"]["gain"] >= before["best"]["gain"] and after["refine_step"] == 20
 
 
 @pytest.mark.slow
@@ -203,12 +203,13 @@ def test_the_cli_refuses_a_bad_td3_config_in_one_line(demo_csv, tmp_path, capsys
 def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_reward(demo_csv, tmp_path):
     from npst3_gym.sb3.hyperparams.td3 import lever_config
 
-    config = {**lever_config("relative-n10"), "n_timesteps": 2000, "learning_starts": 500}
+    # 2000 env steps (one check), learning from step 1900: 100 gradient steps show the rate as 1500 would
+    config = {**lever_config("relative-n10"), "n_timesteps": 2000, "learning_starts": 1900, "batch_size": 64}
     actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", td3_config=config, progress=False)
     progress = json.loads((tmp_path / "td3" / "progress.json").read_text())
     assert progress["settings"]["n_steps"] == 10 and progress["td3_steps"] == 2000
     assert progress["settings"]["env_wrapper"][-1] == "npst3_gym.envs.wrappers.FlatObservation"
-    assert 1400 <= progress["td3_updates"] <= 1501  # one gradient step per env step after learning_starts
+    assert 90 <= progress["td3_updates"] <= 101  # one gradient step per env step after learning_starts
     policy = npst3_gym.load_policy(actor)  # the flat-layout actor runs in the Dict env it makes
     obs, _ = policy.make_env().reset(seed=0)
     assert policy.predict(obs)[0].shape == (3,)
@@ -218,17 +219,17 @@ def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_
 def test_several_envs_run_in_the_batched_vector_env_and_feed_a_reward_critic(demo_csv, tmp_path):
     from npst3_gym.sb3.hyperparams.td3 import lever_config
 
-    config = {**lever_config("reward-critic"), "n_envs": 4, "n_timesteps": 2000, "learning_starts": 1000}
+    config = {**lever_config("reward-critic"), "n_envs": 4, "n_timesteps": 2000, "learning_starts": 1800}
     config["batch_size"] = 64
     actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", td3_config=config, progress=False)
     progress = json.loads((tmp_path / "td3" / "progress.json").read_text())
     assert progress["settings"]["vector_env"] == "batched" and progress["td3_steps"] == 2000
-    assert 240 <= progress["td3_updates"] <= 251  # one update per vector step of 4 transitions after learning_starts
+    assert 40 <= progress["td3_updates"] <= 51  # one update per vector step of 4 transitions after learning_starts
     model = TD3.load(tmp_path / "td3" / "model.zip", device="cpu")
     assert model.policy.critic.known_reward.configured  # the style reached the critic through the vector env
     policy = npst3_gym.load_policy(actor)
     assert policy.predict(policy.make_env().reset(seed=0)[0])[0].shape == (3,)
-    relative = {**lever_config("relative-envs4"), "n_timesteps": 2000, "learning_starts": 1000, "batch_size": 64}
+    relative = {**lever_config("relative-envs4"), "n_timesteps": 2000, "learning_starts": 1900, "batch_size": 64}
     train_style(demo_csv, "mine", out=tmp_path / "relative", method="td3", td3_config=relative, progress=False)
     assert json.loads((tmp_path / "relative" / "progress.json").read_text())["settings"]["vector_env"] == "dummy"
 
@@ -278,18 +279,18 @@ def _resumable_folder(out, demo, **files):
     from npst3_gym.learn.runs import RunFolder
 
     run = RunFolder(out, resume=False)
-    run.save_torch("checkpoint.pt", {"actor": {}, "optimizer": {}, "step": 25})
+    run.save_torch("checkpoint.pt", {"actor": {}, "optimizer": {}, "step": 10})
     run.progress.update(
         name="mine",
         method="refine",
         seed=0,
         minutes=None,
-        steps=25,
+        steps=10,
         demo={"source": "my_demo.csv"},
         style_sha256=_array_digest(style_window(demo).window_mm),
         phase="refine",
         plan={"episodes": 32, "rounds": 0, "dagger_episodes": 12, "epochs": [20]},
-        refine_step=25,
+        refine_step=10,
         curve=[],
         best={"gain": 0.0},
     )
