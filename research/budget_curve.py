@@ -1,6 +1,6 @@
 """Train styles with ``train-style`` under several budgets and measure each policy on the held-out contents.
 
-    .venv/bin/python zoo_scripts/budget_curve.py paper-calm:3 paper-calm:10 calm:3 calm:30 calm:full
+    .venv/bin/python -m research.budget_curve paper-calm:3 paper-calm:10 calm:3 calm:30 calm:full
 
 Each ``STYLE:MINUTES`` (``full``: the whole recipe, no budget) trains into
 ``<runs>/train_style/<style>_<minutes>min`` (resumed if a run there is unfinished, skipped if finished),

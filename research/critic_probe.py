@@ -14,11 +14,18 @@ to the end); its Q value from the critic. Per state:
   the actor's update follows) and the returns' own gradient there (central differences of replays,
   ``gradient_step`` apart); > 0 means the actor update goes uphill.
 
-These say whether a change to TD3 helped the critic before the policy's gain moves.
+These say whether a change to TD3 helped the critic before the policy's gain moves. As a script:
+
+    .venv/bin/python -m research.critic_probe --model logs/td3/NPST3-Point-v0_1/NPST3-Point-v0.zip --style calm
+
+prints the means (sign agreement over candidate pairs, 0.5 = chance; Spearman's rho; how often Q and the
+returns agree on the actor's action against zero) and writes the per-state table to ``--out``.
 """
 
 from __future__ import annotations
 
+import argparse
+import json
 from dataclasses import dataclass
 from typing import Any
 
@@ -174,3 +181,37 @@ def critic_probe(
         "gradient_uphill": float((table["gradient_cosine"] > 0).mean()),
     }
     return ProbeResult(table, summary)
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--model", required=True, help="an SB3 TD3 zip")
+    parser.add_argument("--style", required=True, help="the style it was trained for (name, file)")
+    parser.add_argument("--action-mode", default="residual")
+    parser.add_argument("--states-per-content", type=int, default=4)
+    parser.add_argument("--random-candidates", type=int, default=6)
+    parser.add_argument("--out", default=None, help="CSV of the per-state table")
+    args = parser.parse_args()
+    import torch
+    from stable_baselines3 import TD3
+
+    import npst3_gym  # noqa: F401 - registers the env ids
+
+    torch.set_num_threads(1)
+    model = TD3.load(args.model, device="cpu")
+    result = critic_probe(
+        model,
+        args.style,
+        action_mode=args.action_mode,
+        states_per_content=args.states_per_content,
+        random_candidates=args.random_candidates,
+    )
+    print(json.dumps(result.summary, indent=2))
+    if args.out:
+        result.table.to_csv(args.out, index=False)
+        print(f"wrote {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,7 +1,7 @@
 """Fine-tune a cloned style policy with stock SB3 TD3: replay buffer pre-filled with optimiser episodes,
 critic warmed up with the actor frozen, then TD3 with a smaller actor step.
 
-    .venv/bin/python zoo_scripts/finetune_cloned.py --style calm --clone runs/clone --out runs/finetune --steps 10000
+    .venv/bin/python -m research.finetune_cloned --style calm --clone runs/clone --out runs/finetune --steps 10000
 
 The cloned model (``<clone>/<style>/model.zip`` from zoo_scripts/clone_styles.py) is loaded into TD3
 (CPU profile's hyperparameters) on NPST3-Point-v0 with residual actions and the time feature. The

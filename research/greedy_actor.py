@@ -1,6 +1,6 @@
 """TD3's gamma = 0 actor without a critic: does the actor network learn the one-step greedy policy at all?
 
-    .venv/bin/python zoo_scripts/greedy_actor.py --style calm --steps 10000
+    .venv/bin/python -m research.greedy_actor --style calm --steps 10000
 
 The same actor as train-style's TD3 (the CPU preset, the follow start), the same data (its own actions plus
 N(0, 0.1) noise on the env's training contents, 100 random start-up steps), the same update schedule (an

@@ -2,8 +2,8 @@
 exact step reward (``npst3_gym.sb3.critics.KnownReward``), or with ``--ascent N`` the action that N steps of
 gradient ascent on that reward reach from a = 0 (a smooth, only approximately greedy policy).
 
-    .venv/bin/python zoo_scripts/greedy_gain.py --styles calm sad happy angry --grid 5 --random 2
-    .venv/bin/python zoo_scripts/greedy_gain.py --styles calm sad --ascent 60 --random 2
+    .venv/bin/python -m research.greedy_gain --styles calm sad happy angry --grid 5 --random 2
+    .venv/bin/python -m research.greedy_gain --styles calm sad --ascent 60 --random 2
 
 What TD3 with the reward critic and gamma = 0 can learn at best (its actor climbs the same step reward, over
 continuous actions instead of a grid): a yardstick between following (gain 0) and the direct optimiser (1) on

@@ -1,8 +1,8 @@
-"""What each refinement training loss asks for, measured with the direct optimiser (npst3_gym.evaluation.loss_tradeoff).
+"""What each refinement training loss asks for, measured with the direct optimiser (research.studies.loss_tradeoff).
 
-    .venv/bin/python zoo_scripts/loss_tradeoff.py
+    .venv/bin/python -m research.loss_tradeoff
 
-For every style and each (signed-velocity share, jerk weight) of ``npst3_gym.evaluation.TRADEOFF_GRID``,
+For every style and each (signed-velocity share, jerk weight) of ``research.studies.TRADEOFF_GRID``,
 optimises the validation contents (seed 777, never the held-out set) under that training loss and
 scores the motions on the faithful reward (gain over follow, relative to the faithful optimum) and
 with the demo classifier. Writes ``docs/results_data/loss_tradeoff.csv``, which
@@ -19,7 +19,7 @@ import torch
 
 from npst3_gym.core.content import VALIDATION_SEED, training_contents
 from npst3_gym.core.names import STYLES
-from npst3_gym.evaluation import loss_tradeoff
+from research.studies import loss_tradeoff
 
 DEFAULT_OUT = Path(__file__).resolve().parents[1] / "docs" / "results_data" / "loss_tradeoff.csv"
 

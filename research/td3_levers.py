@@ -1,13 +1,13 @@
 """One TD3 lever at a time: stock SB3 TD3 (train-style's td3 method) with a changed setting, at equal env steps.
 
-    .venv/bin/python zoo_scripts/td3_levers.py --style calm --levers base relative --steps 10000 --out runs/levers
+    .venv/bin/python -m research.td3_levers --style calm --levers base relative --steps 10000 --out runs/levers
 
 Each run is ``OUT/<style>-<lever>-s<seed>/`` (a train-style folder: the best actor on the validation
 contents, checkpoints every 2000 steps, so a killed study resumes with the same command). After a run
 the study scores the last model's critic with the critic probe and the best actor on the held-out
 contents, writes them to ``OUT/<run>/lever_result.json`` (validation gain per 2000 steps, held-out gain,
 the probe's figures, wall-clock, updates/s) and the table of every run in OUT to ``OUT/levers.csv``.
-A finished run is scored again, not retrained. The levers are :data:`npst3_gym.sb3.hyperparams.td3.LEVERS`.
+A finished run is scored again, not retrained. The levers are :data:`research.levers.LEVERS`.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ from pathlib import Path
 
 import torch
 
-from npst3_gym.sb3.hyperparams.td3 import LEVERS, lever_config
+from research.levers import LEVERS, lever_config
 
 
 def main() -> int:
@@ -37,8 +37,8 @@ def main() -> int:
     from stable_baselines3 import TD3
 
     from npst3_gym.cli.train_style import held_out_gain, train_style
-    from npst3_gym.evaluation.critic_probe import critic_probe
     from npst3_gym.sb3.style_policy import load_policy
+    from research.critic_probe import critic_probe
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -7,8 +7,8 @@ from stable_baselines3 import TD3
 
 import npst3_gym  # noqa: F401
 from npst3_gym.core.content import VALIDATION_SEED, training_contents
-from npst3_gym.evaluation.critic_probe import critic_probe
 from npst3_gym.sb3.policies import NPST3Policy
+from research.critic_probe import critic_probe
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
 

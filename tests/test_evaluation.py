@@ -47,7 +47,7 @@ def test_evaluate_style_scores_all_methods(untrained_policy):
 
 def test_loss_tradeoff_scores_each_training_loss_on_the_faithful_reward():
     from npst3_gym.core.content import VALIDATION_SEED, training_contents
-    from npst3_gym.evaluation import loss_tradeoff
+    from research.studies import loss_tradeoff
 
     table = loss_tradeoff(training_contents(3, VALIDATION_SEED), ["calm"], [(0.0, 0.0), (0.0, 30.0)], iterations=15)
     faithful, smooth = table.set_index("jerk_weight").loc[0.0], table.set_index("jerk_weight").loc[30.0]

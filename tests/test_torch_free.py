@@ -90,7 +90,7 @@ def test_the_two_bundled_files_hold_the_same_weights():
 def test_the_bundled_safetensors_file_is_what_the_export_writes(tmp_path):
     written = export_safetensors(bundled_weights_path(), tmp_path / "again.safetensors")
     assert written.read_bytes() == bundled_safetensors_path().read_bytes(), (
-        "npst3_gym/data/encoder.safetensors is stale: run zoo_scripts/export_encoder_safetensors.py"
+        "npst3_gym/data/encoder.safetensors is stale: run python -m tools.export_encoder_safetensors"
     )
 
 

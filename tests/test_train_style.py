@@ -175,7 +175,7 @@ def test_a_bad_td3_config_is_refused_before_any_work(demo_csv, tmp_path, method,
 
 def test_every_lever_of_the_td3_study_is_a_config_train_style_takes():
     from npst3_gym.cli.train_style import _td3_config
-    from npst3_gym.sb3.hyperparams.td3 import LEVERS, lever_config
+    from research.levers import LEVERS, lever_config
 
     for name in LEVERS:
         config = _td3_config(lever_config(name, "calm"))
@@ -201,7 +201,7 @@ def test_the_cli_refuses_a_bad_td3_config_in_one_line(demo_csv, tmp_path, capsys
 
 @pytest.mark.slow
 def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_reward(demo_csv, tmp_path):
-    from npst3_gym.sb3.hyperparams.td3 import lever_config
+    from research.levers import lever_config
 
     # 2000 env steps (one check), learning from step 1900: 100 gradient steps show the rate as 1500 would
     config = {**lever_config("relative-n10"), "n_timesteps": 2000, "learning_starts": 1900, "batch_size": 64}
@@ -217,7 +217,7 @@ def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_
 
 @pytest.mark.slow
 def test_several_envs_run_in_the_batched_vector_env_and_feed_a_reward_critic(demo_csv, tmp_path):
-    from npst3_gym.sb3.hyperparams.td3 import lever_config
+    from research.levers import lever_config
 
     config = {**lever_config("reward-critic"), "n_envs": 4, "n_timesteps": 2000, "learning_starts": 1800}
     config["batch_size"] = 64

@@ -277,9 +277,9 @@ def test_wrapper_help_lists_the_commands():
 
 @pytest.mark.slow
 def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
-    command = [sys.executable, str(PROJECT / "zoo_scripts" / "results_report.py"), "--docs", str(tmp_path)]
+    command = [sys.executable, "-m", "tools.results_report", "--docs", str(tmp_path)]
     command += ["--robots", "point", "--random", "0", "--iterations", "5", "--runs", str(tmp_path / "no_runs")]
-    done = run(command, timeout=600)
+    done = run(command, timeout=600, cwd=PROJECT)  # a maintainer tool: run from the project root
     assert done.returncode == 0, done.stderr[-2000:]
     report = (tmp_path / "results.md").read_text()
     assert "## Gain" in report and "## Style recognition" in report

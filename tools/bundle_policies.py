@@ -1,6 +1,6 @@
 """Bundle trained style policies into the package (npst3_gym/data/policies/<style>_<robot>.pt + .json).
 
-    .venv/bin/python zoo_scripts/bundle_policies.py happy=runs/clone/happy/actor.pt calm=logs/.../NPST3-Point-v0.zip
+    .venv/bin/python -m tools.bundle_policies happy=runs/clone/happy/actor.pt calm=logs/.../NPST3-Point-v0.zip
 
 Each policy (an actor file written by zoo_scripts/clone_styles.py, or an SB3 TD3 zip of an rl_zoo3
 run, whose env options come from its config) is written as a small actor file whose model card

@@ -1,7 +1,7 @@
 """Write the bundled encoder weights (npst3_gym/data/encoder.pt) again as npst3_gym/data/encoder.safetensors.
 
-    .venv/bin/python zoo_scripts/export_encoder_safetensors.py            # the bundled file
-    .venv/bin/python zoo_scripts/export_encoder_safetensors.py my.pt      # my.safetensors beside it
+    .venv/bin/python -m tools.export_encoder_safetensors            # the bundled file
+    .venv/bin/python -m tools.export_encoder_safetensors my.pt      # my.safetensors beside it
 
 The environments load the safetensors copy (no torch needed, and no code runs when it is read);
 ``tests/test_torch_free.py`` checks that the two bundled files hold the same weights.

@@ -1,5 +1,6 @@
 """Objective evaluation: held-out metrics of policies against following the content and the optimiser
-(:mod:`.metrics`), and studies of the loss itself (:mod:`.studies`). The public names of both are here."""
+(:mod:`.metrics`; the public names are here). The studies of the loss itself live beside the product, in
+``research/studies.py``."""
 
 from npst3_gym.core.content import HELD_OUT_SEED
 from npst3_gym.evaluation.metrics import (
@@ -19,12 +20,10 @@ from npst3_gym.evaluation.metrics import (
     run_evaluation,
     write_evaluation,
 )
-from npst3_gym.evaluation.studies import TRADEOFF_GRID, loss_tradeoff, velocity_variants
 
 __all__ = [
     "HELD_OUT_SEED",
     "METHODS",
-    "TRADEOFF_GRID",
     "Episode",
     "EvaluationResult",
     "compare_policies",
@@ -35,10 +34,8 @@ __all__ = [
     "evaluate_style",
     "gain_table",
     "held_out_contents",
-    "loss_tradeoff",
     "recognition_rate",
     "reversal_rate",
     "run_evaluation",
-    "velocity_variants",
     "write_evaluation",
 ]

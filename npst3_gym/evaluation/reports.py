@@ -60,14 +60,14 @@ def markdown_table(frame: Any, formats: dict[str, str] | None = None) -> str:
 
 
 def budget_section(docs: PathLike) -> str:
-    """The budget section of results.md from ``docs/results_data/budget_curve.csv`` (zoo_scripts/budget_curve.py),
+    """The budget section of results.md from ``docs/results_data/budget_curve.csv`` (research/budget_curve.py),
     with its figure written to ``docs/figures/budget_curve.png``."""
     import pandas as pd
 
     folder = Path(docs)
     data = folder / "results_data" / "budget_curve.csv"
     if not data.is_file():
-        return f"{BUDGET_HEADING}\n\nNot measured yet: run zoo_scripts/budget_curve.py.\n"
+        return f"{BUDGET_HEADING}\n\nNot measured yet: run research/budget_curve.py.\n"
     table = pd.read_csv(data)
     _budget_figure(table, folder / "figures" / "budget_curve.png")
     table["budget_minutes"] = [f"{float(m):g}" if m != "full" else m for m in table["budget_minutes"].astype(str)]
@@ -76,7 +76,7 @@ def budget_section(docs: PathLike) -> str:
         "",
         "`npst3-gym train-style --demo STYLE --minutes N` (method refine; `full`: no budget, the whole recipe) on",
         "this 2-core machine, two runs at a time, each policy then measured on the held-out contents (kinematic",
-        "body); written by `.venv/bin/python zoo_scripts/budget_curve.py STYLE:MINUTES ...`",
+        "body); written by `.venv/bin/python -m research.budget_curve STYLE:MINUTES ...`",
         "(`docs/results_data/budget_curve.csv`). `best_at` is the validation check the kept actor comes from;",
         "`recognised`: on the validation contents, by the style's family classifier.",
         "",

@@ -1,0 +1,98 @@
+"""The levers of the TD3 study: each changes the CPU profile (npst3_gym.sb3.hyperparams.td3.CPU) in one way.
+
+Research, not product: ``python -m research.td3_levers`` trains them and ``python -m research.td3_report``
+writes their table; a test checks that every lever is a config ``npst3-gym train-style --method td3`` takes.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
+
+
+def _wrappers(*extra: str) -> list[Any]:
+    return [*CPU["env_wrapper"], *extra]
+
+
+#: The levers of the TD3 study (``python -m research.td3_levers``, docs/results.md): each changes the CPU profile
+#: in one way (or combines the ones that won), at equal env steps.
+LEVERS: dict[str, dict[str, Any]] = {
+    "base": {},
+    "relative": {"env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "n10": {"n_steps": 10, "env_wrapper": _wrappers(FLAT_OBSERVATION)},
+    "n49": {"n_steps": 49, "env_wrapper": _wrappers(FLAT_OBSERVATION)},
+    "relative-n10": {"n_steps": 10, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)},
+    "relative-n49": {"n_steps": 49, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW, FLAT_OBSERVATION)},
+    "relative-batch1024": {"batch_size": 1024, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "relative-lr3e-4": {"learning_rate": 3.0e-4, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "relative-grad4": {"gradient_steps": 4, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "relative-tnoise0.05": {
+        "target_policy_noise": 0.05,
+        "target_noise_clip": 0.15,
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
+    },
+    "relative-noise0.2": {"noise_std": 0.2, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    "relative-actor0.1": {
+        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.1},
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
+    },
+    "relative-gamma0.9": {"gamma": 0.9, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    # four envs: four transitions (four contents' worth of data) per gradient update; compare at equal updates
+    "relative-envs4": {"n_envs": 4, "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
+    # what the reward is computed from as inputs: the encoder's features (content difference, Gram) to both networks
+    "loss-features": {"policy_kwargs": {"preset": "cpu", "features_extractor_kwargs": {"loss_features": True}}},
+    "relative-loss-features": {
+        "policy_kwargs": {"preset": "cpu", "features_extractor_kwargs": {"loss_features": True}},
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
+    },
+    # the critic judges the afterstate (the point the action moves to is in its input): dQ/da through the stepping rule
+    "afterstate": {"policy_kwargs": {"preset": "cpu", "afterstate_critic": True}},
+    "afterstate-loss-features": {
+        "policy_kwargs": {
+            "preset": "cpu",
+            "afterstate_critic": True,
+            "features_extractor_kwargs": {"loss_features": True},
+        }
+    },
+    # the critic computes the known step reward exactly and learns only the rest (npst3_gym.sb3.critics)
+    "reward-critic": {"policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    "reward-critic-gamma0.9": {"gamma": 0.9, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    # gamma 0: TD3's target is the step reward, the learned part fits r - r = 0, and the actor climbs the exact
+    # step reward: it learns the one-step greedy policy (itself above following: docs/results.md)
+    "reward-critic-gamma0": {"gamma": 0.0, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    "reward-critic-loss-features": {
+        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}
+    },
+    # the actor at 1/10 of the critic's rate: smaller steps along the exact reward's gradient
+    "reward-critic-actor0.1": {"policy_kwargs": {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}},
+    # four envs (the batched vector env): four transitions per gradient update, a quarter of the updates at equal steps
+    "reward-critic-envs4": {"n_envs": 4, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    # the same, the actor held still for the first 2,000 updates while the learned part of the critic settles
+    "reward-critic-warmup": {"critic_warmup": 2000, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
+    # TD3 as a polisher of the style's bundled (refined) actor: the critic learns it first, the actor moves slowly
+    "polish": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01},
+        "env_wrapper": _wrappers(RELATIVE_TO_FOLLOW),
+    },
+    "reward-critic-polish": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01, "reward_critic": True},
+    },
+}
+
+
+def lever_config(name: str, style: str | None = None) -> dict[str, Any]:
+    """The CPU profile changed by one lever of :data:`LEVERS` (a full train-style TD3 config); ``style`` fills
+    the polisher's ``init_policy`` (the style's bundled policy)."""
+    if name not in LEVERS:
+        raise ValueError(f"unknown lever {name!r}; choose one of {sorted(LEVERS)}")
+    config = {**CPU, **LEVERS[name]}
+    if config.get("init_policy") == "{style}":
+        if style is None:
+            raise ValueError(f"lever {name!r} starts from the style's bundled policy: give the style")
+        config["init_policy"] = style
+    return config
