@@ -1,5 +1,6 @@
-"""One source per default (issue 26): the marker, the joint and the optimiser's iterations are named once, in
-npst3_gym.core.names, and every public signature and command takes them from there."""
+"""One source per fact (issue 26): the marker, the joint and the optimiser's iterations are named once, in
+npst3_gym.core.names, and every public signature and command takes them from there; the single and the vector
+env read their options through one builder (envs.core.env_config)."""
 
 import inspect
 
@@ -37,3 +38,18 @@ def test_the_commands_take_the_same_defaults():
         names.DEFAULT_JOINT,
         names.OPTIMIZE_ITERATIONS,
     )
+
+
+def test_the_single_and_the_vector_env_read_their_options_through_one_builder():
+    import numpy as np
+
+    from npst3_gym.envs.core import NPST3PointEnv, env_config
+    from npst3_gym.envs.vector import NPST3PointVectorEnv
+
+    config = env_config("calm", None, "smooth", {"style": 2.0}, None, "paper")
+    single = NPST3PointEnv(style="calm", content="smooth", weights={"style": 2.0}, profile="paper")
+    vector = NPST3PointVectorEnv(2, style="calm", content="smooth", weights={"style": 2.0}, profile="paper")
+    for env in (single, vector):
+        assert (env.profile, env.weights, env.loss_options) == (config.profile, config.weights, config.loss_options)
+        np.testing.assert_array_equal(env.style_mm, config.style_mm)
+        assert env._content_source == config.content_source

@@ -30,6 +30,7 @@ from __future__ import annotations
 import math
 import operator
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any
 
 import gymnasium as gym
@@ -44,6 +45,7 @@ from npst3_gym.core.names import ROBOTS
 from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.encoder.loading import load_numpy_encoder
+from npst3_gym.encoder.numpy_encoder import NumpyEncoder
 from npst3_gym.envs.bodies.base import Body
 from npst3_gym.envs.episodes import EpisodeBatch
 from npst3_gym.envs.spaces import action_space, observation_space
@@ -103,6 +105,41 @@ def next_content(
         return smooth_content(rng)
     assert isinstance(source, list)
     return source[episode % len(source)]
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """What an NPST3 env (single or the batched vector env) builds from its loss and motion options, once."""
+
+    profile: str
+    weights: LossWeights
+    loss_options: LossOptions
+    style_mm: NDArray[np.float64]
+    encoder: NumpyEncoder
+    content_source: str | list[NDArray[np.float64]]
+
+
+def env_config(
+    style: Any,
+    encoder: Any,
+    content: Any,
+    weights: LossWeights | Mapping[str, float] | None,
+    loss_options: LossOptions | Mapping[str, str] | None,
+    profile: str | None,
+) -> EnvConfig:
+    """The one reading of the env options :class:`NPST3Env` and the batched vector env share (arguments as
+    :class:`NPST3Env`'s): the loss profile and its weights and options, the style window (mm), the encoder
+    (torch-free unless given a .pt / .h5 file or a torch Encoder) and the content source."""
+    name = loss_profile(profile).name
+    chosen_weights, chosen_options = resolve_loss(profile, weights, loss_options)
+    return EnvConfig(
+        profile=name,
+        weights=chosen_weights,
+        loss_options=chosen_options,
+        style_mm=_check_window(load_style(style), "style"),
+        encoder=load_numpy_encoder(encoder),
+        content_source=parse_content(content),
+    )
 
 
 def make_body(body: str | Body | Mapping[str, Any], render_mode: str | None, **body_kwargs: Any) -> Body:
@@ -208,14 +245,12 @@ class NPST3Env(gym.Env[dict[str, NDArray[np.float32]], NDArray[np.float32]], EzP
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or not 16 <= value <= 4096:
                 raise ValueError(f"{side} must be a whole number of pixels in [16, 4096]; got {value!r}")
         self.render_size = (int(render_width), int(render_height))
-        self.profile = loss_profile(profile).name
-        self.weights, self.loss_options = resolve_loss(profile, weights, loss_options)
+        config = env_config(style, encoder, content, weights, loss_options, profile)
+        self.profile, self.weights, self.loss_options = config.profile, config.weights, config.loss_options
         self._weights = self.weights.as_array()
         self._weight_list = self._weights.tolist()  # the step's reward in Python floats: cheaper for 5 terms
 
-        self.style_mm = _check_window(load_style(style), "style")
-        self.encoder = load_numpy_encoder(encoder)  # torch-free unless given a .pt / .h5 file or a torch Encoder
-        self._content_source = parse_content(content)
+        self.style_mm, self.encoder, self._content_source = config.style_mm, config.encoder, config.content_source
         self._episode_count = 0
 
         # The generated window and the content prefix grow by one sample a step: their features are

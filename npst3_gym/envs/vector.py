@@ -25,16 +25,14 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 from numpy.typing import NDArray
 
-from npst3_gym.core.losses import TERMS, LossOptions, LossWeights, loss_profile, resolve_loss
+from npst3_gym.core.losses import TERMS, LossOptions, LossWeights
 from npst3_gym.core.motion import EPISODE_STEPS, WINDOW_SAMPLES
 from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES
-from npst3_gym.encoder.loading import load_numpy_encoder
 from npst3_gym.envs.bodies.point import PointBody
-from npst3_gym.envs.core import _check_start, _check_window, next_content, parse_content
+from npst3_gym.envs.core import _check_start, _check_window, env_config, next_content
 from npst3_gym.envs.episodes import EpisodeBatch
 from npst3_gym.envs.spaces import action_space, observation_space
-from npst3_gym.motions.styles import load_style
 
 
 def _every_env(infos: dict[str, Any], num_envs: int) -> dict[str, Any]:
@@ -98,12 +96,10 @@ class NPST3PointVectorEnv(VectorEnv[dict[str, NDArray[np.float32]], NDArray[np.f
             raise ValueError(f"max_episode_steps must be None or >= 1; got {max_episode_steps!r}")
         self.num_envs = int(num_envs)
         self.max_episode_steps = max_episode_steps
-        self.profile = loss_profile(profile).name
-        self.weights, self.loss_options = resolve_loss(profile, weights, loss_options)
+        config = env_config(style, encoder, content, weights, loss_options, profile)  # the single env's reading
+        self.profile, self.weights, self.loss_options = config.profile, config.weights, config.loss_options
         self._weights = self.weights.as_array()
-        self.style_mm = _check_window(load_style(style), "style")
-        self.encoder = load_numpy_encoder(encoder)
-        self._content_source = parse_content(content)
+        self.style_mm, self.encoder, self._content_source = config.style_mm, config.encoder, config.content_source
         self._episode = EpisodeBatch(self.encoder, self.style_mm, self.loss_options, self.num_envs)
         self._body = PointBody()
         self.single_action_space = action_space()
