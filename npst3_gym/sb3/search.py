@@ -316,6 +316,8 @@ class TrialTimeout(Exception):
         self.limit_s = limit_s
 
 
+#: Optuna's ``Study.best_trial`` error for a study without a completed trial (rl_zoo3 asks for it at the end).
+NO_COMPLETE_TRIAL = "No trials are completed yet."
 #: How a zoo config's ``callback`` list names :func:`trial_time_limit` (rl_zoo3 builds it per trial).
 TIME_LIMIT = "npst3_gym.sb3.search.trial_time_limit"
 
@@ -491,25 +493,17 @@ def optimize(
             opened = open_storage(self.storage, heartbeat_s) if storage is None else storage
             print(f"Optuna study {self.study_name} in {self.storage}")
             create = optuna.create_study
-            searched: list[bool] = []  # study.optimize returned: a ValueError after it is rl_zoo3's best_trial
 
             def create_study(*args: Any, **kwargs: Any) -> optuna.Study:
-                study = create(*args, **{**kwargs, "storage": opened})
-                search = study.optimize
-
-                def optimize_and_note(*args: Any, **kwargs: Any) -> None:
-                    search(*args, **kwargs)
-                    searched.append(True)
-
-                study.optimize = optimize_and_note  # type: ignore[method-assign]
-                return study
+                return create(*args, **{**kwargs, "storage": opened})
 
             optuna.create_study = create_study  # rl_zoo3 would give Optuna the URL (no heartbeat)
             try:
                 super().hyperparameters_optimization()
-            except ValueError:  # rl_zoo3 asks for the best trial: none when every trial was pruned or failed
+            except ValueError as error:  # rl_zoo3 asks for the best trial: none when every trial was pruned or failed
                 study = optuna.load_study(study_name=str(self.study_name), storage=opened)
-                if not searched or study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,)):
+                complete = study.get_trials(deepcopy=False, states=(optuna.trial.TrialState.COMPLETE,))
+                if complete or str(error) != NO_COMPLETE_TRIAL:  # another error (an objective's) propagates
                     raise
                 print(f"No trial of study {self.study_name} completed ({len(study.trials)} pruned, failed or running)")
             finally:
