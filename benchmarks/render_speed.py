@@ -122,12 +122,17 @@ def main() -> int:
     egl = bodies["after: one floor body, auto"]._hardware_gl
     if not egl:  # auto fell back to TINY: the same way twice
         bodies.pop("after: one floor body, auto").close()
+    # where TINY's time goes: the same frame with the arm's links drawn transparent (TINY then skips them)
+    hidden = panda(RobotBody, "tiny")
+    for link in range(-1, hidden._p.getNumJoints(hidden._robot, physicsClientId=hidden._client)):
+        hidden._p.changeVisualShape(hidden._robot, link, rgbaColor=[0, 0, 0, 0], physicsClientId=hidden._client)
+    bodies["(diagnostic) after, TINY, the arm not drawn"] = hidden
     ways = {name: (lambda body=body: frames_per_second(body, args.frames)) for name, body in bodies.items()}
     rates, frames = alternating_medians(ways, args.repeats)
     for body in bodies.values():
         body.close()
     before, tiny = rates[0], rates[1]
-    after = rates[-1]
+    after = rates[2] if egl else tiny
     same = bool(np.array_equal(frames[0], frames[1]))
     names = list(bodies)
     rows = [f"| {name} | {rate:.1f} | {1000 / rate:.0f} |" for name, rate in zip(names, rates, strict=True)]
@@ -154,7 +159,10 @@ def main() -> int:
         "",
         f"After / before: **{ratio:.2f}×** (TINY alone: {tiny / before:.2f}×). Target (issue 26): ≥ {TARGET_RATIO:g}× "
         f"in the same run: {'met' if ratio >= TARGET_RATIO else 'not met'} here. The TINY frames of before and after "
-        f"are {'the same pixels' if same else 'NOT the same pixels'}.",
+        f"are {'the same pixels' if same else 'NOT the same pixels'}. The diagnostic row draws the same frame without"
+        " the arm: the difference is what the Panda's visual meshes (about 120,000 triangles) cost TINY, which no"
+        " floor or option of the renderer changes; the rest is the rasteriser's own cost per frame. Only a GPU"
+        " OpenGL (EGL) makes both small.",
     ]
     section = "\n".join(lines) + "\n"
     _write_section(Path(args.out), HEADING, section)
