@@ -155,4 +155,4 @@ def test_refine_script_checkpoints_resumes_and_writes_an_actor_file(untrained_po
     assert [row["step"] for row in progress["curve"]] == [0, 1, 2]
     policy = load_policy(tmp_path / "calm" / "actor.pt")
     assert "refined on the episode loss" in policy.card["recipe"] and policy.card["refine"]["steps"] == 2
-    assert policy.env_options == {"action_mode": "residual", "time_feature": True}
+    assert policy.env_options == {"action_mode": "residual", "time_feature": True, "profile": "faithful"}

@@ -13,7 +13,7 @@ pytestmark = pytest.mark.usefixtures("one_torch_thread")
 def test_actor_file_round_trips_and_predicts_like_sb3(untrained_policy):
     policy = npst3_gym.load_policy(str(untrained_policy))
     assert isinstance(policy, StylePolicy)
-    assert policy.env_options == {"action_mode": "residual", "time_feature": True}
+    assert policy.env_options == {"action_mode": "residual", "time_feature": True, "profile": "faithful"}
     assert policy.style == "happy"
     env = gym.make("NPST3-Point-v0", **policy.env_options)
     obs, _ = env.reset(seed=3)
@@ -35,7 +35,7 @@ def test_sb3_zip_with_zoo_options_or_given_action_mode(tmp_path, untrained_polic
     obs, _ = env.reset(seed=0)
     loaded = load_policy(str(tmp_path / "model.zip"), action_mode="residual")
     np.testing.assert_allclose(loaded.act(obs), model.predict(obs, deterministic=True)[0], atol=1e-6)
-    assert loaded.env_options == {"action_mode": "residual", "time_feature": True}
+    assert loaded.env_options == {"action_mode": "residual", "time_feature": True, "profile": "faithful"}
     assert load_policy(str(tmp_path / "model.zip")).action_mode == "absolute"  # no zoo config: the env default
     exported = save_policy(model, tmp_path / "exported", action_mode="residual", steps=0)
     np.testing.assert_allclose(load_policy(str(exported)).act(obs), loaded.act(obs), atol=1e-6)
@@ -54,7 +54,11 @@ def test_a_zip_trained_on_the_flat_layout_acts_on_the_envs_dict_observation(tmp_
     model = TD3(NPST3Policy, env, buffer_size=10, seed=0, device="cpu")  # what an n-step trial saves
     model.save(tmp_path / "best_model.zip")
     policy = load_policy(tmp_path / "best_model.zip", action_mode="residual")
-    assert policy.time_feature and policy.env_options == {"action_mode": "residual", "time_feature": True}
+    assert policy.time_feature and policy.env_options == {
+        "action_mode": "residual",
+        "time_feature": True,
+        "profile": "faithful",
+    }
     obs, _ = policy.make_env(style="sad").reset(seed=3)
     expected = model.predict(flatten_observation(obs), deterministic=True)[0]
     np.testing.assert_allclose(policy.act(obs), expected, atol=1e-6)

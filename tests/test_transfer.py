@@ -67,17 +67,23 @@ def small_data(human_motion: Path, tmp_path_factory: pytest.TempPathFactory):
     return folder, load_transfer_data(folder)
 
 
-def test_windows_fit_the_workspace_with_one_scale(small_data) -> None:
+def test_cases_fit_the_workspace_with_one_scale_each(small_data) -> None:
+    from npst3_gym.evaluation.transfer import case_windows, transfer_cases
+
     _, data = small_data
-    windows = np.stack(list(data.windows.values()))
-    assert data.actions == tuple(sorted(ACTIONS)) and windows.shape == (16, 50, 3)
-    assert 0 < data.scale <= 1
-    assert np.allclose(windows[:, 0], 0.0)
-    assert np.abs(windows).max() <= RT_MM + 1e-9 and np.abs(np.diff(windows, axis=1)).max() <= ACTION_BOUND_MM + 1e-9
-    # one factor: the largest step or reach of the folder sits exactly on its bound
-    assert np.isclose(np.abs(np.diff(windows, axis=1)).max(), ACTION_BOUND_MM) or np.isclose(
-        np.abs(windows).max(), RT_MM
-    )
+    assert data.actions == tuple(sorted(ACTIONS)) and len(data.windows) == 16
+    cases = transfer_cases(data.actions, "forward")
+    contents, styles, truths, scales = case_windows(data, cases)
+    assert contents.shape == (len(cases), 50, 3) and np.all((scales > 0) & (scales <= 1))
+    windows = np.stack([contents, styles, truths], axis=1)  # (C, 3, 50, 3)
+    assert np.allclose(windows[:, :, 0], 0.0)
+    reach = np.abs(windows).max(axis=(1, 2, 3))
+    step = np.abs(np.diff(windows, axis=2)).max(axis=(1, 2, 3))
+    assert np.all(reach <= RT_MM + 1e-9) and np.all(step <= ACTION_BOUND_MM + 1e-9)
+    # the largest factor that fits: each case's reach or step sits on its bound
+    assert np.all(np.isclose(reach, RT_MM) | np.isclose(step, ACTION_BOUND_MM))
+    first = cases[0]
+    assert np.allclose(contents[0] / scales[0], data.windows[(first.content_action, first.content_style)])
 
 
 def test_judges_score_the_truth_and_the_content_at_the_ends(small_data) -> None:
@@ -86,10 +92,10 @@ def test_judges_score_the_truth_and_the_content_at_the_ends(small_data) -> None:
     _, data = small_data
     judges = Judges(data)
     case = transfer_cases(data.actions, "forward")[0]
-    content, _, truth = case_windows(data, [case])
-    at_truth, at_content = judges.judge(case, truth[0]), judges.judge(case, content[0])
+    content, _, truth, scales = case_windows(data, [case])
+    at_truth, at_content = judges.judge(case, truth[0] / scales[0]), judges.judge(case, content[0] / scales[0])
     assert at_truth["closed"] == pytest.approx(1.0) and at_content["closed"] == pytest.approx(0.0)
-    assert at_content["content_error_mm"] == 0.0 and at_truth["content_error_mm"] > 0.0
+    assert at_content["content_error_mm"] < 1e-9 and at_truth["content_error_mm"] > 1.0
     assert at_truth["jitter"] == at_truth["truth_jitter"]
     assert 0.0 <= judges.clip_accuracy() <= 1.0
 
@@ -117,7 +123,7 @@ def test_benchmark_runs_every_method_and_reports(small_data, tmp_path: Path) -> 
     forward = summary[(summary["direction"] == "forward") & (summary["split"] == "tune")].set_index("method")
     assert set(forward.index) == {"follow", "truth", "optimize faithful", "policy synthetic"}
     assert forward.loc["truth", "closed_median"] == pytest.approx(1.0)
-    assert forward.loc["follow", "content_error_mm"] == 0.0
+    assert forward.loc["follow", "content_error_mm"] < 1e-9
     reverse = summary[summary["direction"] == "reverse"]
     assert "policy synthetic" not in set(reverse["method"])  # a policy transfers only its own emotion
     written = transfer.write_report(table, data, tmp_path)

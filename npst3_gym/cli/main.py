@@ -13,10 +13,10 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from npst3_gym.cli.train_style import METHODS as TRAIN_METHODS  # numpy only
 from npst3_gym.core.losses import PROFILE_NAMES, STYLIZE_PROFILE
 from npst3_gym.core.motion import RATE_HZ
 from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, ROBOTS
+from npst3_gym.learn.train_style import METHODS as TRAIN_METHODS  # numpy only
 from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
 
 #: The commands that run torch networks (``--threads`` applies to them).
@@ -193,7 +193,7 @@ def _evaluate(args: argparse.Namespace) -> int:
 
 
 def _train_style(args: argparse.Namespace) -> int:
-    from npst3_gym.cli.train_style import held_out_gain, train_style
+    from npst3_gym.evaluation.train_style import held_out_gain, train_style
 
     window: int | str = args.window if args.window == "auto" else _window_index(args.window)
     actor = train_style(
@@ -215,6 +215,7 @@ def _train_style(args: argparse.Namespace) -> int:
         seed=args.seed,
         threads=args.threads,
         td3_config=None if args.td3_config is None else _read_td3_config(Path(args.td3_config)),
+        profile=args.profile,
     )
     from npst3_gym.sb3.style_policy import load_policy
 
@@ -414,6 +415,12 @@ def build_parser() -> argparse.ArgumentParser:
         "--max-shrink", type=_shrink_factor, default=5.0, help="most a too-big window is scaled down (>= 1)"
     )
     train_style.add_argument("--method", choices=TRAIN_METHODS, default="refine")
+    train_style.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=None,
+        help=f"loss profile the policy is trained for (default {STYLIZE_PROFILE}; the card records it)",
+    )
     train_style.add_argument(
         "--minutes",
         type=float,

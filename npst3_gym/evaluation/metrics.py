@@ -132,12 +132,15 @@ def evaluate_style(
     encoder: Any = None,
     style_mm: NDArray[np.float64] | None = None,
     on_episode: Callable[[Episode], None] | None = None,
+    profile: str | None = None,
 ) -> list[Episode]:
     """Evaluate follow, policy (skipped when None) and optimize for one style on each robot.
 
     ``planned``: optimiser motions (C, 50, 3) for ``contents`` if already computed. ``style_mm``: the
     style window (50, 3) mm, for a style that is not a bundled name (``style`` then only labels the rows).
-    ``on_episode``: called with each episode as it finishes (progress, partial results).
+    ``on_episode``: called with each episode as it finishes (progress, partial results). ``profile``: the loss
+    profile every method is scored with (and the optimiser minimises); default: the policy's own (its card's),
+    else ``faithful``.
     """
     style_window = load_style(style) if style_mm is None else style_mm
     import gymnasium as gym
@@ -146,17 +149,22 @@ def evaluate_style(
 
     names = list(contents)
     stacked = np.stack([contents[n] for n in names])
+    if profile is None and policy is not None:
+        profile = load_policy(policy, "point").profile
     if planned is None:
-        planned = optimize_windows(stacked, style_window, encoder=encoder, iterations=iterations).generated_mm
+        planned = optimize_windows(
+            stacked, style_window, encoder=encoder, iterations=iterations, profile=profile
+        ).generated_mm
     episodes: list[Episode] = []
     for robot in robots:
         env_id = ENV_BY_ROBOT[robot]
-        tracker = gym.make(env_id, style=style_window, encoder=encoder)  # absolute actions: command a point
+        tracker = gym.make(env_id, style=style_window, encoder=encoder, profile=profile)  # absolute: command a point
         runs: list[tuple[str, Any, Any]] = [("follow", tracker, None), ("optimize", tracker, planned)]
         loaded = None
         if policy is not None:
             loaded = load_policy(policy, robot)
-            policy_env = gym.make(env_id, style=style_window, encoder=encoder, **loaded.env_options)
+            options = {**loaded.env_options, "profile": profile}
+            policy_env = gym.make(env_id, style=style_window, encoder=encoder, **options)
             runs.insert(1, ("policy", policy_env, None))
         for method, env, plans in runs:
             for index, name in enumerate(names):

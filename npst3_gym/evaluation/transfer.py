@@ -12,9 +12,11 @@ Protocol (docs/results.md, "Ground truth"):
   joints ``UpperLeg_R`` -> ``UpperLeg_L`` in the horizontal plane), so that walking, turning and running
   leave only the arm's own motion. Resampled to 10 Hz; the first 5 s (50 samples), a shorter clip padded
   with its last sample as the paper pads; shifted to start at the origin.
-- **Scale.** One factor for every clip of the folder (:func:`scale_factor`): the largest that keeps every
-  window inside +-RT and every 0.1-s step inside +-AR, so that following the content is exact and the
-  emotions keep their relative size and speed. Errors are reported in mm of this scaled workspace.
+- **Scale.** One factor per case for its content, style and truth together (:func:`scale_factor`): the largest
+  (<= 1) that keeps the three windows inside +-RT and every 0.1-s step inside +-AR, so that following the
+  content is exact, the robot's workspace is used, and the content and the truth keep their relative size and
+  speed. The methods work in that scaled workspace; the judges see every motion divided back by the factor
+  (human mm, like the real clips they were trained on), and errors are reported in human mm.
 - **Cases.** Forward (transfer an emotion): the content is the ``normal`` version of action A, the style
   the emotional version (angry, happy, sad) of another action B, the truth the emotional version of A.
   Reverse (remove a teleoperator's emotion, the paper's practical use): the content is an emotional
@@ -129,7 +131,7 @@ def clip_window(motion_mm: NDArray[np.float64], rate_hz: float) -> NDArray[np.fl
 
 
 def scale_factor(windows_mm: NDArray[np.float64]) -> float:
-    """The one factor (<= 1) that keeps every window (K, 50, 3) inside +-RT and every step inside +-AR."""
+    """The one factor (<= 1) that keeps every window (..., 50, 3) inside +-RT and every step inside +-AR."""
     largest = float(np.abs(windows_mm).max())
     fastest = float(np.abs(np.diff(windows_mm, axis=-2)).max())
     return min(1.0, RT_MM / max(largest, 1e-9), ACTION_BOUND_MM / max(fastest, 1e-9))
@@ -137,10 +139,9 @@ def scale_factor(windows_mm: NDArray[np.float64]) -> float:
 
 @dataclass
 class TransferData:
-    """The benchmark's windows: (action, style) -> (50, 3) mm in the scaled workspace."""
+    """The benchmark's windows: (action, style) -> (50, 3) mm (human size, body frame, starting at the origin)."""
 
     windows: dict[tuple[str, str], NDArray[np.float64]]
-    scale: float
     actions: tuple[str, ...]
     sources: dict[tuple[str, str], str] = field(default_factory=dict)
 
@@ -153,10 +154,8 @@ def load_transfer_data(folder: PathLike, *, progress: Callable[[str], None] | No
         if progress is not None:
             progress(clip.path.name)
         raw[(clip.action, clip.style)] = clip_window(*body_frame_hand(clip.path))
-    scale = scale_factor(np.stack(list(raw.values())))
     return TransferData(
-        windows={key: window * scale for key, window in raw.items()},
-        scale=scale,
+        windows=raw,
         actions=tuple(sorted({clip.action for clip in clips})),
         sources={(clip.action, clip.style): clip.path.name for clip in clips},
     )
@@ -211,12 +210,15 @@ def transfer_cases(actions: Sequence[str], direction: str = "forward", *, splits
 
 def case_windows(
     data: TransferData, cases: Sequence[Case]
-) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
-    """The contents, styles and truths of ``cases``, each (C, 50, 3) mm."""
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.float64], NDArray[np.float64]]:
+    """The contents, styles and truths of ``cases`` in the scaled workspace, each (C, 50, 3) mm, and the cases'
+    scale factors (C,) (:func:`scale_factor` of each case's three windows)."""
     content = np.stack([data.windows[(c.content_action, c.content_style)] for c in cases])
     style = np.stack([data.windows[(c.style_action, c.style_style)] for c in cases])
     truth = np.stack([data.windows[(c.content_action, c.target)] for c in cases])
-    return content, style, truth
+    scales = np.array([scale_factor(np.stack(triple)) for triple in zip(content, style, truth, strict=True)])
+    factor = scales[:, None, None]
+    return content * factor, style * factor, truth * factor, scales
 
 
 class Judges:
@@ -236,7 +238,7 @@ class Judges:
         return self._classifiers[left_out]
 
     def judge(self, case: Case, motion_mm: NDArray[np.float64]) -> dict[str, Any]:
-        """The judges' view of one motion (50, 3) mm for ``case``."""
+        """The judges' view of one motion (50, 3) in human mm (divided back by the case's scale) for ``case``."""
         classifier, train_features, train_labels = self._for(frozenset((case.content_action, case.style_action)))
         content = self.data.windows[(case.content_action, case.content_style)]
         truth = self.data.windows[(case.content_action, case.target)]
@@ -332,7 +334,7 @@ def truth_method(data: TransferData) -> Method:
     """The truth itself: the acted version of the content's action (the ceiling of what the judges can see)."""
 
     def run(contents: NDArray[np.float64], styles: NDArray[np.float64], cases: Sequence[Case]) -> NDArray[np.float64]:
-        return case_windows(data, cases)[2]
+        return case_windows(data, cases)[2]  # scaled, like every method's motions
 
     return run
 
@@ -359,14 +361,14 @@ def run_benchmark(
         cases = transfer_cases(data.actions, direction, splits=splits)
         if not cases:
             continue
-        contents, styles, _ = case_windows(data, cases)
+        contents, styles, _, scales = case_windows(data, cases)
         for name, (method, directions) in methods.items():
             if direction not in directions:
                 continue
             if progress is not None:
                 progress(f"{direction}: {name} on {len(cases)} cases")
             motions = method(contents, styles, cases)
-            for case, motion in zip(cases, motions, strict=True):
+            for case, motion, scale in zip(cases, motions, scales, strict=True):
                 if not np.isfinite(motion).all():
                     continue
                 rows.append(
@@ -378,7 +380,8 @@ def run_benchmark(
                         "style_action": case.style_action,
                         "emotion": case.emotion,
                         "target": case.target,
-                        **judges.judge(case, motion),
+                        "scale": float(scale),
+                        **judges.judge(case, motion / scale),
                     }
                 )
     return pd.DataFrame(rows)
@@ -448,6 +451,9 @@ def confusion_figure(table: Any, methods: Sequence[str], path: PathLike, *, spli
         ax.axis("off")
     for ax, method in zip(axes.ravel(), present, strict=False):
         matrix = confusion_matrix(table, method, "forward", split)
+        if not len(matrix):
+            ax.axis("off")
+            continue
         ax.imshow(matrix.to_numpy(), vmin=0.0, vmax=1.0, cmap="Blues")
         ax.set_xticks(range(len(matrix.columns)), matrix.columns, rotation=45, ha="right")
         ax.set_yticks(range(len(matrix.index)), matrix.index)
@@ -495,12 +501,12 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
         "",
         f"Generated by `{command}` (the protocol: `npst3_gym.evaluation.transfer`). {len(data.actions)} actions, each "
         f"acted {', '.join(LABELS)}; the right hand relative to the hips in the body's heading frame, 10 Hz, the first "
-        f"5 s padded with the last sample, all clips scaled by one factor ({data.scale:.4f}) so that every window fits "
-        "+-RT and every step +-AR. Forward: content = the normal version of action A, style = the emotional version of "
-        "another action B, truth = the emotional version of A. Reverse: content = an emotional version of A, style = "
+        "5 s padded with the last sample; each case's content, style and truth scaled by one factor so that they "
+        "fit +-RT and every step +-AR (the judges see motions divided back by it). Forward: content = the normal "
+        "version of action A, style = the emotional version of another action B, truth = the emotional version of A. Reverse: content = an emotional version of A, style = "
         "the normal version of B, truth = the normal version of A. Judges (trained on the real clips of the other "
         "actions, never on a loss): a nearest-centroid and a 1-nearest-neighbour kinematic classifier, the closed "
-        "share of the feature distance from the content to the truth, content and end errors (mm, scaled workspace), "
+        "share of the feature distance from the content to the truth, content and end errors (human mm), "
         "jitter (reversal rate) against the truth's. Profiles were chosen on the tune split only "
         f"(A and B in {', '.join(TUNE_ACTIONS)}); held-out: A and B in {', '.join(HELD_OUT_ACTIONS)}.",
         "",

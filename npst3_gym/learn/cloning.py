@@ -25,7 +25,7 @@ import torch
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import VALIDATION_SEED, cloning_seed, training_contents
-from npst3_gym.core.losses import LossOptions
+from npst3_gym.core.losses import LossOptions, LossWeights, ProfileName, resolve_loss
 from npst3_gym.core.motion import ACTION_BOUND_MM, EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.encoder import load_encoder
@@ -132,16 +132,20 @@ def teacher_labels(
     iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
     chunk: int = 64,
+    profile: ProfileName | str | None = None,
 ) -> tuple[dict[str, NDArray[np.float32]], NDArray[np.float32], NDArray[np.float64]]:
     """Optimiser motions for B contents (optionally continuing fixed prefixes) and the cloning samples of
-    their free steps: (observations, actions, episode losses)."""
+    their free steps: (observations, actions, episode losses); ``profile``: the loss profile the optimiser
+    minimises (default ``faithful``)."""
     motions, losses = [], []
     for start in range(0, content_mm.shape[0], chunk):
         part = slice(start, start + chunk)
         kwargs: dict[str, Any] = {}
         if prefix_mm is not None and prefix_samples is not None:
             kwargs = {"prefix_mm": prefix_mm[part], "prefix_samples": prefix_samples[part]}
-        result = optimize_windows(content_mm[part], style_mm, encoder=encoder, iterations=iterations, **kwargs)
+        result = optimize_windows(
+            content_mm[part], style_mm, encoder=encoder, iterations=iterations, profile=profile, **kwargs
+        )
         motions.append(result.generated_mm)
         losses.append(result.episode_loss)
     generated = np.concatenate(motions)
@@ -169,6 +173,7 @@ def clone_style(
     data: Dataset | None = None,
     first_round: int = 0,
     on_round: Callable[[int, Dataset, list[float]], None] | None = None,
+    profile: ProfileName | str | None = None,
 ) -> Dataset:
     """Clone the optimiser into ``model``'s actor (an SB3 TD3 model with NPST3Policy), with DAgger rounds.
 
@@ -182,7 +187,9 @@ def clone_style(
     for round_index in range(first_round, dagger_rounds + 1):
         if round_index == 0:
             contents = training_contents(episodes, cloning_seed(seed, 0))
-            observations, actions, _ = teacher_labels(contents, style_mm, iterations=iterations, encoder=encoder)
+            observations, actions, _ = teacher_labels(
+                contents, style_mm, iterations=iterations, encoder=encoder, profile=profile
+            )
         else:
             contents = training_contents(dagger_episodes, cloning_seed(seed, round_index))
             visited = rollout_actor(actor, contents)
@@ -195,6 +202,7 @@ def clone_style(
                 prefix_samples=starts,
                 iterations=iterations,
                 encoder=encoder,
+                profile=profile,
             )
         data.add(observations, actions)
         losses = fit_actor(actor, data, epochs=epochs, seed=seed + round_index)
@@ -213,6 +221,7 @@ class Validation:
     follow: float
     optimize: float
     options: LossOptions = field(default_factory=LossOptions)
+    weights: LossWeights = field(default_factory=LossWeights)
 
     @staticmethod
     def returns(
@@ -220,9 +229,11 @@ class Validation:
         contents: NDArray[np.float64],
         style_mm: NDArray[np.float64],
         options: LossOptions | None = None,
+        weights: LossWeights | None = None,
     ) -> float:
-        """Mean return of motions for their contents (bundled encoder; the faithful loss unless ``options``)."""
-        return float(window_returns(generated_mm, contents, style_mm, load_encoder(None), options).mean())
+        """Mean return of motions for their contents (bundled encoder; the faithful loss unless ``options`` /
+        ``weights``)."""
+        return float(window_returns(generated_mm, contents, style_mm, load_encoder(None), options, weights).mean())
 
     @classmethod
     def prepare(
@@ -232,16 +243,18 @@ class Validation:
         seed: int = VALIDATION_SEED,
         iterations: int = OPTIMIZE_ITERATIONS,
         options: LossOptions | None = None,
+        profile: ProfileName | str | None = None,
     ) -> Validation:
-        opts = options or LossOptions()
+        """Optimise the validation contents once under ``profile`` (``options`` overriding its options)."""
+        weights, opts = resolve_loss(profile, None, options)
         contents = training_contents(count, seed)
-        best = optimize_windows(contents, style_mm, iterations=iterations, options=opts).generated_mm
-        follow = cls.returns(contents, contents, style_mm, opts)
-        return cls(contents, style_mm, follow, cls.returns(best, contents, style_mm, opts), opts)
+        best = optimize_windows(contents, style_mm, iterations=iterations, weights=weights, options=opts).generated_mm
+        follow = cls.returns(contents, contents, style_mm, opts, weights)
+        return cls(contents, style_mm, follow, cls.returns(best, contents, style_mm, opts, weights), opts, weights)
 
     def rate(self, motions_mm: NDArray[np.float64]) -> tuple[float, float]:
         """(mean return, gain) of motions (16, 50, 3) mm generated for the validation contents."""
-        value = self.returns(motions_mm, self.contents, self.style_mm, self.options)
+        value = self.returns(motions_mm, self.contents, self.style_mm, self.options, self.weights)
         return value, (value - self.follow) / (self.optimize - self.follow)
 
     def score(self, actor: Any) -> tuple[float, float]:

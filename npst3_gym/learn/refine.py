@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -31,7 +31,7 @@ import torch
 from numpy.typing import NDArray
 
 from npst3_gym.core.content import refine_seed, training_contents
-from npst3_gym.core.losses import LossOptions, LossWeights
+from npst3_gym.core.losses import loss_profile, resolve_loss
 from npst3_gym.core.motion import ACTION_BOUND_MM, WINDOW_SAMPLES
 from npst3_gym.core.stepping import ACTION_MODES
 from npst3_gym.encoder import load_encoder
@@ -62,6 +62,8 @@ class RefineSettings:
             so its optimum and the policies trained on it shake where the demos glide; a small weight
             removes the jitter at almost no cost in return (docs/results.md has the measured
             trade-off). 0 (default) leaves the loss as it is.
+        profile: the loss profile of the episode loss (:data:`npst3_gym.core.losses.PROFILES`); ``signed_share``
+            mixes in the same profile with the signed velocity term.
         action_mode, time_feature: the env options of the actor.
     """
 
@@ -73,10 +75,12 @@ class RefineSettings:
     seed: int = 0
     signed_share: float = 0.0
     jerk_weight: float = 0.0
+    profile: str = "faithful"
     action_mode: str = "residual"
     time_feature: bool = True
 
     def __post_init__(self) -> None:
+        loss_profile(self.profile)  # an unknown name fails here, not at the first step
         if self.steps < 0 or self.batch < 1:
             raise ValueError(f"steps must be >= 0 and batch >= 1; got steps={self.steps}, batch={self.batch}")
         if not (self.learning_rate > 0 and 0 < self.final_fraction <= 1 and self.max_grad_norm > 0):
@@ -122,9 +126,11 @@ def training_losses(
     mm and a style (1, 50, 3) mm, one value per motion (B,): the episode loss (faithful and
     signed-velocity mixed by ``settings.signed_share``) plus ``settings.jerk_weight`` x
     :func:`deviation_jerk`. Also an ``objective`` for :func:`npst3_gym.learn.optimize.optimize_windows`."""
-    shares = {"absolute": 1.0 - settings.signed_share, "signed": settings.signed_share}
+    weights, options = resolve_loss(settings.profile)
+    shares = {options.velocity: 1.0 - settings.signed_share}
+    shares["signed"] = shares.get("signed", 0.0) + settings.signed_share
     terms = [
-        (share, EpisodeLossTorch(encoder, contents, style, LossWeights(), LossOptions(velocity=velocity)))  # type: ignore[arg-type]
+        (share, EpisodeLossTorch(encoder, contents, style, weights, replace(options, velocity=velocity)))
         for velocity, share in shares.items()
         if share > 0
     ]

@@ -37,6 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.files import atomic_write, sha256, warn_pickle_once
+from npst3_gym.core.losses import loss_profile
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
 from npst3_gym.core.stepping import ACTION_MODES, ActionMode
@@ -75,9 +76,15 @@ class StylePolicy:
         self.actor.eval()
 
     @property
+    def profile(self) -> str:
+        """The loss profile it was trained for (its card's ``profile``; ``faithful`` for a card without one)."""
+        return loss_profile(self.card.get("profile")).name
+
+    @property
     def env_options(self) -> dict[str, Any]:
-        """The env keyword arguments this policy needs (pass them to ``gymnasium.make``)."""
-        return {"action_mode": self.action_mode, "time_feature": self.time_feature}
+        """The env keyword arguments this policy needs (pass them to ``gymnasium.make``): its action mode, time
+        feature and loss profile (the reward it was trained for)."""
+        return {"action_mode": self.action_mode, "time_feature": self.time_feature, "profile": self.profile}
 
     @property
     def style_mm(self) -> NDArray[np.float64]:
@@ -389,3 +396,16 @@ def load_policy(
     if path.suffix == ".pt":
         return _agreeing(_load_actor_file(path), action_mode)
     raise ValueError(f"{path}: a policy is a bundled style name, an actor .pt file or an SB3 .zip")
+
+
+def start_from(model: Any, init_policy: Any) -> Any:
+    """Start a TD3 model's actor (and its target) from a trained policy (a bundled name, an actor file, a folder)."""
+    source = load_policy(init_policy)
+    if (source.action_mode, source.time_feature) != ("residual", True):
+        raise ValueError(f"init_policy {init_policy!r}: needs residual actions and the time feature")
+    try:
+        model.policy.actor.load_state_dict(source.actor.state_dict())
+    except RuntimeError:
+        raise ValueError(f"init_policy {init_policy!r}: its actor is another network than the TD3 config's") from None
+    model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
+    return model
