@@ -43,3 +43,15 @@ def test_load_policy_on_the_root_is_imported_only_when_used():
     )
     out = run([sys.executable, "-c", code], check=True).stdout
     assert "source: 'PolicySource'" in out and "kind: 'PolicyKind'" in out
+
+
+def test_robot_and_stylize_method_are_literal_options():
+    from typing import get_args
+
+    from npst3_gym.core.names import ROBOTS, Robot
+    from npst3_gym.stylize.offline import METHODS, Method, stylize
+
+    assert get_args(Robot) == ROBOTS and get_args(Method) == METHODS
+    parameters = inspect.signature(stylize).parameters
+    assert parameters["style"].annotation == "StyleSource" and parameters["robot"].annotation == "Robot"
+    assert parameters["policy"].annotation == "PolicySource | None" and parameters["encoder"].annotation == "EncoderSource"

@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from npst3_gym.core.content import smooth_content
 from npst3_gym.core.losses import TERMS, LossWeights, reward
 from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.names import Robot
 from npst3_gym.envs.episodes import window_terms
 
 
@@ -51,7 +52,7 @@ def run_demo(
     out_dir: Path,
     encoder: str | None = None,
     seed: int = 0,
-    robot: str = "panda",
+    robot: Robot = "panda",
     stylize: bool = True,
     force: bool = False,
 ) -> list[dict[str, float | str]]:
@@ -103,7 +104,7 @@ def run_demo(
     return rows
 
 
-def _stylize_all(out_dir: Path, robot: str, encoder: str | None) -> None:
+def _stylize_all(out_dir: Path, robot: Robot, encoder: str | None) -> None:
 
     from npst3_gym.cli.stylize_job import run_stylize
     from npst3_gym.motions.styles import list_styles

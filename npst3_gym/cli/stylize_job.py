@@ -16,13 +16,16 @@ from __future__ import annotations
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from npst3_gym.core.losses import STYLIZE_PROFILE, loss_profile
 from npst3_gym.core.motion import RATE_HZ
-from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, Robot
+
+if TYPE_CHECKING:
+    from npst3_gym.stylize.offline import Method
 
 
 def run_stylize(
@@ -30,9 +33,9 @@ def run_stylize(
     styles: Sequence[str] | Mapping[str, Any],
     *,
     out: Path,
-    method: str = "optimize",
+    method: Method = "optimize",
     policy: str | None = None,
-    robot: str = "point",
+    robot: Robot = "point",
     strength: float = 1.0,
     iterations: int = OPTIMIZE_ITERATIONS,
     video: bool = True,

@@ -3,8 +3,12 @@ the default marker and joint of motion files, and the direct optimiser's default
 
 from __future__ import annotations
 
+from typing import Literal, TypeAlias
+
+#: A body's name (:data:`ROBOTS`).
+Robot: TypeAlias = Literal["point", "panda", "teo"]
 #: The bodies an NPST3 env can drive: the kinematic ``point`` and the simulated arms.
-ROBOTS: tuple[str, ...] = ("point", "panda", "teo")
+ROBOTS: tuple[Robot, ...] = ("point", "panda", "teo")
 
 #: The env id of each body.
 ENV_BY_ROBOT: dict[str, str] = {"point": "NPST3-Point-v0", "panda": "NPST3-Panda-v0", "teo": "NPST3-TEO-v0"}

@@ -23,7 +23,7 @@ Methods:
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
+from typing import Any, Literal, TypeAlias
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -31,27 +31,30 @@ from numpy.typing import ArrayLike, NDArray
 from npst3_gym.core.losses import STYLIZE_PROFILE, ProfileName, loss_profile
 from npst3_gym.core.motion import EPISODE_STEPS as SPAN
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample, validate_motion
-from npst3_gym.core.names import ENV_BY_ROBOT, OPTIMIZE_ITERATIONS, check_robot
+from npst3_gym.core.names import ENV_BY_ROBOT, OPTIMIZE_ITERATIONS, Robot, check_robot
+from npst3_gym.encoder.loading import EncoderSource
 from npst3_gym.envs.episode import policy_act, run_episode
 from npst3_gym.envs.episodes import window_returns
-from npst3_gym.motions.styles import load_style
-from npst3_gym.sb3.style_policy import load_policy
+from npst3_gym.motions.styles import StyleSource, load_style
+from npst3_gym.sb3.style_policy import PolicySource, load_policy
 
-METHODS: tuple[str, ...] = ("optimize", "policy")
+#: How :func:`stylize` makes the motion: direct optimisation under the loss, or a trained policy.
+Method: TypeAlias = Literal["optimize", "policy"]
+METHODS: tuple[Method, ...] = ("optimize", "policy")
 #: Stylizes one window: (content (50, 3) from the origin, start point (3,)) -> generated (50, 3), mm.
 WindowStylizer = Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
 
 
 def stylize(
     content_mm: ArrayLike,
-    style: Any = "happy",
+    style: StyleSource = "happy",
     *,
-    method: str = "optimize",
-    policy: Any = None,
-    robot: str = "point",
+    method: Method = "optimize",
+    policy: PolicySource | None = None,
+    robot: Robot = "point",
     rate_hz: float | None = None,
     strength: float = 1.0,
-    encoder: Any = None,
+    encoder: EncoderSource = None,
     iterations: int = OPTIMIZE_ITERATIONS,
     progress: bool = False,
     profile: ProfileName | str | None = None,
