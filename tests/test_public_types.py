@@ -54,4 +54,5 @@ def test_robot_and_stylize_method_are_literal_options():
     assert get_args(Robot) == ROBOTS and get_args(Method) == METHODS
     parameters = inspect.signature(stylize).parameters
     assert parameters["style"].annotation == "StyleSource" and parameters["robot"].annotation == "Robot"
-    assert parameters["policy"].annotation == "PolicySource | None" and parameters["encoder"].annotation == "EncoderSource"
+    assert parameters["policy"].annotation == "PolicySource | None"
+    assert parameters["encoder"].annotation == "EncoderSource"
