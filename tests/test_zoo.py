@@ -540,3 +540,16 @@ def test_a_run_file_is_read_as_data_or_refused_in_one_line(tmp_path, parts, sepa
     except ValueError as error:
         assert "not a plain rl_zoo3 run file" in str(error) and "\n" not in str(error)
     assert not (tmp_path / "MARKER").exists() and not Path("MARKER").exists()
+
+
+def test_train_resume_warns_once_about_the_zip_and_the_replay_buffer(tmp_path, capsys):
+    from npst3_gym.sb3.zoo import _resume_arguments, _warn_trained_agent_pickles
+
+    resume = tmp_path / "run" / "resume"
+    resume.mkdir(parents=True)
+    (resume / "model.zip").write_bytes(b"")
+    (resume / "replay_buffer.pkl").write_bytes(b"")
+    _, _, args = _resume_arguments(["--env", "NPST3-Point-v0", "--resume", str(tmp_path / "run")])
+    _warn_trained_agent_pickles(args)
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and "model.zip (SB3 model zip)" in lines[0] and "replay_buffer.pkl (SB3 replay" in lines[1]
