@@ -17,8 +17,8 @@ from pathlib import Path
 
 import pandas as pd
 
-from npst3_gym.cli.train_style import held_out_gain, train_style
 from npst3_gym.evaluation.reports import BUDGET_HEADING, budget_section, write_markdown_section
+from npst3_gym.evaluation.train_style import held_out_gain, train_style
 from npst3_gym.sb3.style_policy import load_policy
 
 

@@ -36,18 +36,18 @@ def main() -> int:
     import gymnasium as gym
     from stable_baselines3 import TD3
 
-    from npst3_gym.cli.train_style import _follow_start, held_out_gain
     from npst3_gym.envs.wrappers import EnvOptions
+    from npst3_gym.evaluation.train_style import held_out_gain
     from npst3_gym.learn.cloning import Validation
     from npst3_gym.motions.styles import load_style
     from npst3_gym.sb3.critics import KnownReward, afterstate
-    from npst3_gym.sb3.policies import NPST3Policy
+    from npst3_gym.sb3.policies import NPST3Policy, follow_start
     from npst3_gym.sb3.style_policy import StylePolicy
 
     style_mm = load_style(args.style)
     env = EnvOptions(gym.make("NPST3-Point-v0", style=style_mm), action_mode="residual", time_feature=True)
     model = TD3(NPST3Policy, env, seed=args.seed, device="cpu", policy_kwargs={"preset": "cpu"})
-    actor = _follow_start(model).policy.actor  # the follow start, as train-style's TD3
+    actor = follow_start(model).policy.actor  # the follow start, as train-style's TD3
     optimiser = torch.optim.Adam(actor.parameters(), lr=args.actor_lr)
     known = KnownReward()
     known.configure(env)

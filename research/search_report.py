@@ -82,7 +82,7 @@ def main() -> int:
     import optuna
     import pandas as pd
 
-    from npst3_gym.cli.train_style import held_out_gain
+    from npst3_gym.evaluation.train_style import held_out_gain
     from npst3_gym.motions.styles import load_style
     from npst3_gym.sb3.search import load_study
     from npst3_gym.sb3.style_policy import load_policy

@@ -36,7 +36,7 @@ def main() -> int:
 
     from stable_baselines3 import TD3
 
-    from npst3_gym.cli.train_style import held_out_gain, train_style
+    from npst3_gym.evaluation.train_style import held_out_gain, train_style
     from npst3_gym.sb3.style_policy import load_policy
     from research.critic_probe import critic_probe
 

@@ -130,7 +130,7 @@ def test_stylize_iterations_must_be_a_positive_whole_number(iterations):
 @pytest.mark.parametrize("value", ["-3", "0.5", "nan", "inf", "x"])
 def test_max_shrink_below_one_is_refused(tmp_path, capsys, value):
     from npst3_gym.cli import main
-    from npst3_gym.cli.train_style import style_window
+    from npst3_gym.motions.style_window import style_window
 
     with pytest.raises(SystemExit) as refused:
         main(["train-style", "--demo", "happy", "--name", "x", "--out", str(tmp_path), "--max-shrink", value])

@@ -13,10 +13,11 @@ from stable_baselines3 import TD3
 
 import npst3_gym
 from npst3_gym.cli import main
-from npst3_gym.cli.train_style import style_window, train_style
 from npst3_gym.envs.episode import follow_act, policy_act, run_episode
 from npst3_gym.evaluation import held_out_contents
+from npst3_gym.evaluation.train_style import train_style
 from npst3_gym.motions.style_generator import generate_style
+from npst3_gym.motions.style_window import style_window
 from npst3_gym.motions.styles import load_style
 
 pytestmark = pytest.mark.usefixtures("one_torch_thread")
@@ -174,11 +175,11 @@ def test_a_bad_td3_config_is_refused_before_any_work(demo_csv, tmp_path, method,
 
 
 def test_every_lever_of_the_td3_study_is_a_config_train_style_takes():
-    from npst3_gym.cli.train_style import _td3_config
+    from npst3_gym.learn.train_style import td3_config_entry
     from research.levers import LEVERS, lever_config
 
     for name in LEVERS:
-        config = _td3_config(lever_config(name, "calm"))
+        config = td3_config_entry(lever_config(name, "calm"))
         assert config.get("init_policy") in (None, "calm"), name  # "{style}" filled in
 
 
@@ -255,7 +256,7 @@ def _one_line_error(capsys):
 
 
 def test_an_out_folder_that_holds_another_run_is_refused_unless_resume_or_force(demo_csv, tmp_path, capsys):
-    from npst3_gym.cli.train_style import _claim_out_folder
+    from npst3_gym.learn.train_style import claim_out_folder
 
     out = tmp_path / "run"
     (out / "tb").mkdir(parents=True)
@@ -268,15 +269,15 @@ def test_an_out_folder_that_holds_another_run_is_refused_unless_resume_or_force(
     assert (out / "actor.pt").read_bytes() == b"another run's actor"
     assert _train_style_cli(demo_csv, out, "--resume", "--force") == 2
     assert "not both" in _one_line_error(capsys)
-    _claim_out_folder(out, resume=False, force=True)  # what --force does before the new run
+    claim_out_folder(out, resume=False, force=True)  # what --force does before the new run
     assert sorted(p.name for p in out.iterdir()) == ["notes.txt"]
 
 
 def _resumable_folder(out, demo, **files):
     """A folder that a resume of ``demo`` goes on from (in refinement: progress.json and checkpoint.pt written by a
     run), then ``files`` put in by hand."""
-    from npst3_gym.cli.train_style import _array_digest
     from npst3_gym.learn.runs import RunFolder
+    from npst3_gym.learn.train_style import window_digest
 
     run = RunFolder(out, resume=False)
     run.save_torch("checkpoint.pt", {"actor": {}, "optimizer": {}, "step": 10})
@@ -287,7 +288,7 @@ def _resumable_folder(out, demo, **files):
         minutes=None,
         steps=10,
         demo={"source": "my_demo.csv"},
-        style_sha256=_array_digest(style_window(demo).window_mm),
+        style_sha256=window_digest(style_window(demo).window_mm),
         phase="refine",
         plan={"episodes": 32, "rounds": 0, "dagger_episodes": 12, "epochs": [20]},
         refine_step=10,
@@ -316,7 +317,7 @@ def test_resume_on_a_damaged_checkpoint_is_a_one_line_error(demo_csv, tmp_path, 
 
 
 def test_the_cost_is_said_before_the_run_starts():
-    from npst3_gym.cli.train_style import describe_budget
+    from npst3_gym.learn.train_style import describe_budget
 
     huge = describe_budget("refine", 1e9, None)
     assert "1.9e+03 years" in huge and "until killed" in huge and "--steps" in huge

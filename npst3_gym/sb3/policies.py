@@ -309,3 +309,23 @@ class NPST3Policy(MultiInputPolicy):
 def _last_linear(module: nn.Module) -> nn.Linear:
     layers = [m for m in module.modules() if isinstance(m, nn.Linear)]
     return layers[-1]
+
+
+def scalable_actor_optimizer(model: Any) -> Any:
+    """The actor's optimizer as a :class:`~npst3_gym.sb3.policies.ScaledAdam` (its rate can be scaled, 0 freezes)."""
+    actor = model.policy.actor
+    if not isinstance(actor.optimizer, ScaledAdam):
+        state, rate = actor.optimizer.state_dict(), actor.optimizer.param_groups[0]["lr"]
+        actor.optimizer = ScaledAdam(actor.parameters(), lr_scale=1.0, lr=rate, **model.policy.optimizer_kwargs)
+        actor.optimizer.load_state_dict(state)
+    return actor.optimizer
+
+
+def follow_start(model: Any) -> Any:
+    """Make a TD3 model's actor follow the content (residual action 0: its last layer zero), targets too."""
+    with torch.no_grad():
+        last = [m for m in model.policy.actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
+        last.weight.zero_()
+        last.bias.zero_()
+    model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
+    return model
