@@ -33,9 +33,53 @@ CANDIDATES: dict[str, tuple[str, dict[str, float], dict[str, str]]] = {
     "content x0.1": ("faithful", {"content": 10.0}, {}),
     "signed, content x0.1": ("faithful", {"content": 10.0}, {"velocity": "signed"}),
     "last padding": ("faithful", {}, {"padding": "last"}),
+    "signed, velocity x5, position x10": ("faithful", {"velocity": 100.0, "position": 1.0}, {"velocity": "signed"}),
+    "signed, velocity x25, position x10": ("faithful", {"velocity": 500.0, "position": 1.0}, {"velocity": "signed"}),
+}
+
+#: Loss ideas beyond the profiles' settings, measured through ``optimize_windows(objective=...)``: name ->
+#: (profile, smoothing samples k, weight of the smoothed signed-velocity term).
+SMOOTHED: dict[str, tuple[str, int, float]] = {
+    "faithful + smoothed velocity (k=5) x100": ("faithful", 5, 100.0),
+    "faithful + smoothed velocity (k=5) x1000": ("faithful", 5, 1000.0),
+    "signed + smoothed velocity (k=5) x1000": ("signed", 5, 1000.0),
 }
 
 LOG = Path(__file__).resolve().parent / "logs" / "transfer_profiles.csv"
+
+
+def smoothed_velocity_method(profile: str, samples: int, weight: float, iterations: int) -> transfer.Method:
+    """The optimiser on the profile's episode loss plus ``weight`` x the mean squared difference of the generated
+    motion's and the style's signed steps, each averaged over ``samples`` consecutive steps (in RT), summed over
+    the window's steps like the other terms."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.core.motion import RT_MM
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        options = {"velocity": "signed"} if profile == "signed" else None
+        weights, loss_options = resolve_loss("faithful", None, options)
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, loss_options)
+        kernel = torch.full((3, 1, samples), 1.0 / samples)
+
+        def smooth_steps(motions):
+            steps = torch.diff(motions.float(), dim=-2) / RT_MM  # (B, 49, 3)
+            return torch.nn.functional.conv1d(steps.transpose(1, 2), kernel, groups=3).transpose(1, 2)
+
+        target = smooth_steps(style_t)
+
+        def objective(generated):
+            miss = (smooth_steps(generated) - target).square().mean(dim=-1).sum(dim=-1)
+            return episode(generated) + weight * miss
+
+        return optimize_windows(contents, styles, objective=objective, iterations=iterations).generated_mm
+
+    return run
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -56,14 +100,19 @@ def main(argv: list[str] | None = None) -> int:
         previous = pd.read_csv(args.log)
         done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
-    for name in args.only or list(CANDIDATES):
+    for name in args.only or [*CANDIDATES, *SMOOTHED]:
         if (name, args.split) in done:
             continue
-        profile, weights, options = CANDIDATES[name]
         started = time.perf_counter()
-        method = transfer.optimize_method(
-            profile, weights=weights or None, options=options or None, iterations=args.iterations
-        )
+        if name in SMOOTHED:
+            profile, samples, weight = SMOOTHED[name]
+            weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
+            method = smoothed_velocity_method(profile, samples, weight, args.iterations)
+        else:
+            profile, weights, options = CANDIDATES[name]
+            method = transfer.optimize_method(
+                profile, weights=weights or None, options=options or None, iterations=args.iterations
+            )
         table = transfer.run_benchmark(data, {name: (method, transfer.DIRECTIONS)}, splits=(args.split,))
         summary = transfer.summarise(table)
         summary.insert(0, "candidate", name)

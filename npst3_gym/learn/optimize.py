@@ -85,7 +85,8 @@ class EpisodeLossTorch(torch.nn.Module):
                 self._style_blocks = self._gram_blocks(*(part / RT_MM for part in self._structure(self.style)))
             else:
                 self.content_features = self.prefix_features(self.content) / RT_MM
-                self.style_gram = self._gram(self.prefix_features(self.style) / RT_MM)
+                self.style_features = self.prefix_features(self.style) / RT_MM
+                self.style_gram = self._gram(self.style_features)
         style_steps = torch.diff(self.style, dim=-2) / RT_MM
         self.style_steps = style_steps.abs() if options.velocity == "absolute" else style_steps
 
@@ -187,6 +188,17 @@ class EpisodeLossTorch(torch.nn.Module):
             return pooled.reshape(*windows.shape[:2], WINDOW_SAMPLES // 2, -1)
         return self._zero_padded_prefix_features(motion)
 
+    def _channel_style(self, features: torch.Tensor) -> torch.Tensor:
+        """mean((G^T G - S^T S)^2) over the C x C channel Gram, as ||G G^T||^2 - 2 ||G S^T||^2 + ||S S^T||^2 over C^2:
+        three 25 x 25 products instead of two C x C ones (C = 256: about 10x less work, the same value)."""
+        style = self.style_features
+        squares = (
+            (features @ features.transpose(-1, -2)).square().sum(dim=(-2, -1))
+            - 2 * (features @ style.transpose(-1, -2)).square().sum(dim=(-2, -1))
+            + (style @ style.transpose(-1, -2)).square().sum(dim=(-2, -1))
+        )
+        return squares / features.shape[-1] ** 2
+
     def _gram(self, features: torch.Tensor) -> torch.Tensor:
         if self.options.gram == "time":
             return features @ features.transpose(-1, -2)
@@ -226,7 +238,10 @@ class EpisodeLossTorch(torch.nn.Module):
         else:
             features = self.prefix_features(generated) / RT_MM
             content = ((features - self.content_features) ** 2).mean(dim=(-2, -1))
-            style = ((self._gram(features) - self.style_gram) ** 2).mean(dim=(-2, -1))
+            if self.options.gram == "channel":
+                style = self._channel_style(features)
+            else:
+                style = ((self._gram(features) - self.style_gram) ** 2).mean(dim=(-2, -1))
         steps = torch.diff(generated, dim=-2) / RT_MM
         if self.options.velocity == "absolute":
             steps = steps.abs()

@@ -409,16 +409,3 @@ def start_from(model: Any, init_policy: Any) -> Any:
         raise ValueError(f"init_policy {init_policy!r}: its actor is another network than the TD3 config's") from None
     model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
     return model
-
-
-def start_from(model: Any, init_policy: Any) -> Any:
-    """Start a TD3 model's actor (and its target) from a trained policy (a bundled name, an actor file, a folder)."""
-    source = load_policy(init_policy)
-    if (source.action_mode, source.time_feature) != ("residual", True):
-        raise ValueError(f"init_policy {init_policy!r}: needs residual actions and the time feature")
-    try:
-        model.policy.actor.load_state_dict(source.actor.state_dict())
-    except RuntimeError:
-        raise ValueError(f"init_policy {init_policy!r}: its actor is another network than the TD3 config's") from None
-    model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
-    return model
