@@ -45,6 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike
+from npst3_gym.core.losses import STYLIZE_PROFILE, loss_profile
 from npst3_gym.motions.style_window import MAX_SHRINK, StyleWindow, style_window
 
 METHODS: tuple[str, ...] = ("refine", "td3")
@@ -109,6 +110,7 @@ def train_style(
     threads: int = 1,
     td3_config: Mapping[str, Any] | None = None,
     recognise: Recogniser | None = None,
+    profile: str | None = None,
 ) -> Path:
     """Train a style policy for ``demo`` into the folder ``out``; returns the actor file (``out/actor.pt``).
 
@@ -141,9 +143,13 @@ def train_style(
         recognise: judges the best actor's motions on the validation contents at the end (see :data:`Recogniser`);
             :func:`npst3_gym.evaluation.train_style.train_style` passes the style classifier's. None: the card
             records no recognition.
+        profile: the loss profile the policy is trained for (:data:`npst3_gym.core.losses.PROFILES`; default
+            :data:`npst3_gym.core.losses.STYLIZE_PROFILE`): the optimiser it clones, the refinement loss, the TD3
+            env's reward and the validation all use it, and the card records it.
     """
     if method not in METHODS:
         raise ValueError(f"method must be one of {list(METHODS)}; got {method!r}")
+    profile = loss_profile(STYLIZE_PROFILE if profile is None else profile).name
     if minutes is not None and not (isinstance(minutes, (int, float)) and math.isfinite(minutes) and minutes > 0):
         raise ValueError(f"minutes must be a positive number (or None for the full recipe); got {minutes!r}")
     for label, value, least in (
@@ -177,6 +183,11 @@ def train_style(
     state: dict[str, Any] = run.progress
     if run.resuming and state.get("style_sha256") != window_digest(chosen.window_mm):
         raise ValueError(f"{out}: its checkpoint was trained on another style window; use a new --out or drop --resume")
+    if run.resuming and state.get("profile", "faithful") != profile:
+        raise ValueError(
+            f"{out}: its checkpoint was trained for loss profile {state.get('profile', 'faithful')!r}; resume it "
+            "with that --profile, or use a new --out"
+        )
     if run.resuming and state.get("method") != method:
         raise ValueError(f"{out}: its checkpoint is of method {state.get('method')!r}; resume it with that method")
     if run.resuming and state.get("minutes") != minutes:  # a new budget: refinement replans its remaining steps
@@ -192,6 +203,7 @@ def train_style(
         state.update(
             name=name,
             method=method,
+            profile=profile,
             seed=seed,
             minutes=minutes,
             steps=steps,
@@ -207,7 +219,7 @@ def train_style(
             curve=[],
             best={"gain": -math.inf},
         )
-    validation = Validation.prepare(chosen.window_mm)
+    validation = Validation.prepare(chosen.window_mm, profile=profile)
     state["validation"] = {"follow": validation.follow, "optimize": validation.optimize, "contents": 16}
     trainer = StyleTrainer(run, state, validation, chosen, budget, seed, progress, td3_config)
     trainer.clone_sizes = {"episodes": clone_episodes, "rounds": dagger_rounds}
@@ -335,6 +347,11 @@ class StyleTrainer:
         self._shown = 0.0
 
     # ------------------------------------------------------------------ bookkeeping
+    @property
+    def profile(self) -> str:
+        """The loss profile of the run (runs from before profiles: ``faithful``)."""
+        return str(self.state.get("profile", "faithful"))
+
     def score(self, model: Any, label: str, actor: Any = None) -> float:
         """Score the actor on the validation contents; keep it as actor.pt when it is the best so far."""
         actor = actor if actor is not None else model.policy.actor
@@ -368,6 +385,7 @@ class StyleTrainer:
             "demo": self.state["demo"],
             "style_window_mm": np.round(self.chosen.window_mm, 6).tolist(),
             "method": self.state["method"],
+            "profile": self.profile,
             "seed": self.seed,
             "budget_minutes": self.state["minutes"],
             "budget_steps": self.state.get("steps"),
@@ -413,7 +431,13 @@ class StyleTrainer:
         from npst3_gym.core.names import ENV_BY_ROBOT
         from npst3_gym.sb3.policies import NPST3Policy, follow_start
 
-        env = gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm, action_mode="residual", time_feature=True)
+        env = gym.make(
+            ENV_BY_ROBOT["point"],
+            style=self.chosen.window_mm,
+            action_mode="residual",
+            time_feature=True,
+            profile=self.profile,
+        )
         model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", policy_kwargs={"preset": "cpu"})
         return follow_start(model)
 
@@ -457,6 +481,7 @@ class StyleTrainer:
                 seed=self.seed,
                 data=data,
                 first_round=round_index,
+                profile=self.profile,
             )
             state["rounds_done"] = round_index + 1
             self.score(model, f"clone round {round_index}")
@@ -476,7 +501,7 @@ class StyleTrainer:
         limit = state.get("steps")
         steps = int(state.get("refine_steps", limit or (FULL_REFINE_STEPS if budget.seconds is None else 10**6)))
         while first < steps and budget.left() > 0:
-            settings = RefineSettings(steps=steps, seed=self.seed, jerk_weight=JERK_WEIGHT)
+            settings = RefineSettings(steps=steps, seed=self.seed, jerk_weight=JERK_WEIGHT, profile=self.profile)
             chunk_start = time.perf_counter()
             stop = min(first + CHECK_EVERY, steps)
             optimizer = refine_actor(
@@ -586,7 +611,10 @@ class StyleTrainer:
         }
 
         def make_env() -> Any:
-            return apply_wrappers(gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm), config["env_wrapper"])
+            return apply_wrappers(
+                gym.make(ENV_BY_ROBOT["point"], style=self.chosen.window_mm, profile=self.profile),
+                config["env_wrapper"],
+            )
 
         probe = make_env()
         core = probe.unwrapped
@@ -611,6 +639,7 @@ class StyleTrainer:
                 num_envs=n_envs,
                 vectorization_mode="vector_entry_point",
                 style=self.chosen.window_mm,
+                profile=self.profile,
                 **batched,
             )
             env: Any = VecMonitor(SB3VectorEnv(vector))
