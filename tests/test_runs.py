@@ -219,9 +219,9 @@ def test_a_damaged_torch_file_is_a_one_line_error(tmp_path, one_torch_thread):
     run = RunFolder(tmp_path, resume=False)
     run.save_torch("checkpoint.pt", {"step": 3})
     (tmp_path / "checkpoint.pt").write_bytes((tmp_path / "checkpoint.pt").read_bytes()[:40])
-    with pytest.raises(ValueError, match="checkpoint.pt: damaged") as error:
+    with pytest.raises(ValueError, match=r"checkpoint\.pt: damaged") as error:
         run.load_torch("checkpoint.pt")
     assert "weights_only" not in str(error.value) and "\n" not in str(error.value)
     (tmp_path / "checkpoint.pt").write_bytes(b"\x80\x04garbage")
-    with pytest.raises(ValueError, match="checkpoint.pt: damaged"):
+    with pytest.raises(ValueError, match=r"checkpoint\.pt: damaged"):
         run.load_torch("checkpoint.pt")
