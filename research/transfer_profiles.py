@@ -17,6 +17,7 @@ from pathlib import Path
 
 import pandas as pd
 
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.evaluation import transfer
 
 #: name -> (profile, weights overrides, options overrides)
@@ -87,7 +88,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--data", required=True, help="folder of <set>_<action>_<style>_<NNN>.bvh[.gz] files")
     parser.add_argument("--split", default="tune", choices=transfer.SPLITS)
     parser.add_argument("--only", nargs="*", help="candidate names to run (default: all)")
-    parser.add_argument("--iterations", type=int, default=60)
+    parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
     parser.add_argument("--log", type=Path, default=LOG)
     args = parser.parse_args(argv)
 

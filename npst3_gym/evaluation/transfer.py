@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 from npst3_gym.core.files import PathLike
 from npst3_gym.core.kinematics import StyleClassifier, window_features
 from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample
+from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 
 #: The labels the judges tell apart; the first is the neutral one.
 LABELS: tuple[str, ...] = ("normal", "angry", "happy", "sad")
@@ -288,7 +289,12 @@ def follow_method(
 
 
 def optimize_method(
-    profile: Any, *, iterations: int = 60, encoder: Any = None, weights: Any = None, options: Any = None
+    profile: Any,
+    *,
+    iterations: int = OPTIMIZE_ITERATIONS,
+    encoder: Any = None,
+    weights: Any = None,
+    options: Any = None,
 ) -> Method:
     """The direct optimiser's motion under a loss profile (name or :class:`npst3_gym.core.losses.LossProfile`)."""
 
@@ -552,7 +558,7 @@ def benchmark_methods(
     profiles: Sequence[str] = ("faithful", "paper", "fidelity"),
     families: Sequence[str] = tuple(POLICY_FAMILIES),
     policies: Mapping[str, Mapping[str, Any]] | None = None,
-    iterations: int = 60,
+    iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
 ) -> dict[str, tuple[Method, Sequence[str]]]:
     """The methods the command reports: follow and the truth (both directions), the optimiser under each profile

@@ -46,6 +46,7 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike
 from npst3_gym.core.losses import STYLIZE_PROFILE, loss_profile
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS
 from npst3_gym.motions.style_window import MAX_SHRINK, StyleWindow, style_window
 
 METHODS: tuple[str, ...] = ("refine", "td3")
@@ -94,8 +95,8 @@ def train_style(
     *,
     out: PathLike,
     window: int | str = "auto",
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
     max_shrink: float = MAX_SHRINK,
     method: str = "refine",
     minutes: float | None = None,
@@ -537,7 +538,7 @@ class StyleTrainer:
         from npst3_gym.learn.optimize import optimize_windows
 
         started = time.perf_counter()
-        optimize_windows(training_contents(8, self.seed + 99), self.chosen.window_mm, iterations=60)
+        optimize_windows(training_contents(8, self.seed + 99), self.chosen.window_mm, iterations=OPTIMIZE_ITERATIONS)
         seconds = (time.perf_counter() - started) / 8
         self.state["label_seconds"] = seconds
         return seconds

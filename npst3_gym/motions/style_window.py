@@ -14,6 +14,7 @@ from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike, sha256
 from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, fit_in_threshold, split_windows
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER
 from npst3_gym.motions.styles import bundled_demo, demo_motion, list_styles
 
 #: The most a demo window may be shrunk to fit +-RT (the paper's four windows needed up to about 2).
@@ -45,8 +46,8 @@ def style_window(
     demo: PathLike,
     window: int | str = "auto",
     *,
-    marker: str = "RFIN",
-    joint: str = "Hand_R",
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
     max_shrink: float = MAX_SHRINK,
     rate_hz: float | None = None,
 ) -> StyleWindow:
