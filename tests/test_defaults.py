@@ -53,3 +53,17 @@ def test_the_single_and_the_vector_env_read_their_options_through_one_builder():
         assert (env.profile, env.weights, env.loss_options) == (config.profile, config.weights, config.loss_options)
         np.testing.assert_array_equal(env.style_mm, config.style_mm)
         assert env._content_source == config.content_source
+
+
+def test_no_signature_writes_the_defaults_as_literals():
+    import re
+    from pathlib import Path
+
+    package = Path(names.__file__).resolve().parents[1]
+    pattern = re.compile(r'(marker: str = "RFIN"|joint: str = "Hand_R"|iterations: int = 60\b|iterations=60\b)')
+    found = [
+        f"{p.relative_to(package)}: {m.group(0)}"
+        for p in package.rglob("*.py")
+        for m in pattern.finditer(p.read_text())
+    ]
+    assert found == [], f"use npst3_gym.core.names' constants: {found}"
