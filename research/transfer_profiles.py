@@ -2,7 +2,7 @@
 
 Each candidate (a profile with weights/options overridden) is optimised on every tune case (forward and
 reverse) and judged (:mod:`npst3_gym.evaluation.transfer`); rows are appended to
-``research/logs/transfer_profiles.csv`` as each candidate finishes, and a rerun skips the candidates done
+``research/results/transfer_profiles.csv`` as each candidate finishes, and a rerun skips the candidates done
 (resumes after a kill). ``--split held-out`` scores the chosen profiles on the held-out split instead.
 
     python -m research.transfer_profiles --data ../shared/data/human_motion/bandai_namco_bvh/dataset-1
@@ -46,7 +46,7 @@ SMOOTHED: dict[str, tuple[str, int, float]] = {
     "signed + smoothed velocity (k=5) x1000": ("signed", 5, 1000.0),
 }
 
-LOG = Path(__file__).resolve().parent / "logs" / "transfer_profiles.csv"
+LOG = Path(__file__).resolve().parent / "results" / "transfer_profiles.csv"
 
 
 def smoothed_velocity_method(profile: str, samples: int, weight: float, iterations: int) -> transfer.Method:

@@ -13,6 +13,7 @@ from stable_baselines3 import TD3
 
 import npst3_gym
 from npst3_gym.cli import main
+from npst3_gym.core.losses import STYLIZE_PROFILE
 from npst3_gym.envs.episode import follow_act, policy_act, run_episode
 from npst3_gym.evaluation import held_out_contents
 from npst3_gym.evaluation.train_style import train_style
@@ -82,6 +83,7 @@ def test_a_short_budget_writes_a_card_curve_and_log_and_beats_following(trained,
     card = json.loads((trained / "actor.json").read_text())
     assert card["demo"]["source"] == "my_demo.csv" and len(card["demo"]["sha256"]) == 64
     assert card["method"] == "refine" and card["budget_steps"] == 10 and card["budget_minutes"] is None
+    assert card["profile"] == STYLIZE_PROFILE  # the card records the loss the policy was trained for
     assert card["validation"]["gain"] > 0.0 and 0.0 <= card["validation"]["recognised"] <= 1.0
     assert (trained / "curve.png").stat().st_size > 0 and any((trained / "tb").iterdir())
     policy = npst3_gym.load_policy(trained)

@@ -148,3 +148,30 @@ def test_benchmark_command_writes_results_and_docs(small_data, tmp_path: Path) -
     assert (docs / "figures" / "transfer_confusion.png").exists()
     assert main(argv) == 2  # the results are there: --force to replace them
     assert main(["benchmark-transfer", "--data", str(tmp_path / "none"), "--out", str(tmp_path / "o")]) == 2
+
+
+def test_a_profile_changes_what_the_optimiser_minimises_and_what_stylize_reports() -> None:
+    from npst3_gym.core.content import example_content
+    from npst3_gym.stylize import score, stylize
+
+    content = example_content("line")
+    faithful = stylize(content, "happy", iterations=5, profile="faithful")
+    paper = stylize(content, "happy", iterations=5, profile="paper")
+    assert not np.allclose(faithful, paper)
+    scored = score(paper, content, "happy", profile="paper")
+    assert scored["episode_loss"] <= scored["follow_loss"]  # the optimiser never ends worse than following
+    assert score(paper, content, "happy", profile="faithful")["follow_loss"] != scored["follow_loss"]
+
+
+def test_a_policy_card_names_its_profile_for_the_env(untrained_policy: Path) -> None:
+    import json
+
+    from npst3_gym.sb3.style_policy import load_policy
+
+    assert load_policy(untrained_policy).env_options["profile"] == "faithful"
+    card = untrained_policy.with_suffix(".json")
+    data = json.loads(card.read_text())
+    data["profile"] = "nope"
+    card.write_text(json.dumps(data))
+    with pytest.raises(ValueError):
+        load_policy(untrained_policy).env_options  # noqa: B018 - a changed card is refused, or the name is
