@@ -294,7 +294,7 @@ ARGUMENT_ERRORS = [
 
 @pytest.mark.slow
 def test_an_argument_error_does_not_import_torch(tmp_path):
-    import subprocess
+    from processes import run
 
     script = (
         "import json, sys\n"
@@ -308,11 +308,5 @@ def test_an_argument_error_does_not_import_torch(tmp_path):
         "    assert 'torch' not in sys.modules, argv\n"
         "print('ok')\n"
     )
-    done = subprocess.run(
-        [sys.executable, "-c", script, json.dumps(ARGUMENT_ERRORS)],
-        cwd=tmp_path,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    done = run([sys.executable, "-c", script, json.dumps(ARGUMENT_ERRORS)], cwd=tmp_path, timeout=300)
     assert done.returncode == 0 and done.stdout.strip() == "ok", done.stderr[-2000:]
