@@ -342,3 +342,12 @@ def test_a_csv_demo_without_a_time_column_takes_its_rate(tmp_path):
         ["train-style", "--demo", str(path), "--name", "x", "--out", "o", "--rate-hz", "10"]
     )
     assert args.rate_hz == 10.0
+
+
+def test_an_old_dotted_path_of_env_options_keeps_the_batched_vector_env():
+    from npst3_gym.learn.train_style import _batched_env_options
+
+    old = [{"npst3_gym.wrappers.EnvOptions": {"action_mode": "residual", "time_feature": True}}]
+    with pytest.warns(DeprecationWarning, match="npst3_gym.envs.wrappers.EnvOptions"):
+        assert _batched_env_options(old) == {"action_mode": "residual", "time_feature": True}
+    assert _batched_env_options([*old[:0], "npst3_gym.envs.wrappers.FlatObservation"]) is None
