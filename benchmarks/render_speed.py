@@ -5,11 +5,14 @@ Usage (from the project root):
     .venv/bin/python -m benchmarks.render_speed          # prints the figures and updates docs/performance.md
 
 The frame is the demo's: Panda, 480 x 360, the 50-point content and a 20-point trail. *Before* is the
-renderer as it was (kept here as the reference): a floor of 100 thin boxes, each its own body, and
-PyBullet's TINY renderer with a segmentation mask. *After* is :class:`RobotBody` now: the floor one body
-(the boxes' top faces), no segmentation mask, and ``renderer="auto"`` (PyBullet's EGL plugin where the
-machine has a GPU OpenGL, TINY elsewhere). The ways alternate, median of ``--repeats``; the TINY frames
-of before and after must be the same pixels.
+renderer as it was (kept here as the reference): a floor of 100 thin boxes, each its own body, the Panda's
+visual meshes, and PyBullet's TINY renderer with a segmentation mask. *After* is what the demo's videos use
+now (:func:`npst3_gym.stylize.playback.playback`'s ``render_quality="fast"``): the arm drawn with its
+collision geometry, the floor drawn once per frame size (TINY) or as one body (EGL), the legend drawn once
+and pasted, no segmentation mask,
+``renderer="auto"`` (PyBullet's EGL plugin where the machine has a GPU OpenGL, TINY elsewhere). The rows
+between show each part alone. The ways alternate, median of ``--repeats``; the TINY frames of before and
+of after with ``render_quality="full"`` must be the same pixels.
 """
 
 from __future__ import annotations
@@ -27,7 +30,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from benchmarks.env_speed import _write_section, alternating_medians
-from npst3_gym.envs.bodies.robot import PANDA_FINGERS_M, PANDA_HOME, Renderer, RobotBody
+from npst3_gym.envs.bodies.robot import PANDA_FINGERS_M, PANDA_HOME, Renderer, RenderQuality, RobotBody
 
 ROOT = Path(__file__).resolve().parents[1]
 HEADING = "## Robot frames (rgb_array render)"
@@ -65,7 +68,7 @@ class BeforeBody(RobotBody):
     def render(
         self, width: int, height: int, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]
     ) -> NDArray[np.uint8]:
-        from npst3_gym.envs.drawing import annotate
+        from npst3_gym.envs.drawing import draw_legend
 
         p, client = self._p, self._client
         if not self._floor:
@@ -77,10 +80,10 @@ class BeforeBody(RobotBody):
         projection = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 10.0, physicsClientId=client)
         image = p.getCameraImage(width, height, view, projection, renderer=p.ER_TINY_RENDERER, physicsClientId=client)
         frame = np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
-        return annotate(frame, self.name)
+        return draw_legend(frame, self.name)  # the legend drawn each frame, as it was
 
 
-def panda(cls: type[RobotBody], renderer: Renderer) -> RobotBody:
+def panda(cls: type[RobotBody], renderer: Renderer, render_quality: RenderQuality = "full") -> RobotBody:
     """The demo's Panda (:func:`panda_body`'s settings) as ``cls``."""
     return cls(
         "franka_panda/panda.urdf",
@@ -91,18 +94,21 @@ def panda(cls: type[RobotBody], renderer: Renderer) -> RobotBody:
         name="panda",
         camera=(1.6, 50.0, -22.0),
         renderer=renderer,
+        render_quality=render_quality,
     )
 
 
-def frames_per_second(body: RobotBody, frames: int) -> tuple[float, NDArray[np.uint8]]:
-    """Frames/s of ``frames`` renders of the demo's frame, and the last frame."""
+def frames_per_second(
+    body: RobotBody, frames: int, size: tuple[int, int] = (WIDTH, HEIGHT)
+) -> tuple[float, NDArray[np.uint8]]:
+    """Frames/s of ``frames`` renders of the demo's frame (``size``: width, height px), and the last frame."""
     content = np.zeros((50, 3))
     content[:, 0] = np.linspace(-150.0, 150.0, 50)
     content[:, 2] = 60.0 * np.sin(np.linspace(0.0, 2 * np.pi, 50))
-    frame = body.render(WIDTH, HEIGHT, content, content[:20])
+    frame = body.render(*size, content, content[:20])  # the first frame draws the floor: not timed
     started = time.perf_counter()
     for _ in range(frames):
-        frame = body.render(WIDTH, HEIGHT, content, content[:20])
+        frame = body.render(*size, content, content[:20])
     return frames / (time.perf_counter() - started), frame
 
 
@@ -115,54 +121,62 @@ def main() -> int:
     args = parser.parse_args()
     load = os.getloadavg()[0]
     bodies = {
-        "before: 100 floor bodies, TINY": panda(BeforeBody, "tiny"),
-        "after: one floor body, TINY": panda(RobotBody, "tiny"),
-        "after: one floor body, auto": panda(RobotBody, "auto"),
+        "before: 100 floor bodies, full meshes, TINY": panda(BeforeBody, "tiny"),
+        "floor and legend drawn once, full meshes, TINY": panda(RobotBody, "tiny", "full"),
+        "floor and legend drawn once, fast meshes, TINY": panda(RobotBody, "tiny", "fast"),
+        "after: fast meshes, auto (the demo's videos)": panda(RobotBody, "auto", "fast"),
+        "(diagnostic) fast meshes, TINY, 320 × 240": panda(RobotBody, "tiny", "fast"),
     }
-    egl = bodies["after: one floor body, auto"]._hardware_gl
+    egl = bodies["after: fast meshes, auto (the demo's videos)"]._hardware_gl
     if not egl:  # auto fell back to TINY: the same way twice
-        bodies.pop("after: one floor body, auto").close()
-    # where TINY's time goes: the same frame with the arm's links drawn transparent (TINY then skips them)
-    hidden = panda(RobotBody, "tiny")
-    for link in range(-1, hidden._p.getNumJoints(hidden._robot, physicsClientId=hidden._client)):
-        hidden._p.changeVisualShape(hidden._robot, link, rgbaColor=[0, 0, 0, 0], physicsClientId=hidden._client)
-    bodies["(diagnostic) after, TINY, the arm not drawn"] = hidden
-    ways = {name: (lambda body=body: frames_per_second(body, args.frames)) for name, body in bodies.items()}
+        bodies.pop("after: fast meshes, auto (the demo's videos)").close()
+    sizes = {name: (320, 240) if "320" in name else (WIDTH, HEIGHT) for name in bodies}
+    ways = {
+        name: (lambda body=body, size=sizes[name]: frames_per_second(body, args.frames, size))
+        for name, body in bodies.items()
+    }
     rates, frames = alternating_medians(ways, args.repeats)
     for body in bodies.values():
         body.close()
-    before, tiny = rates[0], rates[1]
-    after = rates[2] if egl else tiny
+    before, fast = rates[0], rates[2]
+    after = rates[3] if egl else fast
     same = bool(np.array_equal(frames[0], frames[1]))
     names = list(bodies)
-    rows = [f"| {name} | {rate:.1f} | {1000 / rate:.0f} |" for name, rate in zip(names, rates, strict=True)]
+    rows = [
+        f"| {name} | {rate:.1f} | {1000 / rate:.0f} | {rate / before:.2f}× |"
+        for name, rate in zip(names, rates, strict=True)
+    ]
     ratio = after / before
     print(
-        f"before {before:.1f} frames/s, after {after:.1f} frames/s ({'EGL' if egl else 'TINY'}), ratio {ratio:.2f}, "
-        f"TINY frames identical: {same}, load average {load:.2f}"
+        f"before {before:.1f} frames/s, after {after:.1f} frames/s ({'EGL' if egl else 'TINY'}, fast meshes), "
+        f"ratio {ratio:.2f}, before and after-full TINY frames identical: {same}, load average {load:.2f}"
     )
     lines = [
         HEADING,
         "",
         "Generated by `.venv/bin/python -m benchmarks.render_speed` (Panda, the demo's 480 × 360 frame with the",
         f"content and a trail, {args.frames} frames per repeat, median of {args.repeats} alternating repeats; do not",
-        "edit by hand). Before: the floor as 100 bodies and TINY with a segmentation mask (kept in the benchmark as",
-        "the reference); after: the floor one body, no segmentation mask, and `renderer='auto'` (EGL where a GPU",
-        "OpenGL exists, TINY elsewhere).",
+        "edit by hand). Before: the floor as 100 bodies, the Panda's visual meshes (about 120,000 triangles) and",
+        "TINY with a segmentation mask (kept in the benchmark as the reference). After: what the demo's videos use,",
+        "`playback(render_quality='fast')`: the arm drawn with its collision geometry (about 3,400 triangles, the",
+        "same silhouette in plain white), the floor drawn once per frame size and laid under each frame by depth",
+        "(TINY; one body under EGL), the legend drawn once and pasted, no segmentation mask, `renderer='auto'` (EGL",
+        "where a GPU OpenGL exists, TINY elsewhere). The rows between show each part alone.",
         f"Machine: {platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}, OpenGL on a "
         f"GPU: {'yes (EGL)' if egl else 'no (auto draws with TINY)'}, load average {load:.1f} when it started."
         f"{' ' + args.machine_note if args.machine_note else ''}",
         "",
-        "| render | frames/s | ms per frame |",
-        "| --- | ---: | ---: |",
+        "| render | frames/s | ms per frame | / before |",
+        "| --- | ---: | ---: | ---: |",
         *rows,
         "",
-        f"After / before: **{ratio:.2f}×** (TINY alone: {tiny / before:.2f}×). Target (issue 26): ≥ {TARGET_RATIO:g}× "
-        f"in the same run: {'met' if ratio >= TARGET_RATIO else 'not met'} here. The TINY frames of before and after "
-        f"are {'the same pixels' if same else 'NOT the same pixels'}. The diagnostic row draws the same frame without"
-        " the arm: the difference is what the Panda's visual meshes (about 120,000 triangles) cost TINY, which no"
-        " floor or option of the renderer changes; the rest is the rasteriser's own cost per frame. Only a GPU"
-        " OpenGL (EGL) makes both small.",
+        f"After / before: **{ratio:.2f}×**. Target (issue 26): ≥ {TARGET_RATIO:g}× in the same run: "
+        f"{'met' if ratio >= TARGET_RATIO else 'not met'} here. The TINY frames of before and of the floor and legend"
+        f" drawn once with the full meshes are {'the same pixels' if same else 'NOT the same pixels'}: drawing them"
+        " once changes no pixel, only the time (the floor covers most of the frame's pixels, and Pillow's text is"
+        " slow). The fast meshes change the picture (no dark joint caps, the URDF's white), not the physics: the arm"
+        " moves the same (tests/test_render.py). TINY's time grows with the pixels (the 320 × 240 row); the videos"
+        " keep 480 × 360, where the arm and its path are clear. `render_quality='full'` keeps the visual meshes.",
     ]
     section = "\n".join(lines) + "\n"
     _write_section(Path(args.out), HEADING, section)

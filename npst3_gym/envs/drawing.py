@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -59,8 +61,9 @@ def draw_paths(
     return image
 
 
-def annotate(frame: NDArray[np.uint8], title: str) -> NDArray[np.uint8]:
-    """The frame with a legend (content green, generated red) and a title in its top-left corner.
+def draw_legend(frame: NDArray[np.uint8], title: str) -> NDArray[np.uint8]:
+    """The frame with a legend (content green, generated red) and a title in its top-left corner, drawn with
+    Pillow (about 6 ms a 480 x 360 frame: :func:`annotate` pastes the same pixels, drawn once).
 
     Frames narrower than 160 px are returned as they are (no room for text).
     """
@@ -87,3 +90,38 @@ def annotate(frame: NDArray[np.uint8], title: str) -> NDArray[np.uint8]:
             draw.ellipse([8, y + 2, 8 + size - 4, y + size - 2], fill=rgb)
         draw.text((8 + (size if index else 0), y), text, fill=rgb if index else (40, 40, 40), font=font)  # type: ignore[arg-type]
     return np.asarray(image, dtype=np.uint8).copy()
+
+
+@functools.lru_cache(maxsize=16)
+def _legend(title: str, width: int, height: int) -> tuple[NDArray[np.bool_], NDArray[np.uint8]] | None:
+    """Where :func:`draw_legend` paints on a ``width`` x ``height`` frame and what, or None where what it paints
+    depends on the frame below (text antialiased over the picture): found by drawing it on black and on white."""
+    black = draw_legend(np.zeros((height, width, 3), dtype=np.uint8), title)
+    white = draw_legend(np.full((height, width, 3), 255, dtype=np.uint8), title)
+    painted = (black != 0).any(axis=2) | (white != 255).any(axis=2)
+    if not painted.any() or not np.array_equal(black[painted], white[painted]):
+        return None
+    bottom, right = (int(extent.max()) + 1 for extent in np.nonzero(painted))  # the legend's corner
+    mask, pixels = painted[:bottom, :right].copy(), black[:bottom, :right].copy()
+    mask.setflags(write=False)
+    pixels.setflags(write=False)
+    return mask, pixels
+
+
+def annotate(frame: NDArray[np.uint8], title: str) -> NDArray[np.uint8]:
+    """The frame with a legend (content green, generated red) and a title in its top-left corner: the pixels of
+    :func:`draw_legend`, drawn once per title and frame size and pasted (a new array; ``frame`` is kept).
+
+    Frames narrower than 160 px are returned as they are (no room for text).
+    """
+    height, width = frame.shape[:2]
+    if width < 160 or height < 80:
+        return frame
+    legend = _legend(title, width, height)
+    if legend is None:
+        return draw_legend(frame, title)
+    mask, pixels = legend
+    out = np.array(frame, dtype=np.uint8, order="C")
+    corner = out[: mask.shape[0], : mask.shape[1]]
+    corner[mask] = pixels[mask]
+    return out

@@ -11,11 +11,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.motion import RT_MM, validate_motion
+
+if TYPE_CHECKING:
+    from npst3_gym.envs.bodies.robot import RenderQuality
 
 ROBOTS: tuple[str, ...] = ("panda", "teo")
 
@@ -56,13 +60,16 @@ def playback(
     fps: float = 12.5,
     width: int = 480,
     height: int = 360,
+    render_quality: RenderQuality = "fast",
     progress: bool = False,
 ) -> PlaybackResult:
     """Play a motion (N >= 2, 3) in motion-frame mm on ``robot``: ``points`` commands every ``period_s``.
 
     With the defaults a 50-point, 5-s motion is stretched to 10 s (500 points x 20 ms). The arm
     settles at the motion's first point before the first command. ``video``: a ``.mp4``/``.gif``
-    path for a film at ``fps`` frames per second of motion time (frames every 1/fps s).
+    path for a film at ``fps`` frames per second of motion time (frames every 1/fps s). ``render_quality``:
+    how the film draws the arm (``"fast"``: its collision geometry, about 3x the frames per second of ``"full"``,
+    its visual meshes; docs/performance.md); the executed path is the same either way.
     """
     from tqdm.auto import tqdm
 
@@ -78,7 +85,7 @@ def playback(
     if float(np.max(np.abs(motion))) > RT_MM:
         raise ValueError(f"motion_mm leaves the +-{RT_MM:g} mm motion frame; scale it down first (fit_in_threshold)")
     commanded = interpolate(motion, points)
-    body = make_body(robot, "rgb_array")
+    body = make_body(robot, "rgb_array", render_quality=render_quality)
     frames: list[NDArray[np.uint8]] = []
     try:
         body.set_control_period(period_s)  # type: ignore[attr-defined]

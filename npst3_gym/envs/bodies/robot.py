@@ -22,7 +22,7 @@ import weakref
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager, nullcontext
 from pathlib import Path
-from typing import Any, Literal
+from typing import Any, Literal, NamedTuple
 
 import numpy as np
 from numpy.typing import NDArray
@@ -48,6 +48,13 @@ PANDA_FINGERS_M: float = 0.04
 #: OpenGL exists) or ``"auto"`` (EGL where the machine has a GPU OpenGL, else TINY). Both draw the
 #: same scene: the same meshes, colours, floor and camera, without shadows.
 Renderer = Literal["auto", "tiny", "egl"]
+#: How the arm is drawn in ``rgb_array`` frames: ``"full"`` (the URDF's visual meshes; the Panda's are about
+#: 120,000 triangles) or ``"fast"`` (each link drawn with its collision geometry, the Panda's about 3,400
+#: triangles: the same silhouette in the URDF's plain colours). Only the picture differs: the physics are the same.
+RenderQuality = Literal["full", "fast"]
+#: Environment variable naming the folder where ``render_quality="fast"`` keeps the derived URDFs it writes
+#: (default: ``$XDG_CACHE_HOME/npst3-gym/render``, else ``~/.cache/npst3-gym/render``).
+RENDER_CACHE_ENV: str = "NPST3_RENDER_CACHE"
 #: Environment variable that overrides ``renderer="auto"`` (``tiny`` or ``egl``), e.g. for a benchmark.
 RENDERER_ENV: str = "NPST3_RENDERER"
 #: Substrings of GL_RENDERER that name a software OpenGL (slower than TINY on a CPU: not used by "auto").
@@ -75,6 +82,8 @@ class RobotBody(Body):
         renderer: what draws ``rgb_array`` frames (:data:`Renderer`); ``make_body`` passes ``"auto"`` for
             ``render_mode="rgb_array"``. The EGL plugin is loaded before the robot (it sees only shapes made
             after it), which costs about 0.7 s: a body that never renders should keep ``"tiny"``.
+        render_quality: how the arm is drawn (:data:`RenderQuality`); ``"fast"`` loads a copy of the URDF whose
+            visuals are its collision geometry, written once to the render cache (:data:`RENDER_CACHE_ENV`).
     """
 
     tracks = True
@@ -96,6 +105,7 @@ class RobotBody(Body):
         camera: tuple[float, float, float] = (1.2, 50.0, -25.0),
         camera_aim: float = 0.55,
         renderer: Renderer = "tiny",
+        render_quality: RenderQuality = "full",
     ) -> None:
         import pybullet_data
 
@@ -105,6 +115,9 @@ class RobotBody(Body):
             raise ValueError(f"scale must be a positive number (robot mm per motion mm); got {scale!r}")
         if ik_iterations < 1:
             raise ValueError(f"ik_iterations must be >= 1; got {ik_iterations}")
+        if render_quality not in ("full", "fast"):
+            raise ValueError(f"render_quality must be 'full' or 'fast'; got {render_quality!r}")
+        self.render_quality = render_quality
         self.name = name
         self.scale = float(scale)
         self.ik_iterations = int(ik_iterations)
@@ -125,6 +138,9 @@ class RobotBody(Body):
         self._hardware_gl = False if gui else _load_egl(pybullet, self._client, renderer)
         self._markers: list[int] = []
         self._floor: list[int] = []
+        #: per frame size (width, height): the camera matrices and, under TINY, the floor's frame and depth
+        self._cameras: dict[tuple[int, int], _Camera] = {}
+        self._floor_z: float | None = None
         self._base_m = np.asarray(base_position, dtype=np.float64)
         path = Path(urdf)
         search = [path, Path(pybullet_data.getDataPath()) / path]
@@ -137,8 +153,9 @@ class RobotBody(Body):
         p.setTimeStep(1.0 / SIM_HZ, physicsClientId=client)
         p.setPhysicsEngineParameter(numSolverIterations=int(solver_iterations), physicsClientId=client)
         try:
+            loaded = _fast_urdf(found) if render_quality == "fast" else found
             self._robot = p.loadURDF(
-                str(found), basePosition=list(base_position), useFixedBase=True, physicsClientId=client
+                str(loaded), basePosition=list(base_position), useFixedBase=True, physicsClientId=client
             )
         except p.error as error:
             self.close()
@@ -283,96 +300,76 @@ class RobotBody(Body):
         from npst3_gym.envs.drawing import annotate
 
         p, client = self._p, self._client
-        if not self._floor:
+        if self._floor_z is None:  # under the arm's lowest point at frame one
+            links = range(-1, p.getNumJoints(self._robot, physicsClientId=client))
+            self._floor_z = min(p.getAABB(self._robot, link, physicsClientId=client)[0][2] for link in links)
+        if self._hardware_gl and not self._floor:
             self._add_floor()
+        camera = self._cameras.get((width, height)) or self._camera(width, height)
         self._place_markers(content_mm, generated_mm)
-        distance, yaw, pitch = self.camera
-        # aimed between the base and the motion frame's centre: the arm and the whole path in view
-        target = (1 - self.camera_aim) * self._base_m + self.camera_aim * np.asarray(self.home_ee_m)
-        view = p.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch, 0.0, 2, physicsClientId=client)
-        projection = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 10.0, physicsClientId=client)
         # no segmentation mask: the frame needs only the colours (the pixels are the same, ~15 % faster)
         with _c_output() if self._hardware_gl else nullcontext():  # the EGL plugin reports its GL vendor
             image = p.getCameraImage(
                 width,
                 height,
-                view,
-                projection,
+                camera.view,
+                camera.projection,
                 shadow=0,
                 renderer=p.ER_BULLET_HARDWARE_OPENGL if self._hardware_gl else p.ER_TINY_RENDERER,
                 flags=p.ER_NO_SEGMENTATION_MASK,
                 physicsClientId=client,
-            )[2]
-        frame = np.asarray(image, dtype=np.uint8).reshape(height, width, 4)[..., :3].copy()
-        return annotate(frame, self.name)
+            )
+        rgba = np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4)
+        if camera.floor_rgba is not None and camera.floor_depth is not None:
+            # TINY drew only the arm and the markers; the floor, drawn once, shows wherever nothing is nearer
+            # (pixels as 32-bit words: one np.where, ~1 ms, where a boolean-mask copy of RGB takes ~15 ms)
+            nearer = np.asarray(image[3], dtype=np.float32).reshape(height, width) < camera.floor_depth
+            rgba = np.where(nearer, rgba.view(np.uint32)[..., 0], camera.floor_rgba).view(np.uint8)
+            rgba = rgba.reshape(height, width, 4)
+        return annotate(rgba[..., :3], self.name)
 
-    def _add_floor(self) -> None:
-        """A visual-only checkerboard floor (no collision shape: the dynamics are unchanged), made at frame one.
+    def _camera(self, width: int, height: int) -> _Camera:
+        """The camera of ``width`` x ``height`` frames, computed once: the matrices and, under TINY, the floor.
 
-        One body of 10 x 10 tiles of 0.25 m (it was 100 bodies). For TINY its base is a mesh of the light
-        tiles' top faces and a fixed link the dark ones' (two upward triangles a tile: the same pixels as the
-        thin boxes, in two draws); the EGL plugin cannot draw a mesh given by vertices, so there each tile is
-        a thin box on a fixed link of the one body.
+        TINY spends about as long on the floor (it covers most pixels) as on the rest, and the floor never moves
+        (nor the camera): it is drawn once, alone, in a second physics server, and each frame takes the floor's
+        pixel wherever the frame's own depth is not nearer, which is what TINY's depth test picks when it draws
+        both (the same pixels). The EGL plugin draws the floor in the scene (:meth:`_add_floor`).
         """
         p, client = self._p, self._client
-        tile = 0.25
-        links = range(-1, p.getNumJoints(self._robot, physicsClientId=client))
-        floor_z = min(p.getAABB(self._robot, link, physicsClientId=client)[0][2] for link in links)
-        shades = ([0.82, 0.82, 0.80, 1], [0.70, 0.70, 0.68, 1])
-        cells = [(i, j) for i in range(-4, 6) for j in range(-5, 5)]
-        if self._hardware_gl:
-            boxes = [
-                p.createVisualShape(
-                    p.GEOM_BOX, halfExtents=[tile / 2, tile / 2, 0.002], rgbaColor=rgba, physicsClientId=client
+        distance, yaw, pitch = self.camera
+        # aimed between the base and the motion frame's centre: the arm and the whole path in view
+        target = (1 - self.camera_aim) * self._base_m + self.camera_aim * np.asarray(self.home_ee_m)
+        view = p.computeViewMatrixFromYawPitchRoll(list(target), distance, yaw, pitch, 0.0, 2, physicsClientId=client)
+        projection = p.computeProjectionMatrixFOV(45.0, width / height, 0.05, 10.0, physicsClientId=client)
+        camera = _Camera(view, projection, None, None)
+        if not self._hardware_gl:
+            with _c_output():
+                helper = p.connect(p.DIRECT)
+            try:
+                _floor_body(p, helper, self._base_m, float(self._floor_z or 0.0), boxes=False)
+                image = p.getCameraImage(
+                    width,
+                    height,
+                    view,
+                    projection,
+                    shadow=0,
+                    renderer=p.ER_TINY_RENDERER,
+                    flags=p.ER_NO_SEGMENTATION_MASK,
+                    physicsClientId=helper,
                 )
-                for rgba in shades
-            ]
-            origin = [self._base_m[0], self._base_m[1], floor_z - 0.002]
-            base = p.createVisualShape(p.GEOM_SPHERE, radius=1e-6, rgbaColor=[0, 0, 0, 0], physicsClientId=client)
-            placed = [[(i + 0.5) * tile, (j + 0.5) * tile, 0.0] for i, j in cells]
-            shapes = [boxes[(i + j) % 2] for i, j in cells]
-        else:
-            shapes = []
-            for parity, rgba in enumerate(shades):
-                vertices: list[list[float]] = []
-                indices: list[int] = []
-                for i, j in cells:
-                    if (i + j) % 2 == parity:
-                        first, x, y = len(vertices), i * tile, j * tile
-                        vertices += [[x, y, 0.0], [x + tile, y, 0.0], [x + tile, y + tile, 0.0], [x, y + tile, 0.0]]
-                        indices += [first, first + 1, first + 2, first, first + 2, first + 3]
-                shapes.append(
-                    p.createVisualShape(
-                        p.GEOM_MESH,
-                        vertices=vertices,
-                        indices=indices,
-                        normals=[[0.0, 0.0, 1.0]] * len(vertices),
-                        uvs=[[0.0, 0.0]] * len(vertices),
-                        rgbaColor=rgba,
-                        physicsClientId=client,
-                    )
-                )
-            origin = [self._base_m[0], self._base_m[1], floor_z]
-            base = shapes.pop(0)
-            placed = [[0.0, 0.0, 0.0]]
-        count = len(shapes)
+            finally:
+                _disconnect(p, helper)
+            rgba = np.ascontiguousarray(np.asarray(image[2], dtype=np.uint8).reshape(height, width, 4))
+            depth = np.asarray(image[3], dtype=np.float32).reshape(height, width)
+            camera = _Camera(view, projection, rgba.view(np.uint32)[..., 0], depth)
+        self._cameras[(width, height)] = camera
+        return camera
+
+    def _add_floor(self) -> None:
+        """The floor in this body's own physics server (the EGL plugin's frames; TINY's: :meth:`_camera`)."""
         self._floor.append(
-            p.createMultiBody(
-                baseMass=0,
-                baseVisualShapeIndex=base,
-                basePosition=origin,
-                linkMasses=[0] * count,
-                linkCollisionShapeIndices=[-1] * count,
-                linkVisualShapeIndices=shapes,
-                linkPositions=placed,
-                linkOrientations=[[0, 0, 0, 1]] * count,
-                linkInertialFramePositions=[[0, 0, 0]] * count,
-                linkInertialFrameOrientations=[[0, 0, 0, 1]] * count,
-                linkParentIndices=[0] * count,
-                linkJointTypes=[p.JOINT_FIXED] * count,
-                linkJointAxis=[[0, 0, 1]] * count,
-                physicsClientId=client,
-            )
+            _floor_body(self._p, self._client, self._base_m, float(self._floor_z or 0.0), boxes=self._hardware_gl)
         )
 
     def _place_markers(self, content_mm: NDArray[np.float64], generated_mm: NDArray[np.float64]) -> None:
@@ -409,6 +406,144 @@ class RobotBody(Body):
     def closed(self) -> bool:
         """Whether the physics server is given back (:meth:`close`)."""
         return getattr(self, "_client", None) is None
+
+
+class _Camera(NamedTuple):
+    """A frame size's camera: PyBullet's view and projection matrices and, under TINY, the floor drawn alone
+    (its RGBA pixels as (H, W) 32-bit words, and its depth buffer)."""
+
+    view: Any
+    projection: Any
+    floor_rgba: NDArray[np.uint32] | None
+    floor_depth: NDArray[np.float32] | None
+
+
+def _floor_body(pybullet: Any, client: int, base_m: NDArray[np.float64], floor_z: float, *, boxes: bool) -> int:
+    """A visual-only checkerboard floor at height ``floor_z`` (m) under ``base_m`` (no collision shape).
+
+    One body of 10 x 10 tiles of 0.25 m (it was 100 bodies). For TINY (``boxes=False``) its base is a mesh of
+    the light tiles' top faces and a fixed link the dark ones' (two upward triangles a tile: the same pixels as
+    the thin boxes, in two draws); the EGL plugin cannot draw a mesh given by vertices, so there (``boxes=True``)
+    each tile is a thin box on a fixed link of the one body.
+    """
+    p = pybullet
+    tile = 0.25
+    shades = ([0.82, 0.82, 0.80, 1], [0.70, 0.70, 0.68, 1])
+    cells = [(i, j) for i in range(-4, 6) for j in range(-5, 5)]
+    if boxes:
+        shapes_of = [
+            p.createVisualShape(
+                p.GEOM_BOX, halfExtents=[tile / 2, tile / 2, 0.002], rgbaColor=rgba, physicsClientId=client
+            )
+            for rgba in shades
+        ]
+        origin = [base_m[0], base_m[1], floor_z - 0.002]
+        base = p.createVisualShape(p.GEOM_SPHERE, radius=1e-6, rgbaColor=[0, 0, 0, 0], physicsClientId=client)
+        placed = [[(i + 0.5) * tile, (j + 0.5) * tile, 0.0] for i, j in cells]
+        shapes = [shapes_of[(i + j) % 2] for i, j in cells]
+    else:
+        shapes = []
+        for parity, rgba in enumerate(shades):
+            vertices: list[list[float]] = []
+            indices: list[int] = []
+            for i, j in cells:
+                if (i + j) % 2 == parity:
+                    first, x, y = len(vertices), i * tile, j * tile
+                    vertices += [[x, y, 0.0], [x + tile, y, 0.0], [x + tile, y + tile, 0.0], [x, y + tile, 0.0]]
+                    indices += [first, first + 1, first + 2, first, first + 2, first + 3]
+            shapes.append(
+                p.createVisualShape(
+                    p.GEOM_MESH,
+                    vertices=vertices,
+                    indices=indices,
+                    normals=[[0.0, 0.0, 1.0]] * len(vertices),
+                    uvs=[[0.0, 0.0]] * len(vertices),
+                    rgbaColor=rgba,
+                    physicsClientId=client,
+                )
+            )
+        origin = [base_m[0], base_m[1], floor_z]
+        base = shapes.pop(0)
+        placed = [[0.0, 0.0, 0.0]]
+    count = len(shapes)
+    return int(
+        p.createMultiBody(
+            baseMass=0,
+            baseVisualShapeIndex=base,
+            basePosition=origin,
+            linkMasses=[0] * count,
+            linkCollisionShapeIndices=[-1] * count,
+            linkVisualShapeIndices=shapes,
+            linkPositions=placed,
+            linkOrientations=[[0, 0, 0, 1]] * count,
+            linkInertialFramePositions=[[0, 0, 0]] * count,
+            linkInertialFrameOrientations=[[0, 0, 0, 1]] * count,
+            linkParentIndices=[0] * count,
+            linkJointTypes=[p.JOINT_FIXED] * count,
+            linkJointAxis=[[0, 0, 1]] * count,
+            physicsClientId=client,
+        )
+    )
+
+
+def render_cache_dir() -> Path:
+    """Where ``render_quality="fast"`` writes its derived URDFs (:data:`RENDER_CACHE_ENV`; outside the project)."""
+    chosen = os.environ.get(RENDER_CACHE_ENV)
+    if chosen:
+        return Path(chosen)
+    return Path(os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache") / "npst3-gym" / "render"
+
+
+def _fast_urdf(urdf: Path) -> Path:
+    """A copy of ``urdf`` whose links are drawn with their collision geometry (``render_quality="fast"``).
+
+    Each ``<visual>`` with a ``<collision>`` beside it takes that collision's geometry and origin (its material
+    stays); mesh file names become absolute (``package://`` and relative ones resolved beside ``urdf``), since
+    the copy lives elsewhere. Links, joints, inertias and collision shapes are untouched: the physics are the
+    same. The copy is written once to :func:`render_cache_dir` (named by a hash of the URDF's text and place)
+    and reused (the temporary folder where that is not writable); nothing is copied from the URDF's meshes
+    (pybullet_data's Panda is Apache-2.0, franka_panda/LICENSE.txt; the copy stays on the user's machine).
+    A URDF that does not parse is returned as it is (PyBullet then says what is wrong).
+    """
+    import hashlib
+    import xml.etree.ElementTree as ElementTree
+    from copy import deepcopy
+
+    from npst3_gym.core.files import atomic_write
+
+    text = urdf.read_bytes()
+    digest = hashlib.sha256(text + str(urdf.resolve()).encode()).hexdigest()[:16]
+    target = render_cache_dir() / f"{urdf.stem}-fast-{digest}.urdf"
+    if target.is_file():
+        return target
+    try:
+        root = ElementTree.fromstring(text)
+    except ElementTree.ParseError:
+        return urdf
+    folder = urdf.resolve().parent
+    for link in root.iter("link"):
+        collision = link.find("collision")
+        if collision is None or collision.find("geometry") is None:
+            continue
+        for visual in link.findall("visual"):
+            for child in [child for child in visual if child.tag in ("geometry", "origin")]:
+                visual.remove(child)
+            for child in reversed([child for child in collision if child.tag in ("geometry", "origin")]):
+                visual.insert(0, deepcopy(child))
+    for mesh in root.iter("mesh"):
+        name = mesh.get("filename", "")
+        if name and not Path(name.removeprefix("package://")).is_absolute():
+            mesh.set("filename", str(folder / name.removeprefix("package://")))
+
+    def write(path: Path) -> None:
+        ElementTree.ElementTree(root).write(path, encoding="utf-8", xml_declaration=True)
+
+    try:
+        return atomic_write(target, write)
+    except OSError:  # a read-only home: the system's temporary folder instead
+        import tempfile
+
+        return atomic_write(Path(tempfile.gettempdir()) / "npst3-gym-render" / target.name, write)
 
 
 @contextmanager
