@@ -83,3 +83,13 @@ def test_fast_quality_draws_the_collision_geometry_and_moves_the_same(tmp_path, 
 def test_render_quality_must_be_a_known_name():
     with pytest.raises(ValueError, match="render_quality must be"):
         robot.panda_body(render_quality="draft")
+
+
+def test_fast_quality_keeps_links_drawn_by_primitives(tmp_path, monkeypatch):
+    monkeypatch.setenv(robot.RENDER_CACHE_ENV, str(tmp_path))
+    full, fast = robot.teo_body(), robot.teo_body(render_quality="fast")
+    try:  # TEO's URDF draws its links with boxes and cylinders, several on one link: nothing to simplify
+        assert np.array_equal(_frame(full), _frame(fast))
+    finally:
+        full.close()
+        fast.close()

@@ -497,11 +497,12 @@ def render_cache_dir() -> Path:
 def _fast_urdf(urdf: Path) -> Path:
     """A copy of ``urdf`` whose links are drawn with their collision geometry (``render_quality="fast"``).
 
-    Each ``<visual>`` with a ``<collision>`` beside it takes that collision's geometry and origin (its material
-    stays); mesh file names become absolute (``package://`` and relative ones resolved beside ``urdf``), since
-    the copy lives elsewhere. Links, joints, inertias and collision shapes are untouched: the physics are the
-    same. The copy is written once to :func:`render_cache_dir` (named by a hash of the URDF's text and place)
-    and reused (the temporary folder where that is not writable); nothing is copied from the URDF's meshes
+    A link drawn by one ``<visual>`` mesh, with a ``<collision>`` beside it, is drawn with that collision's
+    geometry and origin (its material stays; other links are drawn as they were); mesh file names become
+    absolute (``package://`` and relative ones resolved beside ``urdf``), since the copy lives elsewhere. Links,
+    joints, inertias and collision shapes are untouched: the physics are the same. The copy is written once to
+    :func:`render_cache_dir` (named by a hash of the URDF's text and place, and of this rule's version) and
+    reused (the temporary folder where that is not writable); nothing is copied from the URDF's meshes
     (pybullet_data's Panda is Apache-2.0, franka_panda/LICENSE.txt; the copy stays on the user's machine).
     A URDF that does not parse is returned as it is (PyBullet then says what is wrong).
     """
@@ -512,7 +513,7 @@ def _fast_urdf(urdf: Path) -> Path:
     from npst3_gym.core.files import atomic_write
 
     text = urdf.read_bytes()
-    digest = hashlib.sha256(text + str(urdf.resolve()).encode()).hexdigest()[:16]
+    digest = hashlib.sha256(b"fast-urdf 1\n" + text + str(urdf.resolve()).encode()).hexdigest()[:16]
     target = render_cache_dir() / f"{urdf.stem}-fast-{digest}.urdf"
     if target.is_file():
         return target
@@ -522,14 +523,18 @@ def _fast_urdf(urdf: Path) -> Path:
         return urdf
     folder = urdf.resolve().parent
     for link in root.iter("link"):
-        collision = link.find("collision")
+        visuals, collision = link.findall("visual"), link.find("collision")
+        # only a link drawn by one mesh: primitives are cheap already, and several visuals (TEO's torso, head
+        # and legs on one link) would all become the one collision shape, on top of each other
+        if len(visuals) != 1 or visuals[0].find("geometry/mesh") is None:
+            continue
         if collision is None or collision.find("geometry") is None:
             continue
-        for visual in link.findall("visual"):
-            for child in [child for child in visual if child.tag in ("geometry", "origin")]:
-                visual.remove(child)
-            for child in reversed([child for child in collision if child.tag in ("geometry", "origin")]):
-                visual.insert(0, deepcopy(child))
+        visual = visuals[0]
+        for child in [child for child in visual if child.tag in ("geometry", "origin")]:
+            visual.remove(child)
+        for child in reversed([child for child in collision if child.tag in ("geometry", "origin")]):
+            visual.insert(0, deepcopy(child))
     for mesh in root.iter("mesh"):
         name = mesh.get("filename", "")
         if name and not Path(name.removeprefix("package://")).is_absolute():
