@@ -36,6 +36,7 @@ def test_env_takes_a_profile_and_keeps_faithful_by_default() -> None:
     env = gym.make("NPST3-Point-v0", profile="fidelity")
     assert env.unwrapped.profile == "fidelity"
     assert env.unwrapped.loss_options == PROFILES["fidelity"].options
+    assert env.unwrapped.weights == PROFILES["fidelity"].weights != LossWeights()
     assert gym.make("NPST3-Point-v0").unwrapped.loss_options == LossOptions()
     with pytest.raises(ValueError, match="unknown loss profile"):
         gym.make("NPST3-Point-v0", profile="nope")

@@ -44,8 +44,9 @@ VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
 
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
-#: The velocity weight of the ``fidelity`` profile (the faithful one is 20).
-FIDELITY_VELOCITY_WEIGHT = 20.0
+#: The style weight of the ``fidelity`` profile (the faithful one is 1): the candidate of the profile search that the
+#: ground-truth benchmark's judges recognised most often on its tune split (docs/results.md).
+FIDELITY_STYLE_WEIGHT = 10.0
 
 
 if hasattr(np, "vecdot"):  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
@@ -141,9 +142,9 @@ PROFILES: dict[str, LossProfile] = {
     ),
     "fidelity": LossProfile(
         "fidelity",
-        LossWeights(velocity=FIDELITY_VELOCITY_WEIGHT),
-        LossOptions(velocity="signed"),
-        "signed velocity at a higher weight: reads as the acted emotion on the ground-truth benchmark",
+        LossWeights(style=FIDELITY_STYLE_WEIGHT),
+        LossOptions(),
+        "the faithful loss with 10 x the style weight: chosen on the ground-truth benchmark's tune split",
     ),
 }
 PROFILE_NAMES: tuple[str, ...] = tuple(PROFILES)
