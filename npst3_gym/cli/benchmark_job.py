@@ -40,8 +40,8 @@ def run_benchmark_job(
     )
     cases = sum(len(transfer.transfer_cases(dataset.actions, d, splits=splits)) for d in transfer.DIRECTIONS)
     print(
-        f"npst3-gym benchmark-transfer: {len(dataset.actions)} actions, {cases} cases, {len(methods)} methods "
-        f"(scale {dataset.scale:.4f}); the optimiser takes about a minute per profile on a quiet 2-core machine",
+        f"npst3-gym benchmark-transfer: {len(dataset.actions)} actions, {cases} cases, {len(methods)} methods; "
+        "the optimiser takes about a minute per profile on a quiet 2-core machine (paper: a few)",
         file=sys.stderr,
         flush=True,
     )
