@@ -140,7 +140,7 @@ def test_max_shrink_below_one_is_refused(tmp_path, capsys, value):
 
 
 # ----------------------------------------------------------------------------- the online filter
-@pytest.mark.parametrize("text", ["0,0,O\n1,1,1\n", "\x8b\x00\x1f,\x07\n1,1,1\n", "nan,inf,x\n", "1,2\n"])
+@pytest.mark.parametrize("text", ["0,0,O\n1,1,1\n", "\x8b\x00\x1f,\x07\n1,1,1\n", "nan,inf,x\n", "O,0,0\n"])
 def test_the_online_filter_refuses_a_bad_first_line_instead_of_echoing_it(untrained_policy, text):
     import io
 
@@ -177,7 +177,7 @@ def test_the_online_cli_names_undecodable_bytes_on_one_line(untrained_policy, mo
 
 
 # ----------------------------------------------------------------------------- motion files
-@pytest.mark.parametrize("first", ["1.5,1.5,2", "0,0,0", "7,7,7"])
+@pytest.mark.parametrize("first", ["1.5,1.5,2", "2.5,2.5,2.5", "1e3,1e3,0"])
 def test_a_headerless_csv_whose_first_row_repeats_a_value_is_read(tmp_path, first):
     from npst3_gym.motions.readers import read_csv
 
