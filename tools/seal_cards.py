@@ -1,6 +1,6 @@
 """Seal actor cards: set each card's ``card_sha256`` (npst3_gym.sb3.style_policy.card_checksum) after a deliberate edit.
 
-Usage: ``python zoo_scripts/seal_cards.py npst3_gym/data/policies/*.json npst3_gym/data/policies/td3/*.json``.
+Usage: ``python -m tools.seal_cards npst3_gym/data/policies/*.json npst3_gym/data/policies/td3/*.json``.
 load_policy refuses a card whose checksum does not match, so an accidental edit is caught; run this only for
 an edit you mean (it rewrites the card with the same content and the new checksum).
 """
