@@ -99,6 +99,14 @@ def test_an_unknown_action_mode_is_refused_for_every_source(untrained_policy, mo
             load_policy(source, action_mode=mode)
 
 
+@pytest.mark.parametrize("value", ["false", "True", 0, 1, None])
+def test_a_style_policy_refuses_a_time_feature_that_is_not_a_bool(untrained_policy, value):
+    from npst3_gym.sb3.style_policy import StylePolicy, load_policy
+
+    with pytest.raises(ValueError, match="time_feature must be True or False"):
+        StylePolicy(load_policy(untrained_policy).actor, "residual", value)
+
+
 def test_an_action_mode_against_the_card_is_refused(untrained_policy):
     from npst3_gym.sb3.style_policy import load_policy
 

@@ -40,6 +40,7 @@ from npst3_gym.core.files import atomic_write, sha256, warn_pickle_once
 from npst3_gym.core.losses import loss_profile
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
+from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES, ActionMode
 from npst3_gym.envs.spaces import action_space, observation_space
 from npst3_gym.motions.styles import list_styles, load_style
@@ -73,6 +74,7 @@ class StylePolicy:
     def __post_init__(self) -> None:
         if self.action_mode not in ACTION_MODES:
             raise ValueError(f"action_mode must be one of {list(ACTION_MODES)}; got {self.action_mode!r}")
+        self.time_feature = check_flag(self.time_feature, "time_feature")
         self.actor.eval()
 
     @property
