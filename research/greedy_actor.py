@@ -8,7 +8,7 @@ actor step of batch 256, Adam 1e-3, every second env step), but the objective is
 itself (``npst3_gym.sb3.critics.KnownReward``: what TD3's reward critic gives the actor at gamma = 0, without
 the learned part that fits zero). Prints the validation gain (train-style's 16 validation contents) every
 ``--check`` env steps and the held-out gain of the best actor. A diagnostic, not a training method: it is
-not stock TD3 (docs/results.md, "Stock TD3").
+not stock TD3 (research/results/td3.md).
 """
 
 from __future__ import annotations

@@ -15,8 +15,8 @@ def _wrappers(*extra: str) -> list[Any]:
     return [*CPU["env_wrapper"], *extra]
 
 
-#: The levers of the TD3 study (``python -m research.td3_levers``, docs/results.md): each changes the CPU profile
-#: in one way (or combines the ones that won), at equal env steps.
+#: The levers of the TD3 study (``python -m research.td3_levers``, research/results/td3.md): each changes the CPU
+#: profile in one way (or combines the ones that won), at equal env steps.
 LEVERS: dict[str, dict[str, Any]] = {
     "base": {},
     "relative": {"env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
@@ -59,7 +59,7 @@ LEVERS: dict[str, dict[str, Any]] = {
     "reward-critic": {"policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     "reward-critic-gamma0.9": {"gamma": 0.9, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     # gamma 0: TD3's target is the step reward, the learned part fits r - r = 0, and the actor climbs the exact
-    # step reward: it learns the one-step greedy policy (itself above following: docs/results.md)
+    # step reward: it learns the one-step greedy policy (itself above following: research/results/notes.md)
     "reward-critic-gamma0": {"gamma": 0.0, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     "reward-critic-loss-features": {
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}

@@ -1,5 +1,5 @@
 """Studies of the loss itself with the direct optimiser: what the faithful and the paper-text velocity
-terms ask for, and what each refinement training loss trades (docs/results.md shows both)."""
+terms ask for, and what each refinement training loss trades (research/results/policies.md shows both)."""
 
 from __future__ import annotations
 

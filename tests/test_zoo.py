@@ -277,7 +277,10 @@ def test_wrapper_help_lists_the_commands():
 
 @pytest.mark.slow
 def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
-    command = [sys.executable, "-m", "tools.results_report", "--docs", str(tmp_path)]
+    # the sections other commands write: the ground truth's stays on the user page, an old study's goes
+    (tmp_path / "results.md").write_text("# Results\n\n## Stock TD3: old\n\nx\n\n## Ground truth: kept\n\ng\n")
+    study = tmp_path / "research" / "policies.md"
+    command = [sys.executable, "-m", "tools.results_report", "--docs", str(tmp_path), "--study-page", str(study)]
     command += ["--robots", "point", "--random", "0", "--iterations", "5", "--runs", str(tmp_path / "no_runs")]
     done = run(command, timeout=600, cwd=PROJECT)  # a maintainer tool: run from the project root
     assert done.returncode == 0, done.stderr[-2000:]
@@ -285,6 +288,12 @@ def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
     assert "## Gain" in report and "## Style recognition" in report
     assert "## The paper's human styles" in report and "paper-calm" in report
     assert "## Gain against the train-style budget" in report
+    assert "## Known limits" in report and "## Regenerate this page" in report
+    assert report.endswith("## Ground truth: kept\n\ng\n") and "## Stock TD3" not in report
+    assert "## Every trained policy" not in report and "## Style or jitter?" not in report
+    studies = study.read_text()
+    assert "## Style or jitter?" in studies and "## Every trained policy, side by side" in studies
+    assert "](../figures/results_curves.png)" in studies  # linked from the page's own folder
     assert (tmp_path / "figures" / "results_confusion.png").is_file()
     assert (tmp_path / "results_data" / "gains.csv").is_file()
 

@@ -4,9 +4,12 @@
 
 Evaluation: npst3_gym.evaluation on the seeded held-out contents (line, sine, circle, 20 random
 linear, 20 smooth), for each style and method (follow, policy, optimize), on the kinematic body and
-both robots. Writes docs/results.md, its tables as CSV in docs/results_data/, figures in
-docs/figures/ (trajectories, confusion matrices, training curves) and one video per style per
-robot in docs/videos/.
+both robots. Writes docs/results.md (the user page: what is bundled, the tables per style and robot,
+the protocol, the known limits, figures and videos), its tables as CSV in docs/results_data/, figures in
+docs/figures/ (trajectories, confusion matrices, training curves) and one video per style per robot in
+docs/videos/; and, from the same evaluation, the study page research/results/policies.md
+(research/policy_report.py: reversal rates, the loss trade-off, training curves, every trained actor).
+docs/results.md keeps the "## Ground truth" sections that their own commands write.
 
 Training curves come from the training logs under ``--runs`` (rl_zoo3 monitor files of TD3 runs,
 progress.json of cloning runs); they are summarised into docs/results_data/curves.csv, which is
@@ -38,11 +41,16 @@ from npst3_gym.evaluation.reports import budget_section, markdown_table, section
 from npst3_gym.motions.styles import list_styles
 from npst3_gym.sb3.style_policy import bundled_policy_path, list_policies
 from npst3_gym.stylize.plots import plot_stylized, save
+from research.policy_report import STUDY_PAGE, write_study_page
 from research.studies import velocity_variants
 
 ROOT = Path(__file__).resolve().parents[1]
-#: The sections research/td3_report.py writes (and a hand-written one after them), kept on regeneration.
-TD3_PREFIX = "## Stock TD3"
+#: The sections other commands write into docs/results.md, kept on regeneration: the ground-truth benchmark's
+#: (``npst3-gym benchmark-transfer --docs docs``) and its profile search's (``python -m research.transfer_profiles
+#: --report docs``).
+CARRIED_PREFIX = "## Ground truth"
+#: The TD3 study's data (research/td3_report.py), read for the known limits.
+TD3_STUDY_CSVS = ("td3_levers.csv", "td3_long_runs.csv", "td3_long_runs_actor0.1.csv")
 DOCS = ROOT / "docs"
 #: Training runs summarised as curves: (recipe label, glob under --runs for TD3 monitor files or progress.json).
 RUN_GLOBS: tuple[tuple[str, str], ...] = (
@@ -232,6 +240,7 @@ def main() -> int:
     parser.add_argument("--runs", default=str(ROOT / "runs"), help="training logs (for the curves)")
     parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
     parser.add_argument("--docs", default=str(DOCS), help="the docs folder to write into")
+    parser.add_argument("--study-page", default=str(STUDY_PAGE), help="the study page (research/results/policies.md)")
     args = parser.parse_args()
     torch.set_num_threads(1)
     docs = Path(args.docs)
@@ -276,17 +285,33 @@ def main() -> int:
     }
     tradeoff_file = data_dir / "loss_tradeoff.csv"
     tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
-    extra = _paper_section(paper, result.classifier) + budget_section(docs).splitlines() + [""]
-    text = _report(result, cards, curves, candidates, movie_files, variants, tradeoff, args, extra)
-    carried = sections_starting_with(docs / "results.md", TD3_PREFIX)  # written by research/td3_report.py
+    paper_lines, paper_table = _paper_section(paper, result.classifier)
+    extra = paper_lines + budget_section(docs).splitlines() + [""]
+    limits = _known_limits(result, paper_table, data_dir)
+    text = _report(result, cards, movie_files, args, extra, limits)
+    carried = sections_starting_with(docs / "results.md", CARRIED_PREFIX)  # written by the commands above
     text = text.rstrip("\n") + "\n\n" + carried if carried else text
     (docs / "results.md").write_text(text)
     print(text)
+    reversals, terms = _study_tables(result)
+    page = write_study_page(
+        Path(args.study_page),
+        reversals=reversals,
+        variants=variants,
+        tradeoff=tradeoff,
+        terms=terms,
+        curves=curves,
+        last_points=_last_points(curves),
+        candidates=candidates,
+        docs=docs,
+    )
+    print(f"wrote {docs / 'results.md'} and {page}")
     return 0
 
 
-def _paper_section(paper: EvaluationResult, synthetic_classifier: Any) -> list[str]:
-    """The paper's human styles: gain, fidelity and recognition by both classifiers (kinematic body)."""
+def _paper_section(paper: EvaluationResult, synthetic_classifier: Any) -> tuple[list[str], pd.DataFrame]:
+    """The paper's human styles: gain, fidelity and recognition by both classifiers (kinematic body); the
+    section's lines and its table."""
     rows = []
     for style, group in pd.DataFrame([e.row() for e in paper.episodes]).groupby("style"):
         means = group.groupby("method")[["return", "end_error_mm", "mean_position_error_mm"]].mean()
@@ -323,7 +348,7 @@ def _paper_section(paper: EvaluationResult, synthetic_classifier: Any) -> list[s
         "",
         markdown_table(table, percent),
         "",
-    ]
+    ], table
 
 
 CLONING_FACTS = ("episodes", "dagger_rounds", "dagger_episodes", "epochs_per_round", "samples", "wall_clock_s")
@@ -348,35 +373,8 @@ def _training_facts(card: dict[str, Any]) -> str:
     return ", ".join(facts)
 
 
-def _tradeoff_section(tradeoff: pd.DataFrame | None) -> list[str]:
-    """The loss trade-off table (research/loss_tradeoff.py's CSV), or how to make it."""
-    if tradeoff is None:
-        return ["Not measured yet: run `.venv/bin/python -m research.loss_tradeoff`.", ""]
-    return [
-        "Refinement trains on (1 − share) × the faithful loss + share × the signed one + jerk weight ×",
-        "`npst3_gym.learn.refine.deviation_jerk` (mean squared third difference of the deviation, in action bounds).",
-        "The direct optimiser under each of these training losses, on validation contents (seed 777, not the",
-        "held-out set), judged on the faithful reward (gain relative to the faithful optimum) and by the",
-        "classifier. Written by `.venv/bin/python -m research.loss_tradeoff`",
-        "(`docs/results_data/loss_tradeoff.csv`); the bundled policies' training losses were picked from it",
-        "(and then on validation, below).",
-        "",
-        markdown_table(tradeoff, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"}),
-        "",
-    ]
-
-
-def _report(
-    result: EvaluationResult,
-    cards: dict[str, Any],
-    curves: pd.DataFrame,
-    candidates: pd.DataFrame,
-    movies: list[Path],
-    variants: pd.DataFrame,
-    tradeoff: pd.DataFrame | None,
-    args: argparse.Namespace,
-    extra: list[str],
-) -> str:
+def _study_tables(result: EvaluationResult) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The study page's reversal rates (policy, optimize, demo windows) and mean weighted loss terms (point)."""
     reversals = pd.DataFrame(
         [
             {
@@ -394,6 +392,85 @@ def _report(
             for style in list_styles("synthetic")
         ]
     ).sort_values(["style", "method"])
+    terms = (
+        result.table[result.table["robot"] == "point"]
+        .groupby(["style", "method"])[[c for c in result.table.columns if c.startswith("weighted_")]]
+        .mean()
+        .reset_index()
+    )
+    return reversals, terms
+
+
+def _td3_limit(data_dir: Path) -> list[str]:
+    """Stock TD3's known limit: its bundled policies' held-out gain and, for the styles without one, the best
+    held-out gain of the TD3 study's runs from the follow start (the polisher starts from the bundled actor)."""
+    bundled = {}
+    for name in list_policies("td3"):
+        style, robot = name.split("_", 1)
+        card = json.loads(Path(str(bundled_policy_path(style, robot, kind="td3"))).with_suffix(".json").read_text())
+        bundled[card["style"]] = float(card["evaluation"]["gain"])
+    frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
+    runs = pd.concat(frames) if frames else pd.DataFrame({"style": [], "lever": [], "held_out_gain": []})
+    best = runs[runs["lever"] != "polish"].groupby("style")["held_out_gain"].max()
+    learned = ", ".join(f"{style} (held-out gain {gain:.3f})" for style, gain in sorted(bundled.items()))
+    missing = [style for style in list_styles("synthetic") if style not in bundled]
+    line = f'- **Stock TD3** (`kind="td3"`) is bundled for {learned or "no style"}.'
+    if missing:
+        reached = ", ".join(f"{style} {best[style]:.3f}" for style in missing if style in best)
+        line += (
+            f" It does not learn {', '.join(missing)}: the best held-out gain of the TD3 study's runs from the"
+            f" follow start is {reached or 'not measured'} (acceptance 0.5;"
+            " [research/results/td3.md](../research/results/td3.md), data `docs/results_data/td3_*.csv`)."
+        )
+    return [line]
+
+
+def _known_limits(result: EvaluationResult, paper: pd.DataFrame, data_dir: Path) -> list[str]:
+    """The known limits, each from a table of this page or a file it names."""
+    lines = ["## Known limits", ""]
+    point = result.gains[result.gains["robot"] == "point"]
+    recognised = result.diagonals()
+    recognised = recognised[(recognised["robot"] == "point") & (recognised["method"] == "policy")]
+    if "gain" in point:
+        merged = point.merge(recognised[["style", "recognised"]], on="style")
+        for row in merged.itertuples():
+            missed = [f"gain {row.gain:.3f} < 0.8"] if row.gain < 0.8 else []
+            missed += [f"recognised {row.recognised:.0%} < 75 %"] if row.recognised < 0.75 else []
+            if missed:
+                lines.append(f"- **{row.style}** misses the target (kinematic body): {', '.join(missed)}.")
+    lines += _td3_limit(data_dir)
+    column = "policy: recognised (human-demo classifier)"
+    if column in paper:
+        weak = paper[paper[column] < 0.6]
+        if not weak.empty:
+            listed = ", ".join(f"{r['style']} {r[column]:.0%}" for _, r in weak.iterrows())
+            lines.append(
+                f"- **The paper's human styles**: below 60 % recognition by the human-demo classifier: {listed}."
+            )
+    robots = result.table[(result.table["robot"] != "point") & (result.table["method"] == "policy")]
+    if not robots.empty:
+        worst = robots.groupby("robot")["tracking_error_mm"].mean()
+        listed = ", ".join(f"{robot} {error:.1f} mm" for robot, error in worst.items())
+        lines.append(
+            "- **Robots**: the policies are trained on the kinematic body and the robots track their points;"
+            f" mean tracking error of the policy's motions: {listed}."
+        )
+    lines.append(
+        "- **Real acted emotions**: how far the methods transfer a recorded human emotion (acted clips the"
+        " project does not bundle) is measured by the ground-truth benchmark; its results are in its own"
+        " section, [Ground truth: transferring acted emotions](#ground-truth-transferring-acted-emotions)."
+    )
+    return [*lines, ""]
+
+
+def _report(
+    result: EvaluationResult,
+    cards: dict[str, Any],
+    movies: list[Path],
+    args: argparse.Namespace,
+    extra: list[str],
+    limits: list[str],
+) -> str:
     gains = result.gains.copy()
     recognition = result.diagonals().pivot_table(index=["robot", "style"], columns="method", values="recognised")
     recognition = recognition.reset_index()
@@ -404,18 +481,17 @@ def _report(
         .mean()
         .reset_index()
     )
-    terms = (
-        result.table[result.table["robot"] == "point"]
-        .groupby(["style", "method"])[[c for c in result.table.columns if c.startswith("weighted_")]]
-        .mean()
-        .reset_index()
-    )
     lines = [
         "# Results: bundled style policies, measured",
         "",
-        "Generated by `.venv/bin/python -m tools.results_report` (no number here is typed by hand; the tables",
-        "are also in `docs/results_data/`). Held-out contents: line, sine, circle, "
-        f"{args.random} random linear and {args.random} smooth random",
+        "Generated by `.venv/bin/python -m tools.results_report` and the commands under 'Regenerate this page'",
+        "(no number here is typed by hand; the tables are also in `docs/results_data/`). The studies behind these",
+        "policies (training losses, curves, every trained actor, the TD3 and search studies) are in",
+        "[research/results/](../research/results/).",
+        "",
+        "## Protocol",
+        "",
+        f"Held-out contents: line, sine, circle, {args.random} random linear and {args.random} smooth random",
         "motions (seed `npst3_gym.evaluation.HELD_OUT_SEED`, never used in training); bundled encoder;",
         "the faithful reward.",
         "",
@@ -423,7 +499,7 @@ def _report(
         f"**optimize** (direct optimisation, {args.iterations} iterations; robots track its planned points).",
         "**gain** = (R_policy − R_follow) / (R_optimize − R_follow) on mean returns (acceptance ≥ 0.5, target 0.8).",
         "",
-        "## How each bundled policy was trained",
+        "## What is bundled",
         "",
     ]
     if not cards:
@@ -431,9 +507,9 @@ def _report(
     else:
         lines += [
             "Each style's bundled policy was chosen among the trained actor files (all of them are compared in",
-            "'Every trained policy, side by side' below) on the 16 validation contents: the one that meets both",
-            "acceptance criteria there with the highest gain, or, where none meets both, the one with the highest",
-            "gain.",
+            "[research/results/policies.md](../research/results/policies.md)) on the 16 validation contents: the",
+            "one that meets both acceptance criteria there with the highest gain, or, where none meets both, the one",
+            "with the highest gain.",
             "",
         ]
     for name, card in sorted(cards.items()):
@@ -464,7 +540,7 @@ def _report(
             markdown_table(verdict, {"recognised": ".0%", "follow recognised": ".0%"}),
             "",
             "Acceptance: gain ≥ 0.5 and recognised ≥ 60 %; targets: gain ≥ 0.8 and recognised ≥ 75 %. A missed",
-            "target is missed: the closing notes of the work say what was tried.",
+            "target is missed: 'Known limits' below and research/results/ say what was tried.",
             "",
         ]
     else:
@@ -486,31 +562,9 @@ def _report(
         "",
         "![confusion matrices](figures/results_confusion.png)",
         "",
-        "## Style or jitter?",
-        "",
-        "The faithful velocity term compares absolute per-axis steps, so the sign of each step is free and the",
-        "optimum can move back and forth. *Reversal rate*: the fraction of consecutive deviation steps (per axis,",
-        "both over 0.5 mm) that point opposite ways (0: smooth, ~0.5: noise, 1: pure back-and-forth). The",
-        "rate of the demos' own 5-s windows (deviation from their start-to-end line) is the human-like reference;",
-        "a rate far above it with a recognised style means jitter at the style's speed, not the style's shape.",
-        "",
-        markdown_table(reversals),
-        "",
-        "The paper's text defines the velocity term on signed steps. Direct optimisation under both (held-out",
-        "contents, kinematic body):",
-        "",
-        markdown_table(variants, {"recognised": ".0%"}),
-        "",
-        "### What each refinement training loss asks for",
-        "",
-        *_tradeoff_section(tradeoff),
         "## Content fidelity and tracking (means over the held-out contents)",
         "",
         markdown_table(summary),
-        "",
-        "## Weighted loss terms (kinematic body, episode sums, means)",
-        "",
-        markdown_table(terms),
         "",
         "## Trajectories (the line content, kinematic body)",
         "",
@@ -519,49 +573,30 @@ def _report(
         "![optimize](figures/results_line_optimize.png)",
         "",
         *extra,
-        "## Training curves",
-        "",
-        "Return against env steps (TD3, training episodes with exploration noise, rolling mean of 50) and against",
-        "wall-clock on this 2-core machine (cloning: the mean return on 16 validation contents after each DAgger",
-        "round; refinement: the same every 100 refinement steps, after the wall-clock of the cloning run it started",
-        "from); the dashed and dotted lines are follow and optimize on the held-out set. Runs found: "
-        + (", ".join(sorted({f"{s}: {r}" for s, r in zip(curves["style"], curves["recipe"], strict=True)})) or "none")
-        + ".",
-        "",
-        "![curves](figures/results_curves.png)",
-        "",
-        "Last point of each run (TD3: env steps and the rolling training return; cloning: DAgger rounds and the",
-        "validation return; refinement: steps of 64 contents each and the validation return; wall-clock while up",
-        "to six runs shared the two cores):",
-        "",
-        markdown_table(_last_points(curves)),
-        "",
-        "## Every trained policy, side by side",
-        "",
-        "Each actor file the runs produced (cloning: `runs/clone/<style>`; refinement: `runs/refine/<style>`,",
-        "with `_signed<share>` when the training loss mixed in the signed velocity term and `_jerk<weight>` when",
-        "it added the deviation-jerk penalty; `runs/refine_more/`: refined again from a refined actor; `init`:",
-        "the actor file each started from), on the same held-out",
-        "contents, kinematic body, judged on the faithful reward. The bundled policy of each style was chosen",
-        "among them on the 16 validation contents (`npst3_gym.learn.cloning.Validation`, seed 777), not on this table.",
-        "",
-        markdown_table(candidates, {"recognised": ".0%", "signed_share": ".2f", "jerk_weight": "g"})
-        if not candidates.empty
-        else "None found.",
-        "",
-        "Not run: TD3 from scratch with absolute actions (the feasibility prototype found it never beat follow in",
-        "20 minutes; the recipe stays available as `action_mode: absolute`), a TD3+BC-style regularised",
-        "fine-tune, which needs a change to SB3's `TD3.train` rather than the stock algorithm, and TD3 started",
-        "from a refined actor. Runs with `refinement_steps` below 1500 were stopped early (`--stop-at`) on a",
-        "1500-step schedule to free the two cores for the runs that followed.",
-        "",
         "## Videos",
         "",
         "The policy's motion on the line content, played on each robot the paper's way (500 points, 20 ms apart):",
         "",
     ]
     lines += [f"- [{movie.name}](videos/{movie.name})" for movie in movies]
+    lines += ["", *limits, *REGENERATE]
     return "\n".join(lines) + "\n"
+
+
+#: The page's last generated section: the commands that write it (the carried sections follow it).
+REGENERATE: tuple[str, ...] = (
+    "## Regenerate this page",
+    "",
+    "```bash",
+    ".venv/bin/python -m tools.results_report      # this page and research/results/policies.md",
+    "```",
+    "",
+    "It keeps the sections below it, which their own commands rewrite in place:",
+    '`npst3-gym benchmark-transfer ... --docs docs` ("Ground truth: transferring acted emotions") and',
+    '`python -m research.transfer_profiles --report docs` ("Ground truth: the profile search"). The budget',
+    "section's data comes from `python -m research.budget_curve`.",
+    "",
+)
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ Why it is here: behaviour cloning (:mod:`npst3_gym.learn.cloning`) regresses on 
 but the faithful velocity term leaves each step's sign free, so the optimum has many equally good
 back-and-forth variants; regression averages them towards small steps and loses most of the
 velocity reward. Descending the return itself lets the actor commit to one variant. It starts best
-from a cloned actor (docs/results.md has the measured curves).
+from a cloned actor (research/results/policies.md has the measured curves).
 
 The actor stays a stock SB3 TD3 actor (:class:`npst3_gym.sb3.policies.NPST3Policy`), so it saves as an
 actor file or a TD3 zip, and TD3 can train it further.
@@ -60,7 +60,7 @@ class RefineSettings:
             of the motion's deviation from its content, in action bounds) to the training loss. The
             faithful loss is nearly indifferent to step-to-step jitter (its velocity term is sign-free),
             so its optimum and the policies trained on it shake where the demos glide; a small weight
-            removes the jitter at almost no cost in return (docs/results.md has the measured
+            removes the jitter at almost no cost in return (research/results/policies.md has the measured
             trade-off). 0 (default) leaves the loss as it is.
         profile: the loss profile of the episode loss (:data:`npst3_gym.core.losses.PROFILES`); ``signed_share``
             mixes in the same profile with the signed velocity term.

@@ -9,7 +9,7 @@ afterstate (:func:`~npst3_gym.sb3.policies.afterstate`): the content known so fa
 the action's point written in, and the style (fixed for a policy). :class:`RewardCritic` computes that reward
 exactly (:class:`KnownReward`, the env's loss in torch) and learns only the rest, U ≈ γ·V(next state). The
 actor's gradient dQ/da then holds the exact gradient of the immediate reward, instead of one learned from
-returns whose spread between actions is smaller than a critic's fitting error (docs/results.md, "Stock TD3").
+returns whose spread between actions is smaller than a critic's fitting error (research/results/td3.md).
 
 SB3's TD3 is unchanged: its target r + γ·Q'(s', a') and its losses are the stock ones; only the critic's
 function is structured. The known reward is the env's own: the critic refuses ``RelativeToFollow`` (its

@@ -6,7 +6,7 @@ The top-level ``hyperparams/td3.yml`` is generated from this module (``python -m
 so for a GPU). ``CPU`` is the small ``cpu`` network with SB3-default-like settings and the env's
 residual actions and time feature, which learn on a 2-core CPU (docs/training.md); the robots'
 default. ``REWARD_CRITIC`` (the CPU profile with the known step reward in the critic) is the Point
-env's default: the TD3 study's winner (docs/results.md, "Stock TD3").
+env's default: the TD3 study's winner (research/results/td3.md).
 Actions are in units of AR = 30 mm, so the paper's action noise N(0, 0.02 RT = 6 mm) is 0.2 and
 its target policy noise 0.002 RT = 0.6 mm is 0.02.
 """
@@ -68,7 +68,7 @@ CPU: dict[str, Any] = {
 }
 
 #: The CPU profile with the critic levers of the TD3 study: the afterstate critic and the loss features
-#: (docs/results.md, "Stock TD3"): the only configuration with which TD3 from scratch beat following on calm
+#: (research/results/td3.md): the only configuration with which TD3 from scratch beat following on calm
 #: within 10,000 steps; about a third of the CPU profile's updates per second.
 LOSS_FEATURES: dict[str, Any] = {
     **CPU,
@@ -80,7 +80,7 @@ LOSS_FEATURES: dict[str, Any] = {
 REWARD_CRITIC_SETUP = "npst3_gym.sb3.callbacks.RewardCriticSetup"
 
 #: The CPU profile with the reward critic (``npst3_gym.sb3.critics.RewardCritic``: the known step reward plus a
-#: learned afterstate value; docs/results.md, "Stock TD3"): the first lever whose critic's action gradient is
+#: learned afterstate value; research/results/td3.md): the first lever whose critic's action gradient is
 #: informative; TD3 with it reached held-out gain 0.543 on happy and 0.692 on angry. ``RewardCriticSetup`` gives
 #: the critic the training env's style.
 REWARD_CRITIC: dict[str, Any] = {
