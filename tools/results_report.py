@@ -595,7 +595,6 @@ REGENERATE: tuple[str, ...] = (
     '`npst3-gym benchmark-transfer ... --docs docs` ("Ground truth: transferring acted emotions") and',
     '`python -m research.transfer_profiles --report docs` ("Ground truth: the profile search"). The budget',
     "section's data comes from `python -m research.budget_curve`.",
-    "",
 )
 
 
