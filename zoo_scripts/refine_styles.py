@@ -120,7 +120,9 @@ def refine_one(style: str, args: argparse.Namespace) -> None:
         on_step=on_step,
     )
     steps_done = min(args.stop_at, settings.steps) if args.stop_at is not None else settings.steps
-    init_card = {k: v for k, v in source.card.items() if k not in ("format", "sha256", "card_sha256", "weights", "evaluation")}
+    init_card = {
+        k: v for k, v in source.card.items() if k not in ("format", "sha256", "card_sha256", "weights", "evaluation")
+    }
     recipe = "cloned from the optimiser (BC + DAgger), then refined on the episode loss (npst3_gym.learn.refine)"
     if "refine" in source.card:  # started from a refined actor
         recipe = f"{source.card.get('recipe', 'refined')}; then refined again at learning rate {args.learning_rate:g}"
