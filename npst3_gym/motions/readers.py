@@ -122,7 +122,7 @@ def read_csv(
     # (``1.5,1.5,2`` -> ``1.5``, ``1.5.1``, ``2``), which made a headerless first row look like a bad header.
     first = pd.read_csv(file, header=None, nrows=1, dtype=str, sep=None, engine="python")
     first_row = [str(value).strip() for value in first.iloc[0]] if len(first) else []
-    if first_row and all(_is_number(value) for value in first_row):  # no header: three unnamed columns
+    if first_row and all(is_number(value) for value in first_row):  # no header: three unnamed columns
         if len(first_row) != 3:
             raise ValueError(
                 f"{file}: a CSV without a header needs exactly three columns x, y, z; its first row has "
@@ -163,7 +163,8 @@ def read_csv(
     )
 
 
-def _is_number(text: str) -> bool:
+def is_number(text: str) -> bool:
+    """Whether ``text`` reads as a number (a CSV field: a value rather than a column name)."""
     try:
         float(text)
     except ValueError:

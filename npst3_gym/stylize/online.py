@@ -28,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 from npst3_gym.core.motion import EPISODE_STEPS as SPAN
 from npst3_gym.core.motion import MAX_PLAUSIBLE_MM, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.stepping import commanded_point, observation
+from npst3_gym.motions.readers import is_number
 from npst3_gym.sb3.style_policy import StylePolicy, load_policy
 
 
@@ -145,7 +146,7 @@ def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision
         try:
             point = np.array([float(f) for f in fields], dtype=np.float64)
         except ValueError:
-            if header_allowed and all(_HEADER_NAME.fullmatch(f) and not _is_number(f) for f in fields):
+            if header_allowed and all(_HEADER_NAME.fullmatch(f) and not is_number(f) for f in fields):
                 header_allowed = False
                 write(text + "\n")
                 continue
@@ -168,14 +169,6 @@ def filter_stream(stylizer: OnlineStylizer, lines: Any, write: Any, *, precision
 
 #: A header field: a name (a letter or ``_`` first, then letters, digits and ``_ .()[]/-``), e.g. ``x``, ``x_mm``.
 _HEADER_NAME = re.compile(r"[A-Za-z_][A-Za-z0-9_ .()\[\]/-]*")
-
-
-def _is_number(text: str) -> bool:
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True
 
 
 def _shown(value: Any, limit: int = 60) -> str:
