@@ -5,8 +5,8 @@ import pytest
 from processes import run
 
 from npst3_gym.cli import main
-from npst3_gym.cli.demo import style_overlay
 from npst3_gym.core.motion import ACTION_BOUND_MM
+from npst3_gym.stylize.overlay import style_overlay
 
 
 @pytest.mark.slow

@@ -1,9 +1,9 @@
 """The main job on bundled defaults (``npst3-gym demo``): the NPST3 loss on a generated example.
 
 For a seeded smooth content motion and each bundled style, with the bundled encoder, it scores
-two motions with the faithful NPST3 reward: *follow* (the generated motion is the content) and
-*overlay* (the content plus the style window's deviation from its own straight start-to-end
-line, each step clipped to the action bound). It writes ``terms.csv`` (one row per style and
+(:func:`npst3_gym.evaluation.demo.demo_scores`) two motions with the faithful NPST3 reward: *follow* (the
+generated motion is the content) and *overlay* (the content plus the style window's deviation from its own
+straight start-to-end line, each step clipped to the action bound). It writes ``terms.csv`` (one row per style and
 motion: the episode sums of the weighted terms and the return) and ``motions.csv`` (every
 motion, sample by sample, in mm) to the output folder, and prints the table.
 """
@@ -13,29 +13,11 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
-from numpy.typing import NDArray
 
 from npst3_gym.core.content import smooth_content
-from npst3_gym.core.losses import TERMS, LossWeights, reward
-from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import Robot
-from npst3_gym.envs.episodes import window_terms
 
-
-def style_overlay(content_mm: NDArray[np.float64], style_mm: NDArray[np.float64]) -> NDArray[np.float64]:
-    """Content plus the style's deviation from its start-to-end line, each step clipped to +-AR (mm)."""
-    ramp = np.linspace(0.0, 1.0, WINDOW_SAMPLES)[:, None]
-    deviation = style_mm - ramp * style_mm[-1]
-    wanted = content_mm + deviation
-    out = np.empty_like(wanted)
-    out[0] = content_mm[0]
-    for index in range(1, WINDOW_SAMPLES):
-        step = np.clip(wanted[index] - out[index - 1], -ACTION_BOUND_MM, ACTION_BOUND_MM)
-        out[index] = np.clip(out[index - 1] + step, -RT_MM, RT_MM)
-    return out
-
-
-#: What the demo writes (relative to its output folder): a second run refuses to replace them unless forced.
 DEMO_OUTPUTS: tuple[str, ...] = (
     "terms.csv",
     "motions.csv",
@@ -73,24 +55,11 @@ def run_demo(
         raise FileNotFoundError(f"encoder weight file not found: {encoder}")
 
     from npst3_gym.encoder import load_encoder
-    from npst3_gym.motions.styles import list_styles, load_style
+    from npst3_gym.evaluation.demo import demo_scores
 
     model = load_encoder(encoder)
     content = smooth_content(np.random.default_rng(seed))
-    weights = LossWeights().as_array()
-    rows: list[dict[str, float | str]] = []
-    motions = {"content": content}
-    for name in list_styles("synthetic"):
-        style = load_style(name)
-        motions[f"style_{name}"] = style
-        for label, generated in (("follow", content), ("overlay", style_overlay(content, style))):
-            terms = window_terms(generated, content, style, model)
-            row: dict[str, float | str] = {"style": name, "motion": label}
-            row.update({f"{term}_weighted": float(weights[i] * terms[:, i].sum()) for i, term in enumerate(TERMS)})
-            row["return"] = float(reward(terms).sum())
-            row["end_error_mm"] = float(np.linalg.norm(generated[-1] - content[-1]))
-            rows.append(row)
-            motions[f"{label}_{name}"] = generated
+    rows, motions = demo_scores(content, model)
     out_dir.mkdir(parents=True, exist_ok=True)
     table = pd.DataFrame(rows)
     table.to_csv(out_dir / "terms.csv", index=False)
