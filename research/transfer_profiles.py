@@ -108,8 +108,10 @@ def write_report(log: Path, results_md: Path) -> None:
             "`python -m research.transfer_profiles --data DIR [--split held-out --only NAME ...]` "
             "(`research/results/transfer_profiles.csv`; each candidate: the direct optimiser, 60 iterations, on every "
             "case of the split; the judges and errors as in the section above, errors in human mm). Candidates are "
-            "the faithful loss with one setting changed (`research/transfer_profiles.py` lists them); the "
-            "`fidelity` profile was chosen on the tune split only; the held-out rows were run after the choice.",
+            "the faithful loss with one or two settings changed, or with a smoothed signed-velocity term added "
+            "(`research/transfer_profiles.py` lists them); the `fidelity` profile is the tune split's most often "
+            "recognised candidate (ties: the larger closed share), chosen before the held-out rows were run; "
+            "seconds are wall-clock on a 2-core machine shared with other jobs.",
             "",
             markdown_table(table[columns], formats),
             "",
