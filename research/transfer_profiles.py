@@ -110,7 +110,8 @@ def write_report(log: Path, results_md: Path) -> None:
             "case of the split; the judges and errors as in the section above, errors in human mm). Candidates are "
             "the faithful loss with one or two settings changed, or with a smoothed signed-velocity term added "
             "(`research/transfer_profiles.py` lists them); the `fidelity` profile is the tune split's most often "
-            "recognised candidate (ties: the larger closed share), chosen before the held-out rows were run; "
+            "recognised candidate (ties: the larger closed share); the held-out rows of three candidates were run "
+            "during the search for information and did not enter the rule; "
             "seconds are wall-clock on a 2-core machine shared with other jobs.",
             "",
             markdown_table(table[columns], formats),
