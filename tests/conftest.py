@@ -1,7 +1,8 @@
 """Shared fixtures: the reference data in ``shared/`` (see :func:`find_shared`).
 
-Tests that use it are marked ``reference``. They skip when the data is absent, except under CI (``CI=true``),
-where an absent ``shared/`` fails them: CI always compares against the original.
+Tests that use it are marked ``reference``. They skip with the reason when the data is absent, except under CI
+(``CI=true``) with ``NPST3_SHARED`` set, where an absent folder fails them: a CI that provides the data always
+compares against the original.
 """
 
 from __future__ import annotations
@@ -74,8 +75,11 @@ def _need(path: Path) -> Path:
         f"needs {path}: the reference data (shared/) was not found; looked in {looked}. "
         "Point NPST3_SHARED at the folder that holds reference/ and data/"
     )
-    if os.environ.get("CI", "").lower() == "true":
-        pytest.fail(f"CI=true: {message}", pytrace=False)
+    if os.environ.get("CI", "").lower() == "true" and os.environ.get("NPST3_SHARED"):
+        # A CI that says where the data is expects it: a missing folder is a failure there, never a quiet skip.
+        # Without NPST3_SHARED the data is looked for beside the checkout and its origin, and skips with the
+        # reason (the project's rule), so a CI machine without the data still runs everything else.
+        pytest.fail(f"CI=true and NPST3_SHARED set: {message}", pytrace=False)
     pytest.skip(message)
 
 

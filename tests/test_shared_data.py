@@ -1,4 +1,4 @@
-"""Where the reference data (shared/) is found, and that CI fails rather than skips without it."""
+"""Where the reference data (shared/) is found, and that a CI that names it (NPST3_SHARED) fails without it."""
 
 import subprocess
 
@@ -40,11 +40,15 @@ def test_npst3_shared_comes_first(tmp_path, monkeypatch):
     assert conftest.shared_candidates(tmp_path) == [tmp_path / "mine"]
 
 
-def test_absent_data_skips_but_fails_under_ci(tmp_path, monkeypatch):
+def test_absent_data_skips_but_fails_under_a_ci_that_names_it(tmp_path, monkeypatch):
     monkeypatch.setenv("NPST3_SHARED", str(tmp_path / "nowhere"))
     monkeypatch.delenv("CI", raising=False)
     with pytest.raises(pytest.skip.Exception, match="NPST3_SHARED"):
         conftest._need(tmp_path / "nowhere" / "reference" / "npst3")
     monkeypatch.setenv("CI", "true")
-    with pytest.raises(pytest.fail.Exception, match=r"CI=true: .*looked in .*nowhere.*Point NPST3_SHARED"):
+    with pytest.raises(pytest.fail.Exception, match=r"CI=true and NPST3_SHARED set: .*looked in .*nowhere"):
         conftest._need(tmp_path / "nowhere" / "reference" / "npst3")
+    monkeypatch.delenv("NPST3_SHARED")
+    monkeypatch.setattr(conftest, "shared_candidates", lambda project=None: [tmp_path / "none" / "shared"])
+    with pytest.raises(pytest.skip.Exception, match="Point NPST3_SHARED"):  # found nowhere, not promised: a skip
+        conftest._need(tmp_path / "none" / "shared" / "reference" / "npst3")
