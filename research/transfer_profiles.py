@@ -49,7 +49,43 @@ SMOOTHED: dict[str, tuple[str, int, float]] = {
     "signed + smoothed velocity (k=5) x1000": ("signed", 5, 1000.0),
 }
 
+#: The velocity term replaced by a time-free one: name -> (velocity option, what is matched, weight, keep the
+#: faithful term at its weight too). The distributions of the generated prefix's and the style prefix's step sizes
+#: (and, with ``+acc``, of their second differences, which jitter inflates) are compared sorted (1-D Wasserstein-2).
+DISTRIBUTION: dict[str, tuple[str, str, float, bool]] = {
+    "velocity distribution, speed x10": ("absolute", "speed", 200.0, False),
+    "velocity distribution, axes x5": ("absolute", "axes", 100.0, False),
+    "velocity distribution, axes+acc x5": ("absolute", "axes+acc", 100.0, False),
+    "velocity distribution, axes+acc x50": ("absolute", "axes+acc", 1000.0, False),
+    "faithful + velocity distribution, axes+acc x5": ("absolute", "axes+acc", 100.0, True),
+    "signed + velocity distribution, axes+acc x5": ("signed", "axes+acc", 100.0, True),
+}
+
+#: Rows for comparison, not candidates: the unstyled content and the truth itself.
+REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
+
 LOG = Path(__file__).resolve().parent / "results" / "transfer_profiles.csv"
+
+
+#: The selection rule of the ``fidelity`` profile (:func:`select_fidelity`), fixed before the search's candidates ran.
+RULE = """on the tune split's forward cases, the candidate with the highest mean recognition over the three classifier
+judges (nearest-centroid, 1-NN, perceptual), among those whose mean content error is within the truth's own (an actor's
+emotional version of the action departs that far from the normal one); ties go to the larger perceptual closed share."""
+
+
+def select_fidelity(table: pd.DataFrame, split: str = "tune") -> str:
+    """The candidate that :data:`RULE` picks from the search's rows (``split``: the split it looks at)."""
+    rows = table[(table["split"] == split) & (table["direction"] == "forward")]
+    rows = rows[rows["recognised_perceptual"].notna()]  # judged by all three judges
+    truth = rows[rows["candidate"] == "truth (reference)"]
+    candidates = rows[~rows["candidate"].isin(REFERENCES)]
+    if len(truth):
+        candidates = candidates[candidates["content_error_mm"] <= float(truth["content_error_mm"].iloc[0])]
+    if not len(candidates):
+        raise ValueError(f"no candidate judged by all three judges on the {split} split")
+    score = candidates[["recognised", "recognised_1nn", "recognised_perceptual"]].mean(axis=1)
+    ranked = candidates.assign(score=score).sort_values(["score", "closed_perceptual_median"], ascending=False)
+    return str(ranked["candidate"].iloc[0])
 
 
 def smoothed_velocity_method(profile: str, samples: int, weight: float, iterations: int) -> transfer.Method:
@@ -86,20 +122,81 @@ def smoothed_velocity_method(profile: str, samples: int, weight: float, iteratio
     return run
 
 
+def _sorted_prefixes(values):
+    """(B, M) values -> their prefixes sorted, (B, M, M) (row m - 1: the first m values; the rest a large number),
+    and the (M, M) mask of the prefixes' entries."""
+    import torch
+
+    size = values.shape[-1]
+    valid = torch.arange(size)[None, :] < torch.arange(1, size + 1)[:, None]
+    filled = torch.where(valid, values[:, None, :], torch.full_like(values[:, None, :], 1e6))
+    return torch.sort(filled, dim=-1).values, valid
+
+
+def distribution_terms(generated, style, matched: str):
+    """Per step (B, 49): the mean squared difference of the sorted step sizes (in RT) of the generated prefix and
+    the style prefix, per axis (``axes``) or as speeds (``speed``); ``+acc`` adds the same for second differences."""
+    import torch
+
+    from npst3_gym.core.motion import RT_MM
+
+    total = torch.zeros(generated.shape[0], generated.shape[1] - 1)
+    for order in (1, 2) if matched.endswith("+acc") else (1,):
+        g = torch.diff(generated, n=order, dim=-2) / RT_MM
+        s = torch.diff(style, n=order, dim=-2) / RT_MM
+        if matched.startswith("axes"):
+            g, s = (x.abs().transpose(1, 2).reshape(-1, x.shape[1]) for x in (g, s))
+        else:
+            g, s = g.norm(dim=-1), s.norm(dim=-1)
+        g_sorted, valid = _sorted_prefixes(g)
+        s_sorted, _ = _sorted_prefixes(s)
+        squares = torch.where(valid, (g_sorted - s_sorted) ** 2, 0.0).sum(-1) / valid.sum(-1)
+        if matched.startswith("axes"):
+            squares = squares.reshape(generated.shape[0], 3, -1).mean(dim=1)
+        total[:, order - 1 :] += squares
+    return total
+
+
+def distribution_method(velocity: str, matched: str, weight: float, keep: bool, iterations: int) -> transfer.Method:
+    """The optimiser on the faithful loss whose velocity term is replaced by (``keep``: joined by) ``weight`` x
+    :func:`distribution_terms`."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        weights, options = resolve_loss("faithful", None if keep else {"velocity": 0.0}, {"velocity": velocity})
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
+        style32 = style_t.float()
+
+        def objective(generated):
+            return episode(generated) + weight * distribution_terms(generated, style32, matched).sum(dim=-1)
+
+        return optimize_windows(contents, styles, objective=objective, iterations=iterations).generated_mm
+
+    return run
+
+
 #: The heading of the search's section of docs/results.md.
 HEADING = "## Ground truth: the profile search"
 
 
 def write_report(log: Path, results_md: Path) -> None:
-    """The search's table (every candidate, both directions, the splits it ran on) as a section of results.md."""
+    """The search's table (every candidate judged by all three judges, both directions, the splits it ran on) and
+    the selection rule's choice, as a section of results.md."""
     from npst3_gym.evaluation.reports import markdown_table, write_markdown_section
 
     table = pd.read_csv(log).drop_duplicates(["candidate", "direction", "split"], keep="last")
+    table = table[table["recognised_perceptual"].notna()]
     table = table.sort_values(["split", "direction"], kind="stable", key=lambda c: c.map({"tune": 0, "held-out": 1}))
-    columns = ["candidate", "split", "direction", "recognised", "recognised_1nn", "closed_median"]
-    columns += ["content_error_mm", "end_error_mm", "jitter", "truth_jitter", "seconds"]
-    formats = {"recognised": ".0%", "recognised_1nn": ".0%", "closed_median": ".0%", "jitter": ".2f"}
-    formats.update({"truth_jitter": ".2f", "content_error_mm": ".0f", "end_error_mm": ".0f", "seconds": ".0f"})
+    columns = ["candidate", "split", "direction", "recognised", "recognised_1nn", "recognised_perceptual"]
+    columns += ["closed_median", "closed_perceptual_median", "content_error_mm", "end_error_mm", "jitter", "seconds"]
+    formats = {c: ".0%" for c in columns if c.startswith(("recognised", "closed"))}
+    formats.update({"jitter": ".2f", "content_error_mm": ".0f", "end_error_mm": ".0f", "seconds": ".0f"})
     section = "\n".join(
         [
             HEADING,
@@ -108,10 +205,12 @@ def write_report(log: Path, results_md: Path) -> None:
             "`python -m research.transfer_profiles --data DIR [--split held-out --only NAME ...]` "
             "(`research/results/transfer_profiles.csv`; each candidate: the direct optimiser, 60 iterations, on every "
             "case of the split; the judges and errors as in the section above, errors in human mm). Candidates are "
-            "the faithful loss with one or two settings changed, or with a smoothed signed-velocity term added "
-            "(`research/transfer_profiles.py` lists them); the `fidelity` profile is the tune split's most often "
-            "recognised candidate (ties: the larger closed share); the held-out rows of three candidates were run "
-            "during the search for information and did not enter the rule; "
+            "the faithful loss with one or two settings changed, with a smoothed signed-velocity term added, or with "
+            "its velocity term replaced (or joined) by a time-free one that matches the sorted step sizes and second "
+            "differences of the generated and style prefixes (`research/transfer_profiles.py` lists them). "
+            f"**Selection rule** (`select_fidelity`): {' '.join(RULE.split())} "
+            f"**Chosen on the tune split: {select_fidelity(table)}.** Held-out rows were run after the choice, for the "
+            "chosen candidate and the faithful loss (and for information, for a few others); "
             "seconds are wall-clock on a 2-core machine shared with other jobs.",
             "",
             markdown_table(table[columns], formats),
@@ -141,13 +240,23 @@ def main(argv: list[str] | None = None) -> int:
     done = set()
     if args.log.exists():
         previous = pd.read_csv(args.log)
-        done = set(zip(previous["candidate"], previous["split"], strict=True))
+        if "recognised_perceptual" in previous:  # rows judged before the perceptual judge existed are run again
+            previous = previous[previous["recognised_perceptual"].notna()]
+            done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
-    for name in args.only or [*CANDIDATES, *SMOOTHED]:
+    for name in args.only or [*REFERENCES, *CANDIDATES, *SMOOTHED, *DISTRIBUTION]:
         if (name, args.split) in done:
             continue
         started = time.perf_counter()
-        if name in SMOOTHED:
+        if name in REFERENCES:
+            profile, weights, options = "-", {}, {}
+            method = transfer.follow_method if name.startswith("follow") else transfer.truth_method(data)
+        elif name in DISTRIBUTION:
+            velocity, matched, weight, keep = DISTRIBUTION[name]
+            profile, weights = "faithful", {"velocity_distribution": weight, **({} if keep else {"velocity": 0.0})}
+            options = {"velocity": velocity, "matched": matched}
+            method = distribution_method(velocity, matched, weight, keep, args.iterations)
+        elif name in SMOOTHED:
             profile, samples, weight = SMOOTHED[name]
             weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
             method = smoothed_velocity_method(profile, samples, weight, args.iterations)
@@ -162,8 +271,10 @@ def main(argv: list[str] | None = None) -> int:
         summary["settings"] = json.dumps({"profile": profile, "weights": weights, "options": options})
         summary["seconds"] = round(time.perf_counter() - started, 1)
         summary = summary.drop(columns="method")
-        summary.to_csv(args.log, mode="a", header=not args.log.exists(), index=False)
         print(summary.to_string(index=False), flush=True)
+        if args.log.exists():  # rewritten whole: a judge added since earlier rows leaves their cells empty
+            summary = pd.concat([pd.read_csv(args.log), summary], ignore_index=True)
+        summary.to_csv(args.log, index=False)
     return 0
 
 

@@ -41,3 +41,19 @@ def test_classifier_misuse():
         StyleClassifier().predict(np.zeros((1, 50, 3)))
     with pytest.raises(ValueError, match="two styles"):
         StyleClassifier().fit(np.zeros((2, 50, 3)), ["a", "a"])
+
+
+def test_perceptual_floors_read_a_stopped_hand_alike():
+    from npst3_gym.core.kinematics import PERCEPTUAL_FLOORS
+
+    t = np.arange(50) / 10
+    moving = np.stack([100 * np.sin(t), 0 * t, 0 * t], 1)
+    still, creeping = moving.copy(), moving.copy()
+    still[25:] = still[24]  # stopped exactly, as a clip padded with its last sample
+    creeping[25:] = still[24] + 0.001 * np.arange(25)[:, None]  # 0.01 mm/s
+    raw = window_features(np.stack([still, creeping]))
+    floored = window_features(np.stack([still, creeping]), floors=PERCEPTUAL_FLOORS)
+    assert abs(raw[0, 0] - raw[1, 0]) > 5.0  # the median speed, log: 1e-6 against 0.01 mm/s
+    assert abs(floored[0, 0] - floored[1, 0]) < 0.05
+    with pytest.raises(ValueError, match="floors must be 7 positive"):
+        window_features(moving, floors=[1.0, 2.0])

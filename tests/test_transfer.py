@@ -96,9 +96,11 @@ def test_judges_score_the_truth_and_the_content_at_the_ends(small_data) -> None:
     content, _, truth, scales = case_windows(data, [case])
     at_truth, at_content = judges.judge(case, truth[0] / scales[0]), judges.judge(case, content[0] / scales[0])
     assert at_truth["closed"] == pytest.approx(1.0) and at_content["closed"] == pytest.approx(0.0)
+    assert at_truth["closed_perceptual"] == pytest.approx(1.0) and at_content["closed_perceptual"] == pytest.approx(0.0)
+    assert at_truth["predicted_perceptual"] in ("normal", "angry", "happy", "sad")
     assert at_content["content_error_mm"] < 1e-9 and at_truth["content_error_mm"] > 1.0
     assert at_truth["jitter"] == at_truth["truth_jitter"]
-    assert 0.0 <= judges.clip_accuracy() <= 1.0
+    assert 0.0 <= judges.clip_accuracy() <= 1.0 and 0.0 <= judges.clip_accuracy("perceptual") <= 1.0
 
 
 def test_cases_and_splits() -> None:
@@ -131,6 +133,11 @@ def test_benchmark_runs_every_method_and_reports(small_data, tmp_path: Path) -> 
     assert (tmp_path / "transfer_confusion.png").stat().st_size > 0 and len(written) > 3
     matrix = transfer.confusion_matrix(table, "truth")
     assert np.allclose(matrix.sum(axis=1), 1.0)
+    by_emotion = transfer.recognition_by_emotion(table, split="tune").set_index("method")
+    truth_rows = table[(table["method"] == "truth") & (table["direction"] == "forward") & (table["split"] == "tune")]
+    happy = truth_rows[truth_rows["target"] == "happy"]
+    assert by_emotion.loc["truth", "happy/nc"] == pytest.approx((happy["predicted"] == "happy").mean())
+    assert "recognised_perceptual" in summary and "closed_perceptual_median" in summary
 
 
 @pytest.mark.slow

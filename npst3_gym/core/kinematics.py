@@ -26,6 +26,10 @@ FEATURE_NAMES: tuple[str, ...] = (
     "log_vertical_share",
 )
 _EPS = 1e-6
+#: Perceptual floors of the features of :data:`FEATURE_NAMES`, in their units (mm/s, mm/s, mm/s^2, mm/s^3, 1/mm, mm,
+#: share): a value below its floor counts as the floor, so that a hand that has stopped (0.001 mm/s, or exactly 0 in
+#: a padded recording) reads the same, and the features' logarithms measure what a viewer can see.
+PERCEPTUAL_FLOORS: tuple[float, ...] = (1.0, 1.0, 10.0, 100.0, 1e-4, 1.0, 0.01)
 
 
 @dataclass(frozen=True)
@@ -73,12 +77,15 @@ def motion_stats(motion_mm: ArrayLike, rate_hz: float = RATE_HZ) -> MotionStats:
     )
 
 
-def window_features(windows_mm: ArrayLike, rate_hz: float = RATE_HZ) -> NDArray[np.float64]:
+def window_features(
+    windows_mm: ArrayLike, rate_hz: float = RATE_HZ, floors: ArrayLike | None = None
+) -> NDArray[np.float64]:
     """Kinematic features of windows (K, T, 3) in mm → (K, 7), columns :data:`FEATURE_NAMES`.
 
     Speed, acceleration and jerk medians, the 90th-percentile speed, the median curvature
     |v x a| / |v|^3 (1/mm), the largest per-axis range (mm) and the vertical share of the path
-    length, each as a logarithm.
+    length, each as a logarithm of the value plus its floor: 1e-6 each by default, or ``floors`` (7,)
+    (e.g. :data:`PERCEPTUAL_FLOORS`).
     """
     windows = np.asarray(windows_mm, dtype=np.float64)
     if windows.ndim == 2:
@@ -100,7 +107,10 @@ def window_features(windows_mm: ArrayLike, rate_hz: float = RATE_HZ) -> NDArray[
         np.ptp(windows, axis=1).max(axis=-1),
         vertical_share,
     ]
-    return np.log(np.stack(columns, axis=1) + _EPS)
+    floor = np.full(len(FEATURE_NAMES), _EPS) if floors is None else np.asarray(floors, dtype=np.float64)
+    if floor.shape != (len(FEATURE_NAMES),) or not np.all(floor > 0):
+        raise ValueError(f"floors must be {len(FEATURE_NAMES)} positive numbers; got {floors!r}")
+    return np.log(np.stack(columns, axis=1) + floor)
 
 
 class StyleClassifier:
@@ -108,9 +118,13 @@ class StyleClassifier:
 
     Features are scaled by their pooled within-style standard deviation, so that a feature
     that is steady within each style and differs between styles counts most.
+
+    Args:
+        floors: the features' floors (:func:`window_features`); None: 1e-6 each.
     """
 
-    def __init__(self) -> None:
+    def __init__(self, floors: ArrayLike | None = None) -> None:
+        self.floors = None if floors is None else np.asarray(floors, dtype=np.float64)
         self.labels: list[str] = []
         self._mean = np.zeros(len(FEATURE_NAMES))
         self._scale = np.ones(len(FEATURE_NAMES))
@@ -118,7 +132,7 @@ class StyleClassifier:
 
     def fit(self, windows_mm: ArrayLike, labels: ArrayLike) -> StyleClassifier:
         """Learn one centroid per label from windows (K, T, 3) in mm and their labels (K,)."""
-        features = window_features(windows_mm)
+        features = window_features(windows_mm, floors=self.floors)
         names = np.asarray(labels)
         if names.shape != (features.shape[0],):
             raise ValueError(f"labels must have one entry per window ({features.shape[0]}); got shape {names.shape}")
@@ -138,7 +152,7 @@ class StyleClassifier:
         """The standardised features (K, 7) of windows (K, T, 3) in mm: the space the centroids live in."""
         if not self.labels:
             raise ValueError("fit the classifier before using it")
-        return (window_features(windows_mm) - self._mean) / self._scale
+        return (window_features(windows_mm, floors=self.floors) - self._mean) / self._scale
 
     def predict(self, windows_mm: ArrayLike) -> NDArray[np.str_]:
         """The label of the nearest centroid for each window."""

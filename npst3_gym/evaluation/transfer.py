@@ -45,7 +45,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike
-from npst3_gym.core.kinematics import StyleClassifier, window_features
+from npst3_gym.core.kinematics import PERCEPTUAL_FLOORS, StyleClassifier, window_features
 from npst3_gym.core.motion import ACTION_BOUND_MM, RATE_HZ, RT_MM, WINDOW_SAMPLES, pad, resample
 from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 
@@ -222,50 +222,73 @@ def case_windows(
     return content * factor, style * factor, truth * factor, scales
 
 
+#: The judges' feature floors: ``raw`` (1e-6, the kinematic features' default) and ``perceptual``
+#: (:data:`npst3_gym.core.kinematics.PERCEPTUAL_FLOORS`). With raw floors a hand that has stopped exactly (a clip
+#: padded with its last sample) and one that creeps at 0.01 mm/s lie 9 log units apart; the perceptual judge reads
+#: them alike, so that it cannot be passed or failed by exact stillness.
+JUDGE_FLOORS: dict[str, tuple[float, ...] | None] = {"raw": None, "perceptual": PERCEPTUAL_FLOORS}
+
+
 class Judges:
     """The benchmark's judges for cases, each trained on the real clips of every action but the case's two."""
 
     def __init__(self, data: TransferData) -> None:
         self.data = data
-        self._classifiers: dict[frozenset[str], tuple[StyleClassifier, NDArray[np.float64], NDArray[np.str_]]] = {}
+        self._classifiers: dict[
+            tuple[frozenset[str], str], tuple[StyleClassifier, NDArray[np.float64], NDArray[np.str_]]
+        ] = {}
 
-    def _for(self, left_out: frozenset[str]) -> tuple[StyleClassifier, NDArray[np.float64], NDArray[np.str_]]:
-        if left_out not in self._classifiers:
+    def _for(
+        self, left_out: frozenset[str], floors: str = "raw"
+    ) -> tuple[StyleClassifier, NDArray[np.float64], NDArray[np.str_]]:
+        if (left_out, floors) not in self._classifiers:
             keys = [(a, label) for a in self.data.actions if a not in left_out for label in LABELS]
             windows = np.stack([self.data.windows[k] for k in keys])
             labels = np.array([label for _, label in keys])
-            classifier = StyleClassifier().fit(windows, labels)
-            self._classifiers[left_out] = (classifier, classifier.transform(windows), labels)
-        return self._classifiers[left_out]
+            classifier = StyleClassifier(JUDGE_FLOORS[floors]).fit(windows, labels)
+            self._classifiers[(left_out, floors)] = (classifier, classifier.transform(windows), labels)
+        return self._classifiers[(left_out, floors)]
 
     def judge(self, case: Case, motion_mm: NDArray[np.float64]) -> dict[str, Any]:
         """The judges' view of one motion (50, 3) in human mm (divided back by the case's scale) for ``case``."""
-        classifier, train_features, train_labels = self._for(frozenset((case.content_action, case.style_action)))
+        left_out = frozenset((case.content_action, case.style_action))
+        classifier, train_features, train_labels = self._for(left_out)
         content = self.data.windows[(case.content_action, case.content_style)]
         truth = self.data.windows[(case.content_action, case.target)]
-        features = classifier.transform(np.stack([motion_mm, content, truth]))
+        motions = np.stack([motion_mm, content, truth])
+        features = classifier.transform(motions)
         nearest = train_labels[int(np.argmin(np.linalg.norm(train_features - features[0], axis=1)))]
-        to_truth = float(np.linalg.norm(features[0] - features[2]))
-        content_to_truth = float(np.linalg.norm(features[1] - features[2]))
+        perceptual = self._for(left_out, "perceptual")[0]
         return {
             "predicted": str(classifier.predict(motion_mm[None])[0]),
             "predicted_1nn": str(nearest),
-            "closed": 1.0 - to_truth / max(content_to_truth, 1e-9),
+            "predicted_perceptual": str(perceptual.predict(motion_mm[None])[0]),
+            "closed": closed_share(features),
+            "closed_perceptual": closed_share(perceptual.transform(motions)),
             "content_error_mm": float(np.linalg.norm(motion_mm - content, axis=1).mean()),
             "end_error_mm": float(np.linalg.norm(motion_mm[-1] - content[-1])),
             "jitter": reversal(motion_mm),
             "truth_jitter": reversal(truth),
         }
 
-    def clip_accuracy(self) -> float:
-        """Leave-one-action-out accuracy of the nearest-centroid judge on the real clips (chance 0.25)."""
+    def clip_accuracy(self, floors: str = "raw") -> float:
+        """Leave-one-action-out accuracy of a nearest-centroid judge (``floors``: a key of :data:`JUDGE_FLOORS`) on
+        the real clips (chance 0.25)."""
         correct = total = 0
         for action in self.data.actions:
-            classifier, _, _ = self._for(frozenset((action,)))
+            classifier, _, _ = self._for(frozenset((action,)), floors)
             windows = np.stack([self.data.windows[(action, label)] for label in LABELS])
             correct += int(np.sum(classifier.predict(windows) == np.array(LABELS)))
             total += len(LABELS)
         return correct / total
+
+
+def closed_share(features: NDArray[np.float64]) -> float:
+    """The share of the feature distance from the content (row 1) to the truth (row 2) that the motion (row 0)
+    closes: 1 at the truth's features, 0 no closer than the content, < 0 farther."""
+    to_truth = float(np.linalg.norm(features[0] - features[2]))
+    content_to_truth = float(np.linalg.norm(features[1] - features[2]))
+    return 1.0 - to_truth / max(content_to_truth, 1e-9)
 
 
 def reversal(motion_mm: NDArray[np.float64]) -> float:
@@ -396,14 +419,18 @@ def run_benchmark(
 def summarise(table: Any) -> Any:
     """Per direction, split and method: recognition by both judges, median closed share, mean errors and jitter."""
     table = table.assign(
-        recognised=table["predicted"] == table["target"], recognised_1nn=table["predicted_1nn"] == table["target"]
+        recognised=table["predicted"] == table["target"],
+        recognised_1nn=table["predicted_1nn"] == table["target"],
+        recognised_perceptual=table["predicted_perceptual"] == table["target"],
     )
     grouped = table.groupby(["direction", "split", "method"], sort=False)
     return grouped.agg(
         cases=("recognised", "size"),
         recognised=("recognised", "mean"),
         recognised_1nn=("recognised_1nn", "mean"),
+        recognised_perceptual=("recognised_perceptual", "mean"),
         closed_median=("closed", "median"),
+        closed_perceptual_median=("closed_perceptual", "median"),
         content_error_mm=("content_error_mm", "mean"),
         end_error_mm=("end_error_mm", "mean"),
         jitter=("jitter", "mean"),
@@ -502,6 +529,7 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
     from npst3_gym.evaluation.reports import markdown_table
 
     summary = summarise(table)
+    judges = Judges(data)
     lines = [
         RESULTS_HEADING,
         "",
@@ -512,19 +540,24 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
         "version of action A, style = the emotional version of another action B, truth = the emotional version of "
         "A. Reverse: content = an emotional version of A, style = "
         "the normal version of B, truth = the normal version of A. Judges (trained on the real clips of the other "
-        "actions, never on a loss): a nearest-centroid and a 1-nearest-neighbour kinematic classifier, the closed "
-        "share of the feature distance from the content to the truth, content and end errors (human mm), "
+        "actions, never on a loss): a nearest-centroid and a 1-nearest-neighbour kinematic classifier (`recognised`, "
+        "`recognised_1nn`), a nearest-centroid one on features with perceptual floors (`recognised_perceptual`: a "
+        "hand that has stopped reads the same whether it creeps at 0.01 mm/s or stands exactly still, as the padded "
+        "clips do), the closed share of the feature distance from the content to the truth (in each "
+        "nearest-centroid judge's features), content and end errors (human mm), "
         "jitter (reversal rate) against the truth's. Profiles were chosen on the tune split only "
         f"(A and B in {', '.join(TUNE_ACTIONS)}); held-out: A and B in {', '.join(HELD_OUT_ACTIONS)}.",
         "",
-        f"Nearest-centroid judge on the real clips, leave one action out: {Judges(data).clip_accuracy():.0%} "
-        "(chance 25 %).",
+        f"Nearest-centroid judges on the real clips, leave one action out: {judges.clip_accuracy():.0%} (raw), "
+        f"{judges.clip_accuracy('perceptual'):.0%} (perceptual floors); chance 25 %.",
         "",
     ]
     formats = {
         "recognised": ".0%",
         "recognised_1nn": ".0%",
+        "recognised_perceptual": ".0%",
         "closed_median": ".0%",
+        "closed_perceptual_median": ".0%",
         "jitter": ".2f",
         "truth_jitter": ".2f",
     }
@@ -540,9 +573,41 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
                 markdown_table(rows.drop(columns=["direction", "split"]), formats),
                 "",
             ]
+    by_emotion = recognition_by_emotion(table)
+    if len(by_emotion):
+        lines += [
+            "**Recognised by emotion, forward, held-out cases** (each judge's share of the cases that transfer that "
+            "emotion; columns: emotion / judge)",
+            "",
+            markdown_table(by_emotion, {c: ".0%" for c in by_emotion.columns if c != "method"}),
+            "",
+        ]
     if figure:
         lines += [f"![Confusion matrices of the forward held-out cases]({figure})", ""]
     return "\n".join(lines)
+
+
+def recognition_by_emotion(table: Any, direction: str = "forward", split: str = "held-out") -> Any:
+    """Per method (rows), emotion and judge (columns ``emotion/judge``): the share of recognised cases of ``split``
+    (pandas); the judges are ``nc`` (raw nearest-centroid), ``1nn`` and ``perceptual``."""
+    import pandas as pd
+
+    rows = table[(table["direction"] == direction) & (table["split"] == split)]
+    if not len(rows):
+        return pd.DataFrame()
+    judged = pd.DataFrame(
+        {
+            "method": rows["method"],
+            "emotion": rows["target"],
+            "nc": rows["predicted"] == rows["target"],
+            "1nn": rows["predicted_1nn"] == rows["target"],
+            "perceptual": rows["predicted_perceptual"] == rows["target"],
+        }
+    )
+    wide = judged.pivot_table(index="method", columns="emotion", values=["nc", "1nn", "perceptual"], sort=False)
+    wide.columns = [f"{emotion}/{judge}" for judge, emotion in wide.columns]
+    order = [f"{e}/{j}" for e in EMOTIONS for j in ("nc", "1nn", "perceptual") if f"{e}/{j}" in wide.columns]
+    return wide[order].reindex(list(dict.fromkeys(rows["method"]))).reset_index()
 
 
 #: The bundled policy families the benchmark runs by default: family -> label -> bundled policy name.
