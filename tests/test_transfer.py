@@ -100,6 +100,7 @@ def test_judges_score_the_truth_and_the_content_at_the_ends(small_data) -> None:
     assert at_truth["predicted_perceptual"] in ("normal", "angry", "happy", "sad")
     assert at_content["content_error_mm"] < 1e-9 and at_truth["content_error_mm"] > 1.0
     assert at_truth["jitter"] == at_truth["truth_jitter"]
+    assert at_truth["rhythm_truth"] == pytest.approx(1.0) and -1.0 <= at_content["rhythm_style"] <= 1.0
     assert 0.0 <= judges.clip_accuracy() <= 1.0 and 0.0 <= judges.clip_accuracy("perceptual") <= 1.0
 
 

@@ -259,6 +259,7 @@ class Judges:
         features = classifier.transform(motions)
         nearest = train_labels[int(np.argmin(np.linalg.norm(train_features - features[0], axis=1)))]
         perceptual = self._for(left_out, "perceptual")[0]
+        style = self.data.windows[(case.style_action, case.style_style)]
         return {
             "predicted": str(classifier.predict(motion_mm[None])[0]),
             "predicted_1nn": str(nearest),
@@ -269,6 +270,8 @@ class Judges:
             "end_error_mm": float(np.linalg.norm(motion_mm[-1] - content[-1])),
             "jitter": reversal(motion_mm),
             "truth_jitter": reversal(truth),
+            "rhythm_style": rhythm(motion_mm, style),
+            "rhythm_truth": rhythm(motion_mm, truth),
         }
 
     def clip_accuracy(self, floors: str = "raw") -> float:
@@ -289,6 +292,17 @@ def closed_share(features: NDArray[np.float64]) -> float:
     to_truth = float(np.linalg.norm(features[0] - features[2]))
     content_to_truth = float(np.linalg.norm(features[1] - features[2]))
     return 1.0 - to_truth / max(content_to_truth, 1e-9)
+
+
+def rhythm(motion_mm: NDArray[np.float64], other_mm: NDArray[np.float64]) -> float:
+    """How far a motion keeps another's rhythm: the correlation of their speed profiles (step lengths, 49) over
+    time, from -1 to 1 (0 when either stands still). Against the style it shows a method copying the style action's
+    timing; against the truth, keeping the acted version's."""
+    a = np.linalg.norm(np.diff(motion_mm, axis=-2), axis=-1)
+    b = np.linalg.norm(np.diff(other_mm, axis=-2), axis=-1)
+    a, b = a - a.mean(), b - b.mean()
+    scale = float(np.linalg.norm(a) * np.linalg.norm(b))
+    return float(a @ b) / scale if scale > 1e-12 else 0.0
 
 
 def reversal(motion_mm: NDArray[np.float64]) -> float:
@@ -435,6 +449,8 @@ def summarise(table: Any) -> Any:
         end_error_mm=("end_error_mm", "mean"),
         jitter=("jitter", "mean"),
         truth_jitter=("truth_jitter", "mean"),
+        rhythm_style=("rhythm_style", "mean"),
+        rhythm_truth=("rhythm_truth", "mean"),
     ).reset_index()
 
 
@@ -544,7 +560,9 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
         "`recognised_1nn`), a nearest-centroid one on features with perceptual floors (`recognised_perceptual`: a "
         "hand that has stopped reads the same whether it creeps at 0.01 mm/s or stands exactly still, as the padded "
         "clips do), the closed share of the feature distance from the content to the truth (in each "
-        "nearest-centroid judge's features), content and end errors (human mm), "
+        "nearest-centroid judge's features), content and end errors (human mm), the rhythm (the correlation of the "
+        "motion's speed profile with the style's and with the truth's: a method that copies the style action's "
+        "timing scores high on the first), "
         "jitter (reversal rate) against the truth's. Profiles were chosen on the tune split only "
         f"(A and B in {', '.join(TUNE_ACTIONS)}); held-out: A and B in {', '.join(HELD_OUT_ACTIONS)}.",
         "",
@@ -560,6 +578,8 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
         "closed_perceptual_median": ".0%",
         "jitter": ".2f",
         "truth_jitter": ".2f",
+        "rhythm_style": ".2f",
+        "rhythm_truth": ".2f",
     }
     formats.update({"content_error_mm": ".1f", "end_error_mm": ".1f"})
     for direction in DIRECTIONS:
