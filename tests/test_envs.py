@@ -104,7 +104,7 @@ def test_envs_pickle_and_close_twice(env_id):
 
 @pytest.mark.parametrize("padding", ["zeros", "last"])
 @pytest.mark.parametrize("gram", ["time", "channel"])
-@pytest.mark.parametrize("velocity", ["absolute", "signed"])
+@pytest.mark.parametrize("velocity", ["absolute", "signed", "distribution"])
 def test_step_rewards_equal_the_whole_episode_loss(padding, gram, velocity):
     """The step-by-step reward (row-by-row updates for the original options) is the loss of the whole episode."""
     from npst3_gym.core.losses import LossOptions, episode_terms, reward

@@ -112,7 +112,7 @@ def test_episode_shapes_are_checked():
 
 @pytest.mark.parametrize("padding", ["zeros", "last"])
 @pytest.mark.parametrize("gram", ["time", "channel"])
-@pytest.mark.parametrize("velocity", ["absolute", "signed"])
+@pytest.mark.parametrize("velocity", ["absolute", "signed", "distribution"])
 def test_episode_loss_fast_path_equals_step_terms(padding, gram, velocity):
     import torch
 

@@ -11,7 +11,12 @@ from npst3_gym.motions.styles import list_styles, load_style
 
 @pytest.mark.parametrize(
     "options",
-    [LossOptions(), LossOptions(padding="last"), LossOptions(gram="channel", velocity="signed")],
+    [
+        LossOptions(),
+        LossOptions(padding="last"),
+        LossOptions(gram="channel", velocity="signed"),
+        LossOptions(velocity="distribution"),
+    ],
 )
 def test_torch_episode_loss_equals_the_numpy_reward(options):
     encoder = load_encoder()

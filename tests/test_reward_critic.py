@@ -101,6 +101,9 @@ def test_what_the_reward_critic_cannot_compute_is_refused():
     env = _env(loss_options={"padding": "last"})
     with pytest.raises(ValueError, match="padding='zeros'"):
         configure_reward_critic(_model(env), env)
+    env = _env(loss_options={"velocity": "distribution"})
+    with pytest.raises(ValueError, match="velocity='distribution'"):
+        configure_reward_critic(_model(env), env)
     mixed = DummyVecEnv([lambda: _env(style="calm"), lambda: _env(style="sad")])
     with pytest.raises(ValueError, match="one style"):
         configure_reward_critic(_model(mixed), mixed)

@@ -85,7 +85,9 @@ def test_sb3_adapter_resets_at_once_and_trains_td3():
     venv.close()
 
 
-@pytest.mark.parametrize("options", [{}, {"gram": "channel", "velocity": "signed"}, {"padding": "last"}])
+@pytest.mark.parametrize(
+    "options", [{}, {"gram": "channel", "velocity": "signed"}, {"padding": "last"}, {"velocity": "distribution"}]
+)
 def test_streamed_window_terms_equal_the_whole_episode_loss(options, monkeypatch):
     from npst3_gym.core.content import linear_content
     from npst3_gym.core.losses import LossOptions, episode_terms

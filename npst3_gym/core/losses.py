@@ -21,6 +21,13 @@ Variants the paper's text implies are options (:class:`LossOptions`), off by def
 ``gram="channel"`` (the 256 x 256 channel Gram of Gatys et al., unnormalised like the time Gram),
 ``velocity="signed"`` (compare signed per-axis steps, the paper's Eq. 6; the code compares
 absolute steps, which leaves the direction free and rewards back-and-forth jitter).
+
+One variant is this project's: ``velocity="distribution"`` compares, at step ``n``, the sorted per-axis step sizes
+of ``g[0:n]`` with those of ``s[0:n]``, and the sorted sizes of their second differences (a 1-D Wasserstein-2
+distance per axis, :func:`distribution_velocity_loss`). The index-aligned terms copy the style action's timing
+onto the content (the ground-truth benchmark's rhythm judge shows it); this one transfers how fast and how sharply
+the style moves while the content keeps its own timing, and jitter, which inflates the second differences, cannot
+satisfy it.
 """
 
 from __future__ import annotations
@@ -38,9 +45,9 @@ from npst3_gym.core.motion import PADDINGS, RT_MM, WINDOW_SAMPLES, Padding
 TERMS: tuple[str, ...] = ("content", "style", "velocity", "position", "end_position")
 
 GramKind = Literal["time", "channel"]
-VelocityKind = Literal["absolute", "signed"]
+VelocityKind = Literal["absolute", "signed", "distribution"]
 GRAM_KINDS: tuple[str, ...] = ("time", "channel")
-VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed")
+VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed", "distribution")
 
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
@@ -285,15 +292,45 @@ def _lengths(n: ArrayLike) -> NDArray[np.int64]:
     return lengths
 
 
+def distribution_velocity_loss(
+    generated_mm: ArrayLike, style_mm: ArrayLike, n: ArrayLike, rt_mm: float = RT_MM
+) -> NDArray[np.float64]:
+    """The ``velocity="distribution"`` term at ``n`` samples: how far the distribution of the generated prefix's step
+    sizes is from the style prefix's, whatever their order in time.
+
+    The per-axis sizes |g[k] - g[k-1]| of the n - 1 steps of ``g[0:n]`` and those of ``s[0:n]`` are sorted and
+    compared (the mean squared difference, in RT, over the steps and axes: a 1-D Wasserstein-2 distance per axis);
+    the same for the n - 2 second differences |g[k+1] - 2 g[k] + g[k-1]| (n >= 3), added. Motions are (..., T, 3) mm
+    with T >= n; ``n`` an int or an array broadcast with the batch.
+    """
+    lengths = _lengths(n)
+    generated = np.asarray(generated_mm, dtype=np.float64) / rt_mm
+    style = np.asarray(style_mm, dtype=np.float64) / rt_mm
+    out = np.zeros(np.broadcast_shapes(generated.shape[:-2], style.shape[:-2], lengths.shape))
+    for length in np.unique(lengths):
+        value = np.zeros(np.broadcast_shapes(generated.shape[:-2], style.shape[:-2]))
+        for order in (1, 2):
+            if length - order < 1:
+                continue
+            g = np.sort(np.abs(np.diff(generated[..., :length, :], n=order, axis=-2)), axis=-2)
+            s = np.sort(np.abs(np.diff(style[..., :length, :], n=order, axis=-2)), axis=-2)
+            value = value + np.mean((g - s) ** 2, axis=(-2, -1))
+        out = np.where(lengths == length, value, out)
+    return out
+
+
 def velocity_loss(
     generated_mm: ArrayLike, style_mm: ArrayLike, n: ArrayLike, kind: VelocityKind = "absolute", rt_mm: float = RT_MM
 ) -> NDArray[np.float64]:
     """Velocity term at ``n`` samples: the last step of the generated motion against the style's.
 
     ``kind="absolute"`` (the code) compares |step| per axis; ``"signed"`` (the paper's Eq. 6)
-    compares the signed steps. Motions are (..., T, 3) in mm with T >= n.
+    compares the signed steps; ``"distribution"``: :func:`distribution_velocity_loss`. Motions are (..., T, 3) in mm
+    with T >= n.
     """
     lengths = _lengths(n)
+    if kind == "distribution":
+        return distribution_velocity_loss(generated_mm, style_mm, lengths, rt_mm)
     generated = np.asarray(generated_mm, dtype=np.float64)
     style = np.asarray(style_mm, dtype=np.float64)
     gen_step = (_sample(generated, lengths - 1) - _sample(generated, lengths - 2)) / rt_mm
@@ -386,7 +423,8 @@ class EpisodeLoss:
         self.options = options or LossOptions()
         self.rt_mm = rt_mm
         self._style_grams = gram_matrix(style_features, self.options.gram, rt_mm)
-        style_steps = np.diff(np.asarray(style_mm, dtype=np.float64), axis=0) / rt_mm
+        self._style_mm = np.asarray(style_mm, dtype=np.float64)
+        style_steps = np.diff(self._style_mm, axis=0) / rt_mm
         self._style_steps = np.abs(style_steps) if self.options.velocity == "absolute" else style_steps
         self._content_features = np.zeros((WINDOW_SAMPLES - 1, 25, 256))
         self._content_mm = np.zeros((WINDOW_SAMPLES, 3))
@@ -408,11 +446,14 @@ class EpisodeLoss:
         gram = g @ g.T if self.options.gram == "time" else g.T @ g
         error = (gram - self._style_grams[k]).ravel()
         style = float(error @ error) / error.size
-        step = (generated_mm[n - 1] - generated_mm[n - 2]) / rt
-        if self.options.velocity == "absolute":
-            step = np.abs(step)
-        miss = step - self._style_steps[n - 2]
-        velocity = float(miss @ miss) / 3.0
+        if self.options.velocity == "distribution":
+            velocity = float(distribution_velocity_loss(generated_mm[:n], self._style_mm, n, rt))
+        else:
+            step = (generated_mm[n - 1] - generated_mm[n - 2]) / rt
+            if self.options.velocity == "absolute":
+                step = np.abs(step)
+            miss = step - self._style_steps[n - 2]
+            velocity = float(miss @ miss) / 3.0
         offset = (generated_mm[n - 1] - self._content_mm[n - 1]) / rt
         position = float(offset @ offset) / 3.0
         end_position = position if n == WINDOW_SAMPLES else 0.0
@@ -499,9 +540,11 @@ class StreamingEpisodeLoss:
         # The Grams of raw features, divided by RT^4 at the end: saves dividing the features every step.
         self._style_grams = gram_matrix(features, "time", rt_mm=1.0)  # (49, 25, 25)
         self._style_scale = 1.0 / (rt_mm**4 * rows * rows)
-        style_steps = np.diff(np.asarray(style_mm, dtype=np.float64), axis=0)
+        self._style_mm = np.asarray(style_mm, dtype=np.float64)
+        style_steps = np.diff(self._style_mm, axis=0)
         self._style_steps_mm = np.abs(style_steps) if velocity == "absolute" else style_steps
         self._absolute = velocity == "absolute"
+        self._distribution = velocity == "distribution"
         self._content_scale = 1.0 / (rt_mm * rt_mm * rows * channels)
         self._point_scale = 1.0 / (3.0 * rt_mm * rt_mm)  # mean over the 3 axes of (mm / RT)^2
         self._error = np.zeros((batch, rows, rows))  # generated Gram - style Gram, updated in the changed rows
@@ -568,6 +611,10 @@ class StreamingEpisodeLoss:
         np.subtract(newest, content_mm[:, n - 1], out=self._offset)
         squares = _sums_of_squares(self._points)  # (B, 2)
         terms[:, 2:4] = squares
+        if self._distribution:  # already a mean of squares in RT: unscaled by the point scale below
+            terms[:, 2] = (
+                distribution_velocity_loss(generated_mm[:, :n], self._style_mm, n, self.rt_mm) / self._scales[2]
+            )
         terms[:, 4] = squares[:, 1] if n == WINDOW_SAMPLES else 0.0
         terms *= self._scales
         self.position_error_mm = np.sqrt(squares[:, 1])

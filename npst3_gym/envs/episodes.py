@@ -29,6 +29,7 @@ from npst3_gym.core.losses import (
     reward,
     step_terms,
     time_style_losses_by_blocks,
+    velocity_loss,
 )
 from npst3_gym.core.motion import EPISODE_STEPS, RT_MM, WINDOW_SAMPLES
 from npst3_gym.core.stepping import commanded_point
@@ -206,9 +207,7 @@ class EpisodeBatch:
         whole, changed, firsts = self.encoder.streaming().prefix_blocks(content, _LENGTHS)
         terms = np.zeros((EPISODE_STEPS, len(TERMS)))
         terms[:, 1] = time_style_losses_by_blocks(whole, changed, firsts, *self._style_blocks, self._empty_row)
-        steps = np.diff(content, axis=0) / RT_MM
-        miss = (np.abs(steps) if self.options.velocity == "absolute" else steps) - self._style_steps
-        terms[:, 2] = np.sum(miss * miss, axis=1) / 3.0
+        terms[:, 2] = velocity_loss(content, self.style_mm, _LENGTHS, self.options.velocity)
         return terms
 
 

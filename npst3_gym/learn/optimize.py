@@ -242,10 +242,13 @@ class EpisodeLossTorch(torch.nn.Module):
                 style = self._channel_style(features)
             else:
                 style = ((self._gram(features) - self.style_gram) ** 2).mean(dim=(-2, -1))
-        steps = torch.diff(generated, dim=-2) / RT_MM
-        if self.options.velocity == "absolute":
-            steps = steps.abs()
-        velocity = ((steps - self.style_steps) ** 2).mean(dim=-1)
+        if self.options.velocity == "distribution":
+            velocity = distribution_velocity_terms(generated, self.style)
+        else:
+            steps = torch.diff(generated, dim=-2) / RT_MM
+            if self.options.velocity == "absolute":
+                steps = steps.abs()
+            velocity = ((steps - self.style_steps) ** 2).mean(dim=-1)
         position = (((generated[:, 1:] - self.content[..., 1:, :]) / RT_MM) ** 2).mean(dim=-1)
         end = torch.zeros_like(position)
         end[:, -1] = position[:, -1]
@@ -254,6 +257,29 @@ class EpisodeLossTorch(torch.nn.Module):
     def forward(self, generated: torch.Tensor) -> torch.Tensor:
         """Episode loss (B,): the sum over steps of the weighted terms (= -return)."""
         return (self.terms(generated) @ self.w).sum(dim=-1)
+
+
+def _sorted_prefixes(values: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    """Values (..., M) -> every prefix of them sorted, (..., M, M) (row m - 1: the first m values, then a large
+    filler), and the (M, M) mask of the prefixes' entries."""
+    size = values.shape[-1]
+    valid = torch.arange(size)[None, :] < torch.arange(1, size + 1)[:, None]
+    filled = torch.where(valid, values[..., None, :], torch.full_like(values[..., None, :], 1e6))
+    return torch.sort(filled, dim=-1).values, valid
+
+
+def distribution_velocity_terms(generated_mm: torch.Tensor, style_mm: torch.Tensor) -> torch.Tensor:
+    """The ``velocity="distribution"`` term of every step (B, 49) of motions (B, 50, 3) mm against styles (B or 1,
+    50, 3) mm: :func:`npst3_gym.core.losses.distribution_velocity_loss` at n = 2..50, differentiable."""
+    total = generated_mm.new_zeros(generated_mm.shape[0], WINDOW_SAMPLES - 1)
+    for order in (1, 2):
+        g = torch.diff(generated_mm, n=order, dim=-2).abs().transpose(-1, -2) / RT_MM  # (B, 3, 50 - order)
+        s = torch.diff(style_mm.to(generated_mm.dtype), n=order, dim=-2).abs().transpose(-1, -2) / RT_MM
+        g_sorted, valid = _sorted_prefixes(g)
+        s_sorted, _ = _sorted_prefixes(s)
+        squares = torch.where(valid, (g_sorted - s_sorted) ** 2, 0.0).sum(dim=-1) / valid.sum(dim=-1)  # (B, 3, M)
+        total[:, order - 1 :] = total[:, order - 1 :] + squares.mean(dim=1)
+    return total
 
 
 def rollout(start_mm: torch.Tensor, steps_mm: torch.Tensor) -> torch.Tensor:

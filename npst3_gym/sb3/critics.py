@@ -140,6 +140,12 @@ class KnownReward(nn.Module):
                 "the reward critic computes the original code's loss (padding='zeros', gram='time'); "
                 f"this env has {core.loss_options}"
             )
+        if core.loss_options.velocity == "distribution":
+            raise ValueError(
+                "the reward critic computes the index-aligned velocity term (velocity='absolute' or 'signed'); this "
+                "env has velocity='distribution': train it with TD3's own critic (drop the reward critic's "
+                "policy_kwargs) or choose another profile"
+            )
         encoder = core.encoder
         weight = encoder.kernel.reshape(KERNEL_SIZE, 3, encoder.channels).transpose(2, 1, 0)  # (C, 3, k)
         lengths = np.arange(2, WINDOW_SAMPLES + 1)
