@@ -8,11 +8,30 @@ from __future__ import annotations
 
 from typing import Any
 
-from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW
+from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW, REWARD_CRITIC
+
+#: The demonstrations' callback (npst3_gym.learn.demos): optimiser transitions in TD3's replay buffer.
+DEMOS = "npst3_gym.learn.demos.DemoCallback"
 
 
 def _wrappers(*extra: str) -> list[Any]:
     return [*CPU["env_wrapper"], *extra]
+
+
+def _demos(critic: dict[str, Any] | None = None, **demos: Any) -> dict[str, Any]:
+    """A demonstrations lever: the reward critic's profile (or ``critic``'s policy_kwargs), the DemoCallback with
+    ``demos``, and TD3 learning from the first step (no random-action warm-up: the buffer holds the demos)."""
+    return {
+        "policy_kwargs": critic or {"preset": "cpu", "reward_critic": True},
+        "learning_starts": 0,
+        "callback": [*REWARD_CRITIC["callback"], {DEMOS: {"episodes": 200, **demos}}],
+    }
+
+
+#: The demonstrations levers' common settings: 200 optimised episodes; clone: the actor warm-started by cloning
+#: them (40 epochs); dagger: 24 relabels (8 of the actor's episodes x 3 prefixes) every 500 env steps.
+_CLONE = {"clone_epochs": 40}
+_DAGGER = {"dagger_every": 500, "dagger_episodes": 8}
 
 
 #: The levers of the TD3 study (``python -m research.td3_levers``, research/results/td3.md): each changes the CPU
@@ -81,6 +100,23 @@ LEVERS: dict[str, dict[str, Any]] = {
         "init_policy": "{style}",
         "critic_warmup": 2000,
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01, "reward_critic": True},
+    },
+    # demonstrations in the replay buffer (npst3_gym.learn.demos, issue 27): optimiser episodes and DAgger relabels,
+    # each transition the env's own; `share0.5`: kept apart, half of every batch; without it mixed in, aging out
+    "demos": _demos(),
+    "demos-share0.5": _demos(demo_share=0.5),
+    "demos-clone-share0.5": _demos(demo_share=0.5, **_CLONE),
+    "demos-clone-dagger-share0.5": _demos(demo_share=0.5, **_CLONE, **_DAGGER),
+    "demos-clone-dagger-share0.5-actor0.1": _demos(
+        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}, demo_share=0.5, **_CLONE, **_DAGGER
+    ),
+    "demos-clone-dagger-share0.5-decay": _demos(demo_share=0.5, demo_decay_updates=5000, **_CLONE, **_DAGGER),
+    "demos-clone-dagger": _demos(**_CLONE, **_DAGGER),
+    "demos-clone-dagger-share0.5-nocritic": _demos({"preset": "cpu"}, demo_share=0.5, **_CLONE, **_DAGGER),
+    "demos-clone-dagger-share0.5-n10": {
+        **_demos({"preset": "cpu"}, demo_share=0.5, **_CLONE, **_DAGGER),
+        "n_steps": 10,
+        "env_wrapper": _wrappers(FLAT_OBSERVATION),
     },
 }
 

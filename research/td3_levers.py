@@ -7,7 +7,9 @@ contents, checkpoints every 2000 steps, so a killed study resumes with the same 
 the study scores the last model's critic with the critic probe and the best actor on the held-out
 contents, writes them to ``OUT/<run>/lever_result.json`` (validation gain per 2000 steps, held-out gain,
 the probe's figures, wall-clock, updates/s) and the table of every run in OUT to ``OUT/levers.csv``.
-A finished run is scored again, not retrained. The levers are :data:`research.levers.LEVERS`.
+A finished run is scored again, not retrained. The levers are :data:`research.levers.LEVERS`; a
+demonstrations lever's row also has its demonstrations' transitions, the optimiser's seconds (part of the
+wall-clock) and the validation gain of the cloned actor before TD3's first step.
 """
 
 from __future__ import annotations
@@ -73,7 +75,18 @@ def main() -> int:
             "validation_curve": " ".join(f"{p['gain']:.3f}" for p in state["curve"] if p["stage"].startswith("td3")),
             "best_validation_gain": round(state["best"]["gain"], 3),
             "held_out_gain": round(held_out_gain(folder / "actor.pt", policy.style_mm), 3),
+            "best_stage": state["best"]["stage"],
         }
+        demos = state.get("callbacks", {}).get("DemoCallback")
+        if demos:  # the demonstrations (npst3_gym.learn.demos): their cost is inside wall_clock_s
+            clone = [p["gain"] for p in state["curve"] if p["stage"] == "td3 demos 0"]
+            row.update(
+                {
+                    "demo_transitions": demos["transitions"],
+                    "demo_optimiser_s": demos["optimiser_s"],
+                    "clone_validation_gain": round(clone[0], 3) if clone else None,
+                }
+            )
         if not args.no_probe:
             model = TD3.load(folder / "model.zip", device="cpu")
             probe = critic_probe(model, policy.style_mm).summary

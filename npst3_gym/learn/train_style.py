@@ -578,7 +578,7 @@ class StyleTrainer:
     def td3(self) -> None:
         import gymnasium as gym
         from stable_baselines3 import TD3
-        from stable_baselines3.common.callbacks import BaseCallback
+        from stable_baselines3.common.callbacks import BaseCallback, CallbackList
         from stable_baselines3.common.env_util import make_vec_env
         from stable_baselines3.common.noise import NormalActionNoise
 
@@ -609,6 +609,7 @@ class StyleTrainer:
             "init_policy": config.get("init_policy"),
             "critic_warmup": warmup,
             "n_envs": int(config.get("n_envs", 1)),
+            "callback": config.get("callback"),
         }
 
         def make_env() -> Any:
@@ -666,7 +667,20 @@ class StyleTrainer:
         actor_optimizer = scalable_actor_optimizer(model)
         actor_scale = actor_optimizer.lr_scale
 
+        extra = config_callbacks(config.get("callback"))
+
         class Checkpoints(BaseCallback):
+            def _on_training_start(self) -> None:
+                # a callback that changed the actor before the first step (a demonstrations' warm start): scored
+                if self.num_timesteps == 0 and any(getattr(c, "clone_epochs", 0) for c in extra):
+                    trainer.score(self.model, "td3 demos 0")
+                self._keep_stats()
+
+            def _keep_stats(self) -> None:
+                for callback in extra:
+                    if hasattr(callback, "stats"):
+                        state.setdefault("callbacks", {})[type(callback).__name__] = callback.stats.summary()
+
             def _on_step(self) -> bool:
                 # critic warm-up: the actor stays as it is until the critic has had `warmup` updates
                 actor_optimizer.lr_scale = 0.0 if self.model._n_updates < warmup else actor_scale
@@ -676,6 +690,7 @@ class StyleTrainer:
                     run.save_model("model.zip", self.model)
                     state["td3_steps"] = self.num_timesteps
                     state["td3_updates"] = int(self.model._n_updates)
+                    self._keep_stats()
                     run.save_torch("checkpoint.pt", {"phase": "td3", "steps": self.num_timesteps})
                     run.save_progress()
                 trainer.tick()
@@ -683,7 +698,7 @@ class StyleTrainer:
 
         left = total - int(state.get("td3_steps", 0))
         if left > 0:
-            model.learn(left, callback=Checkpoints(), reset_num_timesteps=False)
+            model.learn(left, callback=CallbackList([*extra, Checkpoints()]), reset_num_timesteps=False)
         self.score(model, f"td3 step {model.num_timesteps}")
         env.close()
 
@@ -704,6 +719,32 @@ def td3_config_entry(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
     if config["policy"] != default["policy"]:
         raise ValueError(f"td3_config: policy must be {default['policy']} (the NPST3 policy); got {config['policy']!r}")
     return config
+
+
+#: Callbacks of a zoo entry that train-style's td3 method runs itself (the reward critic's set-up) or leaves out
+#: (the TensorBoard loss terms: it logs its own curve).
+OWN_CALLBACKS = frozenset({"npst3_gym.sb3.callbacks.LossTermsCallback", "npst3_gym.sb3.callbacks.RewardCriticSetup"})
+
+
+def config_callbacks(entry: Any) -> list[Any]:
+    """The callbacks a zoo entry's ``callback`` names (as rl_zoo3 makes them: a dotted class name or a one-key
+    mapping to its keyword arguments), except :data:`OWN_CALLBACKS`; e.g. the demonstrations'
+    (:class:`npst3_gym.learn.demos.DemoCallback`)."""
+    import importlib
+
+    from npst3_gym.envs.wrappers import wrapper_entries
+
+    callbacks = []
+    for name, kwargs in wrapper_entries(entry):
+        if name in OWN_CALLBACKS:
+            continue
+        module, _, attribute = name.rpartition(".")
+        try:
+            callback_class = getattr(importlib.import_module(module), attribute)
+        except (ImportError, AttributeError, ValueError):
+            raise ValueError(f"td3_config: callback names {name!r}, which is not an importable class") from None
+        callbacks.append(callback_class(**kwargs))
+    return callbacks
 
 
 def _batched_env_options(env_wrapper: Any) -> dict[str, Any] | None:
@@ -746,6 +787,7 @@ __all__ = [
     "Recogniser",
     "StyleTrainer",
     "claim_out_folder",
+    "config_callbacks",
     "describe_budget",
     "plot_curve",
     "td3_config_entry",
