@@ -110,6 +110,15 @@ LEVERS: dict[str, dict[str, Any]] = {
     "demos-clone-dagger-share0.5-actor0.1": _demos(
         {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}, demo_share=0.5, **_CLONE, **_DAGGER
     ),
+    # the warm start cloned again after 3 DAgger rounds of 32 contents x 3 prefixes (the relabels stored too)
+    "demos-clone3-dagger-share0.5-actor0.1": _demos(
+        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1},
+        demo_share=0.5,
+        clone_rounds=3,
+        clone_round_episodes=32,
+        **_CLONE,
+        **_DAGGER,
+    ),
     "demos-clone-dagger-share0.5-decay": _demos(demo_share=0.5, demo_decay_updates=5000, **_CLONE, **_DAGGER),
     "demos-clone-dagger": _demos(**_CLONE, **_DAGGER),
     "demos-clone-dagger-share0.5-nocritic": _demos({"preset": "cpu"}, demo_share=0.5, **_CLONE, **_DAGGER),

@@ -136,6 +136,16 @@ def test_the_callback_fills_clones_and_relabels_alongside_learning():
     )
 
 
+def test_the_warm_start_clones_again_after_each_dagger_round():
+    env = make_env()
+    model = make_model(env)
+    callback = DemoCallback(1, clone_epochs=1, clone_rounds=2, dagger_episodes=1, prefixes=(46,), iterations=ITERATIONS)
+    model.learn(1, callback=callback)
+    # one optimised episode, then two rounds of one relabel of 4 steps (k = 46), all in the model's own buffer
+    assert callback.stats.episodes == 3 and callback.stats.transitions == 49 + 2 * 4
+    assert model.replay_buffer.size() == 49 + 2 * 4 + 1
+
+
 def test_the_callback_and_the_twin_refuse_what_they_cannot_handle_in_one_line():
     from stable_baselines3.common.env_util import make_vec_env
 
@@ -152,6 +162,7 @@ def test_the_callback_and_the_twin_refuse_what_they_cannot_handle_in_one_line():
         ({"episodes": -1}, "episodes must be"),
         ({"episodes": 0, "clone_epochs": 3}, "needs episodes"),
         ({"dagger_every": 0}, "dagger_every must be"),
+        ({"clone_rounds": 2}, "needs clone_epochs"),
         ({"demo_share": 0.0}, "demo_share must be"),
     ]:
         with pytest.raises(ValueError, match=message):

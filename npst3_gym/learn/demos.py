@@ -495,13 +495,15 @@ class DemoCallback(BaseCallback):
         - npst3_gym.learn.demos.DemoCallback: {episodes: 100, clone_epochs: 20, dagger_every: 1000}
 
     Before the first step of a fresh run: ``episodes`` whole optimised episodes on training contents (seed
-    ``seed``), stepped through a twin of the training env; with ``clone_epochs`` > 0 the actor is cloned on
-    them (its target too). With ``dagger_every``: every that many env steps, at the end of an episode,
-    ``dagger_episodes`` of the actor's own episodes on new contents, relabelled from ``prefixes``. With
-    ``demo_share`` the model's buffer becomes a :class:`DemoReplayBuffer` (demonstrations kept apart, that
-    share of each batch, decaying to 0 over ``demo_decay_updates`` updates if given); without, they go into
-    the model's buffer and age out with it. A resumed run (``num_timesteps`` > 0) is not filled again.
-    :attr:`stats` holds the counts and the optimiser's and env's seconds (logged as ``demos/*``).
+    ``seed``), stepped through a twin of the training env; with ``clone_epochs`` > 0 the actor is cloned on them
+    (its target too), and then ``clone_rounds`` times relabelled by DAgger (``clone_round_episodes``, by default
+    ``dagger_episodes``, of its episodes on new contents, the relabels stored too) and cloned again on everything.
+    With ``dagger_every``: every that many env steps, at the end of an episode, ``dagger_episodes`` of the actor's
+    own episodes on new contents, relabelled from ``prefixes``. With ``demo_share`` the model's buffer becomes a
+    :class:`DemoReplayBuffer` (demonstrations kept apart, that share of each batch, decaying to 0 over
+    ``demo_decay_updates`` updates if given); without, they go into the model's buffer and age out with it. A
+    resumed run (``num_timesteps`` > 0) is not filled again. :attr:`stats` holds the counts and the optimiser's and
+    env's seconds (logged as ``demos/*``).
     """
 
     def __init__(
@@ -509,6 +511,8 @@ class DemoCallback(BaseCallback):
         episodes: int = 100,
         *,
         clone_epochs: int = 0,
+        clone_rounds: int = 0,
+        clone_round_episodes: int | None = None,
         dagger_every: int | None = None,
         dagger_episodes: int = 8,
         prefixes: Sequence[int] = DEFAULT_PREFIXES,
@@ -524,13 +528,18 @@ class DemoCallback(BaseCallback):
             raise ValueError(f"episodes must be >= 0; got {episodes!r}")
         if int(clone_epochs) < 0 or (clone_epochs and not episodes):
             raise ValueError(f"clone_epochs must be >= 0 and needs episodes > 0; got {clone_epochs!r}")
+        if int(clone_rounds) < 0 or (clone_rounds and not clone_epochs):
+            raise ValueError(f"clone_rounds must be >= 0 and needs clone_epochs > 0; got {clone_rounds!r}")
         if dagger_every is not None and int(dagger_every) <= 0:
             raise ValueError(f"dagger_every must be a positive number of env steps or None; got {dagger_every!r}")
         if int(dagger_episodes) <= 0:
             raise ValueError(f"dagger_episodes must be positive; got {dagger_episodes!r}")
         if demo_share is not None and not 0.0 < float(demo_share) <= 1.0:
             raise ValueError(f"demo_share must be in (0, 1] or None; got {demo_share!r}")
-        self.episodes, self.clone_epochs = int(episodes), int(clone_epochs)
+        self.episodes, self.clone_epochs, self.clone_rounds = int(episodes), int(clone_epochs), int(clone_rounds)
+        self.clone_round_episodes = int(dagger_episodes if clone_round_episodes is None else clone_round_episodes)
+        if self.clone_round_episodes <= 0:
+            raise ValueError(f"clone_round_episodes must be positive; got {clone_round_episodes!r}")
         self.dagger_every = None if dagger_every is None else int(dagger_every)
         self.dagger_episodes, self.prefixes = int(dagger_episodes), tuple(int(k) for k in prefixes)
         self.demo_share, self.demo_decay_updates, self.demo_capacity = demo_share, demo_decay_updates, demo_capacity
@@ -561,6 +570,14 @@ class DemoCallback(BaseCallback):
             self._record(stats)
             if self.clone_epochs:
                 self.clone_losses = clone_actor(model, data, epochs=self.clone_epochs, seed=self.seed)
+            for round_index in range(1, self.clone_rounds + 1):  # DAgger rounds of the warm start
+                contents = training_contents(self.clone_round_episodes, cloning_seed(self.seed, round_index))
+                relabels, stats = dagger_relabels(
+                    self.env, model.replay_buffer, model, contents, prefixes=self.prefixes, iterations=self.iterations
+                )
+                data.extend(relabels)
+                self._record(stats)
+                self.clone_losses = clone_actor(model, data, epochs=self.clone_epochs, seed=self.seed + round_index)
 
     def _on_step(self) -> bool:
         if self.dagger_every is not None and self.num_timesteps - self._last_dagger >= self.dagger_every:
