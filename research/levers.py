@@ -107,6 +107,9 @@ LEVERS: dict[str, dict[str, Any]] = {
     "demos-share0.5": _demos(demo_share=0.5),
     "demos-clone-share0.5": _demos(demo_share=0.5, **_CLONE),
     "demos-clone-dagger-share0.5": _demos(demo_share=0.5, **_CLONE, **_DAGGER),
+    "demos-dagger-share0.5-actor0.1": _demos(
+        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}, demo_share=0.5, **_DAGGER
+    ),
     "demos-clone-dagger-share0.5-actor0.1": _demos(
         {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}, demo_share=0.5, **_CLONE, **_DAGGER
     ),
