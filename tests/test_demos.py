@@ -174,3 +174,25 @@ def test_the_callback_and_the_twin_refuse_what_they_cannot_handle_in_one_line():
 
 def test_the_buffer_classes_match_sb3s():
     assert issubclass(DemoDictReplayBuffer, DictReplayBuffer) and issubclass(DemoNStepReplayBuffer, NStepReplayBuffer)
+
+
+@pytest.mark.slow
+def test_the_callback_runs_from_a_zoo_config_under_rl_zoo3(tmp_path):
+    import sys
+
+    from processes import run
+    from test_zoo import _scalars
+
+    callback = "{episodes: 1, iterations: 3, dagger_every: 49, dagger_episodes: 1, prefixes: [45], demo_share: 0.5}"
+    (tmp_path / "demos.yml").write_text(
+        "NPST3-Point-v0:\n  n_timesteps: 250\n  policy: npst3_gym.sb3.policies.NPST3Policy\n"
+        "  policy_kwargs: {preset: cpu, reward_critic: true}\n  learning_starts: 0\n  batch_size: 32\n"
+        "  env_wrapper:\n  - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}\n"
+        "  callback:\n  - npst3_gym.sb3.callbacks.RewardCriticSetup\n"
+        f"  - npst3_gym.learn.demos.DemoCallback: {callback}\n"
+    )
+    args = ["-m", "rl_zoo3.train", "--algo", "td3", "--env", "NPST3-Point-v0", "--gym-packages", "npst3_gym"]
+    args += ["--conf-file", "demos.yml", "-tb", "tb", "-f", "logs", "--eval-freq", "-1", "--num-threads", "1"]
+    result = run([sys.executable, *args], cwd=tmp_path, timeout=600)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
+    assert {"demos/transitions", "demos/optimiser_s"} <= _scalars(tmp_path / "tb")  # logged at the 4th episode

@@ -127,7 +127,7 @@ def twin_env(env: Any) -> gym.Env[Any, Any]:
     core = layer
     if not isinstance(core, NPST3Env):
         raise ValueError(f"demonstrations are for NPST3 envs; got {type(core).__name__}")
-    unknown = [w.__name__ for w in chain if w.__name__ not in _SKIPPED_WRAPPERS | _REBUILT_WRAPPERS]
+    unknown = [w.__name__ for w in chain if _kind(w) is None]
     if unknown:
         raise ValueError(
             f"cannot rebuild the wrapper(s) {unknown} for demonstrations; "
@@ -139,9 +139,18 @@ def twin_env(env: Any) -> gym.Env[Any, Any]:
     twin.set_options(action_mode=core.action_mode, time_feature=core.time_feature)
     rebuilt: gym.Env[Any, Any] = twin
     for wrapper in reversed(chain):
-        if wrapper.__name__ in _REBUILT_WRAPPERS:
+        if _kind(wrapper) == "rebuilt":
             rebuilt = wrapper(rebuilt)
     return rebuilt
+
+
+def _kind(wrapper: type) -> str | None:
+    """``"skipped"`` or ``"rebuilt"`` for a wrapper class a twin env handles (by itself or a base class's name:
+    rl_zoo3's PatchedTimeLimit is a TimeLimit), else None."""
+    names = {base.__name__ for base in wrapper.__mro__}
+    if wrapper.__name__ in _REBUILT_WRAPPERS:
+        return "rebuilt"
+    return "skipped" if names & _SKIPPED_WRAPPERS else None
 
 
 def _core(env: gym.Env[Any, Any]) -> NPST3Env:
