@@ -411,7 +411,10 @@ def _td3_limit(data_dir: Path) -> list[str]:
         bundled[card["style"]] = float(card["evaluation"]["gain"])
     frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
     runs = pd.concat(frames) if frames else pd.DataFrame({"style": [], "lever": [], "held_out_gain": []})
-    best = runs[runs["lever"] != "polish"].groupby("style")["held_out_gain"].max()
+    # from the follow start: not the polishers (the bundled actor) nor the demonstrations runs with a cloned actor
+    warm = runs["lever"].str.contains("polish") | runs["lever"].str.contains("clone")
+    best = runs[~warm].groupby("style")["held_out_gain"].max()
+    cloned = runs[runs["lever"].str.startswith("demos") & runs["lever"].str.contains("clone")]
     learned = ", ".join(f"{style} (held-out gain {gain:.3f})" for style, gain in sorted(bundled.items()))
     missing = [style for style in list_styles("synthetic") if style not in bundled]
     line = f'- **Stock TD3** (`kind="td3"`) is bundled for {learned or "no style"}.'
@@ -422,7 +425,30 @@ def _td3_limit(data_dir: Path) -> list[str]:
             f" follow start is {reached or 'not measured'} (acceptance 0.5;"
             " [research/results/td3.md](../research/results/td3.md), data `docs/results_data/td3_*.csv`)."
         )
+        rows = [cloned[cloned["style"] == style] for style in missing]
+        best_rows = [
+            (style, row.loc[row["held_out_gain"].idxmax()])
+            for style, row in zip(missing, rows, strict=True)
+            if len(row)
+        ]
+        warm_started = [
+            f"{style} {row['held_out_gain']:.3f} (the best actor on validation: {_stage(row['best_stage'])}; the"
+            f" clone's validation gain {row['clone_validation_gain']:.3f})"
+            for style, row in best_rows
+        ]
+        if warm_started:
+            line += (
+                " With the optimiser's demonstrations in the replay buffer and the actor warm-started by cloning"
+                f" them (the `demos-clone*` levers) the best held-out gain is {', '.join(warm_started)}."
+            )
     return [line]
+
+
+def _stage(stage: str) -> str:
+    """A train-style TD3 curve stage in words."""
+    if stage == "td3 demos 0":
+        return "the clone itself, before TD3's first step"
+    return stage.replace("td3 step", "after", 1) + " env steps"
 
 
 def _known_limits(result: EvaluationResult, paper: pd.DataFrame, data_dir: Path) -> list[str]:
