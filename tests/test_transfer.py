@@ -172,15 +172,19 @@ def test_a_profile_changes_what_the_optimiser_minimises_and_what_stylize_reports
     assert score(paper, content, "happy", profile="faithful")["follow_loss"] != scored["follow_loss"]
 
 
-def test_a_policy_card_names_its_profile_for_the_env(untrained_policy: Path) -> None:
+def test_a_policy_card_names_its_profile_for_the_env(untrained_policy: Path, tmp_path: Path) -> None:
     import json
+    import shutil
 
     from npst3_gym.sb3.style_policy import load_policy
 
     assert load_policy(untrained_policy).env_options["profile"] == "faithful"
-    card = untrained_policy.with_suffix(".json")
+    copy = tmp_path / untrained_policy.name  # the fixture's policy is shared by the session: edit a copy
+    for suffix in (".pt", ".json"):
+        shutil.copy(untrained_policy.with_suffix(suffix), copy.with_suffix(suffix))
+    card = copy.with_suffix(".json")
     data = json.loads(card.read_text())
     data["profile"] = "nope"
     card.write_text(json.dumps(data))
     with pytest.raises(ValueError):
-        load_policy(untrained_policy).env_options  # noqa: B018 - a changed card is refused, or the name is
+        load_policy(copy).env_options  # noqa: B018 - a changed card is refused, or the name is

@@ -51,9 +51,10 @@ VELOCITY_KINDS: tuple[str, ...] = ("absolute", "signed", "distribution")
 
 FeaturesFn = Callable[[NDArray[np.float64]], ArrayLike]
 
-#: The style weight of the ``fidelity`` profile (the faithful one is 1): the candidate of the profile search that the
-#: ground-truth benchmark's judges recognised most often on its tune split (docs/results.md).
-FIDELITY_STYLE_WEIGHT = 10.0
+#: The velocity weight of the ``fidelity`` profile (the faithful one is 20), with ``velocity="distribution"``: the
+#: candidate of the profile search that the ground-truth benchmark's selection rule chose on its tune split
+#: (docs/results.md, "Ground truth: the profile search").
+FIDELITY_VELOCITY_WEIGHT = 100.0
 
 
 if hasattr(np, "vecdot"):  # numpy >= 2: a gufunc, a few times cheaper per call than einsum (it runs every step)
@@ -149,9 +150,10 @@ PROFILES: dict[str, LossProfile] = {
     ),
     "fidelity": LossProfile(
         "fidelity",
-        LossWeights(style=FIDELITY_STYLE_WEIGHT),
-        LossOptions(),
-        "the faithful loss with 10 x the style weight: chosen on the ground-truth benchmark's tune split",
+        LossWeights(velocity=FIDELITY_VELOCITY_WEIGHT),
+        LossOptions(velocity="distribution"),
+        "the faithful loss with the time-free velocity term (velocity='distribution') at 5 x the velocity weight: "
+        "chosen on the ground-truth benchmark's tune split",
     ),
 }
 PROFILE_NAMES: tuple[str, ...] = tuple(PROFILES)
