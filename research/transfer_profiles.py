@@ -193,9 +193,11 @@ def write_report(log: Path, results_md: Path) -> None:
     table = pd.read_csv(log).drop_duplicates(["candidate", "direction", "split"], keep="last")
     table = table[table["recognised_perceptual"].notna()]
     table = table.sort_values(["split", "direction"], kind="stable", key=lambda c: c.map({"tune": 0, "held-out": 1}))
-    columns = ["candidate", "split", "direction", "recognised", "recognised_1nn", "recognised_perceptual"]
+    table = table.assign(judges_mean=table[["recognised", "recognised_1nn", "recognised_perceptual"]].mean(axis=1))
+    columns = ["candidate", "split", "direction", "judges_mean"]
+    columns += ["recognised", "recognised_1nn", "recognised_perceptual"]
     columns += ["closed_median", "closed_perceptual_median", "content_error_mm", "end_error_mm", "jitter", "seconds"]
-    formats = {c: ".0%" for c in columns if c.startswith(("recognised", "closed"))}
+    formats = {c: ".0%" for c in columns if c.startswith(("recognised", "closed", "judges"))}
     formats.update({"jitter": ".2f", "content_error_mm": ".0f", "end_error_mm": ".0f", "seconds": ".0f"})
     section = "\n".join(
         [
@@ -222,7 +224,7 @@ def write_report(log: Path, results_md: Path) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data", required=True, help="folder of <set>_<action>_<style>_<NNN>.bvh[.gz] files")
+    parser.add_argument("--data", help="folder of <set>_<action>_<style>_<NNN>.bvh[.gz] files (all but --report)")
     parser.add_argument("--split", default="tune", choices=transfer.SPLITS)
     parser.add_argument("--only", nargs="*", help="candidate names to run (default: all)")
     parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
@@ -232,6 +234,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.report is not None:
         write_report(args.log, args.report / "results.md")
         return 0
+    if args.data is None:
+        parser.error("--data DIR is required (a folder of <set>_<action>_<style>_<NNN>.bvh[.gz] files)")
 
     import torch
 
