@@ -72,6 +72,13 @@ def main() -> int:
         steps = [int(p["stage"].rsplit(" ", 1)[1]) for p in points]
         curves[(row["style"], row["lever"])] = (steps, [p["gain"] for p in points])
         row["final_validation_gain"] = points[-1]["gain"]
+        row.setdefault("best_stage", progress["best"]["stage"])
+        demos = progress.get("callbacks", {}).get("DemoCallback")
+        if demos:  # runs scored before research/td3_levers.py wrote these: from their progress.json
+            clone = [p["gain"] for p in points if p["stage"] == "td3 demos 0"]
+            row.setdefault("demo_transitions", demos["transitions"])
+            row.setdefault("demo_optimiser_s", demos["optimiser_s"])
+            row.setdefault("clone_validation_gain", round(clone[0], 3) if clone else None)
         row["wall_clock_s"] = row["wall_clock_s"] / 60.0
         rows.append(row)
     table = pd.DataFrame(rows)
