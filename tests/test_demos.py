@@ -172,6 +172,17 @@ def test_the_callback_and_the_twin_refuse_what_they_cannot_handle_in_one_line():
         dagger_relabels(env, make_model(env).replay_buffer, None, training_contents(1, 0), prefixes=(49,))
 
 
+def test_train_styles_td3_method_makes_a_configs_callbacks_but_its_own():
+    from npst3_gym.learn.train_style import config_callbacks, td3_config_entry
+    from research.levers import lever_config
+
+    config = td3_config_entry(lever_config("demos-clone-dagger-share0.5-actor0.1"))
+    (callback,) = config_callbacks(config["callback"])  # LossTermsCallback and RewardCriticSetup are its own
+    assert isinstance(callback, DemoCallback) and callback.demo_share == 0.5 and callback.dagger_every == 500
+    with pytest.raises(ValueError, match="not an importable class"):
+        config_callbacks(["npst3_gym.learn.demos.NoSuchCallback"])
+
+
 def test_the_buffer_classes_match_sb3s():
     assert issubclass(DemoDictReplayBuffer, DictReplayBuffer) and issubclass(DemoNStepReplayBuffer, NStepReplayBuffer)
 
