@@ -213,7 +213,9 @@ def write_report(log: Path, results_md: Path) -> None:
             f"**Selection rule** (`select_fidelity`): {' '.join(RULE.split())} "
             f"**Chosen on the tune split: {select_fidelity(table)}.** Held-out rows were run after the choice, for the "
             "chosen candidate and the faithful loss (and for information, for a few others); "
-            "seconds are wall-clock on a 2-core machine shared with other jobs.",
+            "seconds are wall-clock on a 2-core machine shared with other jobs. What the numbers say (the faithful "
+            "optimum copies the style action's timing; angry and reverse need re-timing): "
+            "[research/results/transfer_findings.md](../research/results/transfer_findings.md).",
             "",
             markdown_table(table[columns], formats),
             "",
