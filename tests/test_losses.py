@@ -145,3 +145,21 @@ def test_episode_loss_fast_path_equals_step_terms(padding, gram, velocity):
         np.testing.assert_allclose(
             fast(features["generated"][n - 2], generated[:n], n), expected, rtol=1e-9, atol=1e-15
         )
+
+
+def test_distribution_velocity_ignores_timing_and_sees_jitter():
+    """The time-free term: the style's steps in another order cost nothing at the window's end; jitter with the
+    style's step sizes does (its second differences are larger)."""
+    from npst3_gym.core.losses import distribution_velocity_loss
+
+    rng = np.random.default_rng(3)
+    steps = np.abs(rng.normal(0, 8, (49, 3)))
+    style = np.vstack([np.zeros(3), np.cumsum(steps, axis=0)])
+    played_backwards = np.vstack([np.zeros(3), np.cumsum(steps[::-1], axis=0)])  # the same steps, reversed in time
+    assert distribution_velocity_loss(played_backwards, style, 50) == pytest.approx(0.0, abs=1e-15)
+    smooth_ramp = np.vstack([np.zeros(3), np.cumsum(np.sort(steps, axis=0), axis=0)])  # sorted: smallest accelerations
+    jitter = np.vstack(
+        [np.zeros(3), np.cumsum(np.sort(steps, axis=0) * np.where(np.arange(49) % 2, -1, 1)[:, None], 0)]
+    )
+    assert distribution_velocity_loss(jitter, style, 50) > distribution_velocity_loss(smooth_ramp, style, 50) > 0
+    assert distribution_velocity_loss(style, style, np.arange(2, 51)) == pytest.approx(np.zeros(49))
