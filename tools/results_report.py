@@ -411,10 +411,11 @@ def _td3_limit(data_dir: Path) -> list[str]:
         bundled[card["style"]] = float(card["evaluation"]["gain"])
     frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
     runs = pd.concat(frames) if frames else pd.DataFrame({"style": [], "lever": [], "held_out_gain": []})
+    lever = runs["lever"].astype(str)  # an empty study (no CSV) has no strings for pandas' .str
     # from the follow start: not the polishers (the bundled actor) nor the demonstrations runs with a cloned actor
-    warm = runs["lever"].str.contains("polish") | runs["lever"].str.contains("clone")
+    warm = lever.str.contains("polish") | lever.str.contains("clone")
     best = runs[~warm].groupby("style")["held_out_gain"].max()
-    cloned = runs[runs["lever"].str.startswith("demos") & runs["lever"].str.contains("clone")]
+    cloned = runs[lever.str.startswith("demos") & lever.str.contains("clone")]
     learned = ", ".join(f"{style} (held-out gain {gain:.3f})" for style, gain in sorted(bundled.items()))
     missing = [style for style in list_styles("synthetic") if style not in bundled]
     line = f'- **Stock TD3** (`kind="td3"`) is bundled for {learned or "no style"}.'
