@@ -204,6 +204,6 @@ def test_the_callback_runs_from_a_zoo_config_under_rl_zoo3(tmp_path):
     )
     args = ["-m", "rl_zoo3.train", "--algo", "td3", "--env", "NPST3-Point-v0", "--gym-packages", "npst3_gym"]
     args += ["--conf-file", "demos.yml", "-tb", "tb", "-f", "logs", "--eval-freq", "-1", "--num-threads", "1"]
-    result = run([sys.executable, *args], cwd=tmp_path, timeout=600)
+    result = run([sys.executable, *args], cwd=tmp_path)  # 250 env steps; run() kills the group at DEADLINE_S
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert {"demos/transitions", "demos/optimiser_s"} <= _scalars(tmp_path / "tb")  # logged at the 4th episode
