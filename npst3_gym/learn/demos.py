@@ -355,15 +355,35 @@ class _DemoSampling:
     demo_decay_updates: int | None
     samples: int
 
-    def _setup_demos(self, base: type, share: float, decay: int | None, capacity: int, **kwargs: Any) -> None:
-        if not 0.0 < float(share) <= 1.0:
-            raise ValueError(f"demo_share must be in (0, 1]; got {share!r}")
-        if decay is not None and int(decay) <= 0:
-            raise ValueError(f"demo_decay_updates must be a positive number of updates or None; got {decay!r}")
-        if int(capacity) <= 0:
-            raise ValueError(f"demo_capacity must be a positive number of transitions; got {capacity!r}")
-        self.demo_share, self.demo_decay_updates, self.samples = float(share), decay, 0
-        self.demos = base(int(capacity), **kwargs)
+    #: The SB3 buffer class the demonstrations are kept in (the class's own base).
+    demo_base: type
+
+    def __init__(
+        self,
+        *args: Any,
+        demo_share: float = 0.5,
+        demo_decay_updates: int | None = None,
+        demo_capacity: int = 10_000,
+        **kwargs: Any,
+    ) -> None:
+        """SB3's buffer arguments, and: ``demo_share`` of every batch (0-1] drawn from the demonstrations, decayed
+        linearly to 0 over ``demo_decay_updates`` sampled batches (None: kept), which hold up to ``demo_capacity``
+        transitions."""
+        super().__init__(*args, **kwargs)
+        if not 0.0 < float(demo_share) <= 1.0:
+            raise ValueError(f"demo_share must be in (0, 1]; got {demo_share!r}")
+        if demo_decay_updates is not None and int(demo_decay_updates) <= 0:
+            raise ValueError(
+                f"demo_decay_updates must be a positive number of updates or None; got {demo_decay_updates!r}"
+            )
+        if int(demo_capacity) <= 0:
+            raise ValueError(f"demo_capacity must be a positive number of transitions; got {demo_capacity!r}")
+        self.demo_share, self.demo_decay_updates, self.samples = float(demo_share), demo_decay_updates, 0
+        self.demos = self.demo_base(int(demo_capacity), **self.demo_buffer_kwargs())
+
+    def demo_buffer_kwargs(self) -> dict[str, Any]:
+        """The arguments the demonstrations' buffer shares with this one (spaces, device, envs)."""
+        return _shape_kwargs(self)
 
     def current_share(self) -> float:
         """The demonstrations' share of the next batch."""
@@ -408,47 +428,22 @@ def _concatenate(parts: list[Any]) -> Any:
 class DemoReplayBuffer(_DemoSampling, ReplayBuffer):
     """SB3's ReplayBuffer with kept demonstrations (:class:`DemoCallback` builds it with ``demo_share``)."""
 
-    def __init__(
-        self,
-        *args: Any,
-        demo_share: float = 0.5,
-        demo_decay_updates: int | None = None,
-        demo_capacity: int = 10_000,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(*args, **kwargs)
-        self._setup_demos(ReplayBuffer, demo_share, demo_decay_updates, demo_capacity, **_shape_kwargs(self))
+    demo_base = ReplayBuffer
 
 
 class DemoDictReplayBuffer(_DemoSampling, DictReplayBuffer):
     """SB3's DictReplayBuffer with kept demonstrations."""
 
-    def __init__(
-        self,
-        *args: Any,
-        demo_share: float = 0.5,
-        demo_decay_updates: int | None = None,
-        demo_capacity: int = 10_000,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(*args, **kwargs)
-        self._setup_demos(DictReplayBuffer, demo_share, demo_decay_updates, demo_capacity, **_shape_kwargs(self))
+    demo_base = DictReplayBuffer
 
 
 class DemoNStepReplayBuffer(_DemoSampling, NStepReplayBuffer):
     """SB3's NStepReplayBuffer (TD3's ``n_steps``, the flat observation) with kept demonstrations."""
 
-    def __init__(
-        self,
-        *args: Any,
-        demo_share: float = 0.5,
-        demo_decay_updates: int | None = None,
-        demo_capacity: int = 10_000,
-        **kwargs: Any,
-    ) -> None:
-        super().__init__(*args, **kwargs)
-        shapes = {**_shape_kwargs(self), "n_steps": self.n_steps, "gamma": self.gamma}
-        self._setup_demos(NStepReplayBuffer, demo_share, demo_decay_updates, demo_capacity, **shapes)
+    demo_base = NStepReplayBuffer
+
+    def demo_buffer_kwargs(self) -> dict[str, Any]:
+        return {**super().demo_buffer_kwargs(), "n_steps": self.n_steps, "gamma": self.gamma}
 
 
 def _shape_kwargs(buffer: Any) -> dict[str, Any]:
