@@ -61,6 +61,42 @@ DISTRIBUTION: dict[str, tuple[str, str, float, bool]] = {
     "signed + velocity distribution, axes+acc x5": ("signed", "axes+acc", 100.0, True),
 }
 
+#: The content re-timed to the style's step sizes before the optimiser runs on it: name -> (the profile then
+#: optimised, "-": the re-timed content followed, no optimiser; the timing: ``uniform``, one playback speed,
+#: :func:`research.retiming.retime_to_style`, or ``monotone``, a free monotone timing,
+#: :func:`research.retiming.warp_to_speeds`).
+RETIMED: dict[str, tuple[str, str]] = {
+    "retimed follow": ("-", "uniform"),
+    "retimed faithful": ("faithful", "uniform"),
+    "retimed fidelity": ("fidelity", "uniform"),
+    "warped fidelity": ("fidelity", "monotone"),
+    "warped faithful": ("faithful", "monotone"),
+}
+
+#: How far re-timing alone can go: the content, unstyled, re-timed to the style's or (an oracle no method has) to
+#: the truth's own step sizes, uniformly (one playback speed, :func:`research.retiming.retiming_factor`) or with a
+#: free monotone timing (:func:`research.retiming.warp_to_speeds`): name -> (target, timing).
+RETIMING_BOUNDS: dict[str, tuple[str, str]] = {
+    "retimed follow, to the truth (oracle)": ("truth", "uniform"),
+    "warped follow, to the style": ("style", "monotone"),
+    "warped follow, to the truth (oracle)": ("truth", "monotone"),
+}
+
+#: The fidelity loss plus a whole-window term on how the motion is perceived to move, whatever the order in time:
+#: the sorted logarithms of its speeds, accelerations and jerks (each with its perceptual floor, 1 mm/s, 10 mm/s^2,
+#: 100 mm/s^3) against the style's (a 1-D Wasserstein-2 distance per quantity). A log scale counts a hand that
+#: stands still against one that creeps, and a burst against a steady pace, as a viewer does: name -> (weight, the
+#: derivative orders matched).
+LOG_KINEMATICS: dict[str, tuple[float, tuple[int, ...]]] = {
+    "fidelity + log speed distribution x0.03": (0.03, (1,)),
+    "fidelity + log speed distribution x0.1": (0.1, (1,)),
+    "fidelity + log speed distribution x0.3": (0.3, (1,)),
+    "fidelity + log speed distribution x1": (1.0, (1,)),
+    "fidelity + log kinematics distribution x0.03": (0.03, (1, 2, 3)),
+    "fidelity + log kinematics distribution x0.3": (0.3, (1, 2, 3)),
+    "fidelity + log kinematics distribution x3": (3.0, (1, 2, 3)),
+}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -78,7 +114,7 @@ def select_fidelity(table: pd.DataFrame, split: str = "tune") -> str:
     rows = table[(table["split"] == split) & (table["direction"] == "forward")]
     rows = rows[rows["recognised_perceptual"].notna()]  # judged by all three judges
     truth = rows[rows["candidate"] == "truth (reference)"]
-    candidates = rows[~rows["candidate"].isin(REFERENCES)]
+    candidates = rows[~rows["candidate"].isin([*REFERENCES, *RETIMING_BOUNDS])]  # the bounds see the truth
     if len(truth):
         candidates = candidates[candidates["content_error_mm"] <= float(truth["content_error_mm"].iloc[0])]
     if not len(candidates):
@@ -118,6 +154,75 @@ def smoothed_velocity_method(profile: str, samples: int, weight: float, iteratio
             return episode(generated) + weight * miss
 
         return optimize_windows(contents, styles, objective=objective, iterations=iterations).generated_mm
+
+    return run
+
+
+def retimed_method(profile: str, timing: str, iterations: int) -> transfer.Method:
+    """The optimiser under ``profile`` (or, for "-", nothing) on the contents re-timed (``timing``) to their
+    styles."""
+
+    def run(contents, styles, cases):
+        from npst3_gym.learn.optimize import optimize_windows
+        from research.retiming import retime_to_style, warp_to_speeds
+
+        retimed = retime_to_style(contents, styles) if timing == "uniform" else warp_to_speeds(contents, styles)
+        if profile == "-":
+            return retimed
+        return optimize_windows(retimed, styles, profile=profile, iterations=iterations).generated_mm
+
+    return run
+
+
+def retiming_bound_method(data: transfer.TransferData, target: str, timing: str) -> transfer.Method:
+    """The content re-timed (``timing``: ``uniform`` or ``monotone``) to the ``target``'s (``style`` or ``truth``)
+    step sizes, with no optimiser."""
+
+    def run(contents, styles, cases):
+        from research.retiming import retime, retiming_factor, warp_to_speeds
+
+        targets = styles if target == "style" else transfer.case_windows(data, cases)[2]
+        if timing == "uniform":
+            return retime(contents, retiming_factor(contents, targets))
+        return warp_to_speeds(contents, targets)
+
+    return run
+
+
+def log_kinematics_terms(generated, style, orders):
+    """(B,): the mean squared difference of the sorted log(|d^k x / dt^k| + floor) of the generated and the style
+    windows, summed over the orders k (floors: 1 mm/s, 10 mm/s^2, 100 mm/s^3; at 10 Hz, 0.1 mm per step^k)."""
+    import torch
+
+    total = torch.zeros(generated.shape[0], dtype=generated.dtype)
+    for order in orders:
+        g, s = (torch.diff(x, n=order, dim=-2).norm(dim=-1) for x in (generated, style))
+        g, s = (torch.sort(torch.log(x + 0.1), dim=-1).values for x in (g, s))
+        total = total + ((g - s) ** 2).mean(dim=-1)
+    return total
+
+
+def log_kinematics_method(weight: float, orders: tuple[int, ...], iterations: int) -> transfer.Method:
+    """The optimiser on the fidelity profile's episode loss plus ``weight`` x :func:`log_kinematics_terms`."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        weights, options = resolve_loss("fidelity")
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
+        style32 = style_t.float()
+
+        def objective(generated):
+            return episode(generated) + weight * log_kinematics_terms(generated, style32, orders)
+
+        return optimize_windows(
+            contents, styles, profile="fidelity", objective=objective, iterations=iterations
+        ).generated_mm
 
     return run
 
@@ -250,7 +355,8 @@ def main(argv: list[str] | None = None) -> int:
             previous = previous[previous["recognised_perceptual"].notna()]
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
-    for name in args.only or [*REFERENCES, *CANDIDATES, *SMOOTHED, *DISTRIBUTION]:
+    families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
+    for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
         started = time.perf_counter()
@@ -262,6 +368,18 @@ def main(argv: list[str] | None = None) -> int:
             profile, weights = "faithful", {"velocity_distribution": weight, **({} if keep else {"velocity": 0.0})}
             options = {"velocity": velocity, "matched": matched}
             method = distribution_method(velocity, matched, weight, keep, args.iterations)
+        elif name in RETIMED:
+            profile, timing = RETIMED[name]
+            weights, options = {}, {"content": f"re-timed ({timing}) to the style"}
+            method = retimed_method(profile, timing, args.iterations)
+        elif name in RETIMING_BOUNDS:
+            target, timing = RETIMING_BOUNDS[name]
+            profile, weights, options = "-", {}, {"content": f"re-timed ({timing}) to the {target}"}
+            method = retiming_bound_method(data, target, timing)
+        elif name in LOG_KINEMATICS:
+            weight, orders = LOG_KINEMATICS[name]
+            profile, weights, options = "fidelity", {"log_kinematics": weight}, {"orders": list(orders)}
+            method = log_kinematics_method(weight, orders, args.iterations)
         elif name in SMOOTHED:
             profile, samples, weight = SMOOTHED[name]
             weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
