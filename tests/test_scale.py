@@ -529,8 +529,7 @@ def test_a_trial_past_its_time_limit_is_pruned_and_the_summary_names_it(tmp_path
 
 @pytest.mark.slow
 def test_the_best_trial_and_a_trial_id_train_with_their_hyperparameters(tmp_path):
-    from stable_baselines3 import TD3
-
+    from npst3_gym.sb3.style_policy import load_td3
     from npst3_gym.sb3.zoo import find_model
 
     storage = default_storage(tmp_path / "logs", STUDY)
@@ -544,7 +543,7 @@ def test_the_best_trial_and_a_trial_id_train_with_their_hyperparameters(tmp_path
     # rl_zoo3's own way: the trial's hyperparameters on the default config (trial 0 cannot: rl_zoo3 tests `if trial_id`)
     _run([*train, "-f", "b", "--storage", storage, "--study-name", STUDY, "--trial-id", "1"], tmp_path)
     for folder, trial in (("a", study.best_trial), ("b", study.trials[1])):
-        model = TD3.load(find_model(tmp_path / folder, "NPST3-Point-v0"), device="cpu")
+        model = load_td3(find_model(tmp_path / folder, "NPST3-Point-v0"), device="cpu")
         assert model.lr_schedule(1.0) == trial.params["learning_rate"]
         assert model.batch_size == trial.params["batch_size"]
         assert model.n_steps == trial.params["n_steps"] and model.gamma == trial.params["gamma"]

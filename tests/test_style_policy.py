@@ -103,3 +103,19 @@ def test_tampered_or_foreign_files_are_refused(tmp_path, untrained_policy):
 def test_bad_sources(source, robot, error, message):
     with pytest.raises(error, match=message):
         load_policy(source, robot)
+
+
+def test_loading_an_n_step_model_keeps_its_n_step_returns_without_a_false_warning(tmp_path):
+    import warnings
+
+    from stable_baselines3 import TD3
+    from stable_baselines3.common.buffers import NStepReplayBuffer
+
+    from npst3_gym.sb3.style_policy import load_td3
+
+    TD3("MlpPolicy", "Pendulum-v1", n_steps=3, buffer_size=100, device="cpu").save(tmp_path / "model.zip")
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        model = load_td3(tmp_path / "model.zip", device="cpu")
+    assert model.n_steps == 3 and model.replay_buffer_class is NStepReplayBuffer
+    assert model.replay_buffer_kwargs == {"n_steps": 3, "gamma": model.gamma}

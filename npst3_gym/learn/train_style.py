@@ -443,10 +443,10 @@ class StyleTrainer:
         return follow_start(model)
 
     def refine_recipe(self) -> None:
-        from stable_baselines3 import TD3
 
         from npst3_gym.learn.cloning import Dataset, clone_style
         from npst3_gym.learn.refine import RefineSettings, refine_actor
+        from npst3_gym.sb3.style_policy import load_td3
 
         state, run, budget = self.state, self.run, self.budget
         if "plan" not in state:
@@ -454,7 +454,7 @@ class StyleTrainer:
         plan = state["plan"]
         state["settings"] = {"clone": plan, "jerk_weight": JERK_WEIGHT}
         if run.resuming and run.exists("model.zip"):
-            model = TD3.load(run.file("model.zip"), device="cpu")
+            model = load_td3(run.file("model.zip"), device="cpu")
         else:
             model = self._new_model()
         if state["phase"] == "start":
@@ -585,7 +585,7 @@ class StyleTrainer:
         from npst3_gym.core.names import ENV_BY_ROBOT
         from npst3_gym.envs.wrappers import apply_wrappers
         from npst3_gym.sb3.policies import NPST3Policy, follow_start, scalable_actor_optimizer
-        from npst3_gym.sb3.style_policy import start_from
+        from npst3_gym.sb3.style_policy import load_td3, start_from
 
         state, run, budget = self.state, self.run, self.budget
         config = td3_config_entry(self.td3_config)
@@ -649,7 +649,7 @@ class StyleTrainer:
             env = make_vec_env(make_env, n_envs=n_envs, seed=self.seed) if n_envs > 1 else make_env()
         state["settings"]["vector_env"] = "batched" if batched is not None else ("dummy" if n_envs > 1 else "none")
         if run.resuming and run.exists("model.zip"):
-            model = TD3.load(run.file("model.zip"), env=env, device="cpu")
+            model = load_td3(run.file("model.zip"), env=env, device="cpu")
             if run.exists("replay.pkl"):
                 model.load_replay_buffer(run.file("replay.pkl"))
         else:

@@ -36,7 +36,7 @@ from typing import Any, Literal, TypeAlias
 import numpy as np
 from numpy.typing import NDArray
 
-from npst3_gym.core.files import atomic_write, sha256, warn_pickle_once
+from npst3_gym.core.files import PathLike, atomic_write, sha256, warn_pickle_once
 from npst3_gym.core.losses import loss_profile
 from npst3_gym.core.motion import WINDOW_SAMPLES
 from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
@@ -281,12 +281,33 @@ def _load_actor_file(weights: Path) -> StylePolicy:
     return StylePolicy(policy.actor, card["action_mode"], bool(card["time_feature"]), card.get("style"), card)
 
 
-def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
+def load_td3(path: PathLike, **kwargs: Any) -> Any:
+    """``stable_baselines3.TD3.load(path, **kwargs)``, without SB3's false alarm on n-step models.
+
+    A model trained with ``n_steps`` > 1 saves ``replay_buffer_class=NStepReplayBuffer`` with ``n_steps`` and
+    ``gamma`` in its ``replay_buffer_kwargs``; loading it, SB3 warns that ``n_steps`` "is ignored because a custom
+    replay_buffer_class was passed", although the saved kwargs do set the n-step returns up. Only that warning is
+    silenced, and only when the loaded model's buffer kwargs carry its ``n_steps``.
+    """
+    import warnings
+
     from stable_baselines3 import TD3
 
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        model = TD3.load(Path(path), **kwargs)
+    configured = model.replay_buffer_kwargs.get("n_steps") == model.n_steps
+    for warning in caught:
+        false_alarm = configured and "is ignored because a custom `replay_buffer_class`" in str(warning.message)
+        if not false_alarm:
+            warnings.warn_explicit(warning.message, warning.category, warning.filename, warning.lineno)
+    return model
+
+
+def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
     warn_pickle_once(path, "SB3 model zip")
     try:
-        model = TD3.load(path, device="cpu")
+        model = load_td3(path, device="cpu")
     except Exception as error:
         raise ValueError(f"{path}: not a loadable SB3 TD3 zip ({type(error).__name__}: {error})") from error
     saved = saved_env_kwargs(path)
