@@ -15,6 +15,7 @@ import json
 import time
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 
 from npst3_gym.core.names import OPTIMIZE_ITERATIONS
@@ -97,6 +98,18 @@ LOG_KINEMATICS: dict[str, tuple[float, tuple[int, ...]]] = {
     "fidelity + log kinematics distribution x3": (3.0, (1, 2, 3)),
 }
 
+#: Emotion as a change of the action, not a level: the style comes with its *reference*, the style's action acted
+#: in the content's style (forward: the normal version of B; reverse: B in the content's emotion), and the term asks
+#: the sorted log speeds, accelerations and jerks of the motion to differ from the content's as the style's differ
+#: from the reference's (an analogy, content : motion :: reference : style). It needs a second demo per style, which
+#: the benchmark has and NPST3 does not: name -> (weight, the fidelity loss's style weight).
+ANALOGY: dict[str, tuple[float, float]] = {
+    "fidelity + kinematic analogy x0.3": (0.3, 1.0),
+    "fidelity + kinematic analogy x1": (1.0, 1.0),
+    "fidelity + kinematic analogy x3": (3.0, 1.0),
+    "fidelity without style + kinematic analogy x1": (1.0, 0.0),
+}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -109,9 +122,17 @@ judges (nearest-centroid, 1-NN, perceptual), among those whose mean content erro
 emotional version of the action departs that far from the normal one); ties go to the larger perceptual closed share."""
 
 
-def select_fidelity(table: pd.DataFrame, split: str = "tune") -> str:
-    """The candidate that :data:`RULE` picks from the search's rows (``split``: the split it looks at)."""
+#: The candidates the rule chose ``fidelity`` from (the first round: settings, smoothed and time-free velocity).
+#: The second round (re-timing, the log-kinematics term) ran after the choice, to beat it: a second-round candidate
+#: would replace ``fidelity`` only by beating it on the held-out split too (:func:`second_round`).
+FIRST_ROUND: tuple[str, ...] = (*CANDIDATES, *SMOOTHED, *DISTRIBUTION)
+
+
+def select_fidelity(table: pd.DataFrame, split: str = "tune", names: tuple[str, ...] = FIRST_ROUND) -> str:
+    """The candidate that :data:`RULE` picks from the search's rows of ``names`` (``split``: the split it looks
+    at)."""
     rows = table[(table["split"] == split) & (table["direction"] == "forward")]
+    rows = rows[rows["candidate"].isin([*names, *REFERENCES])]
     rows = rows[rows["recognised_perceptual"].notna()]  # judged by all three judges
     truth = rows[rows["candidate"] == "truth (reference)"]
     candidates = rows[~rows["candidate"].isin([*REFERENCES, *RETIMING_BOUNDS])]  # the bounds see the truth
@@ -122,6 +143,25 @@ def select_fidelity(table: pd.DataFrame, split: str = "tune") -> str:
     score = candidates[["recognised", "recognised_1nn", "recognised_perceptual"]].mean(axis=1)
     ranked = candidates.assign(score=score).sort_values(["score", "closed_perceptual_median"], ascending=False)
     return str(ranked["candidate"].iloc[0])
+
+
+def second_round(table: pd.DataFrame) -> str:
+    """The verdict on the second round: the rule's pick among its candidates on the tune split, and how it compares
+    with the first round's on the held-out split (one sentence)."""
+    names = tuple(name for name in (*RETIMED, *LOG_KINEMATICS) if name in set(table["candidate"]))
+    if not names:
+        return "No second-round candidate has run."
+    pick, first = select_fidelity(table, names=names), select_fidelity(table)
+    rows = table[(table["split"] == "held-out") & (table["direction"] == "forward")].set_index("candidate")
+    judges = ["recognised", "recognised_1nn", "recognised_perceptual"]
+    if pick not in rows.index or first not in rows.index:
+        return f"The rule's pick of the second round, {pick}, has not run on the held-out split."
+    mean_pick, mean_first = rows.loc[pick, judges].mean(), rows.loc[first, judges].mean()
+    verdict = "replaces" if mean_pick > mean_first else "does not replace"
+    return (
+        f"The rule's pick of the second round on the tune split, {pick}, reads as the emotion in {mean_pick:.0%} of "
+        f"the held-out forward cases (mean of the three judges) against {mean_first:.0%} for {first}: it {verdict} it."
+    )
 
 
 def smoothed_velocity_method(profile: str, samples: int, weight: float, iterations: int) -> transfer.Method:
@@ -185,6 +225,48 @@ def retiming_bound_method(data: transfer.TransferData, target: str, timing: str)
         if timing == "uniform":
             return retime(contents, retiming_factor(contents, targets))
         return warp_to_speeds(contents, targets)
+
+    return run
+
+
+def _sorted_log_kinematics(motion, orders=(1, 2, 3)):
+    """(B, 50, 3) mm -> the sorted log(|d^k x| + 0.1 mm) of each order k, concatenated (B, 49 + 48 + 47)."""
+    import torch
+
+    parts = [torch.sort(torch.log(torch.diff(motion, n=k, dim=-2).norm(dim=-1) + 0.1), dim=-1).values for k in orders]
+    return torch.cat(parts, dim=-1)
+
+
+def analogy_method(data: transfer.TransferData, weight: float, style_weight: float, iterations: int):
+    """The optimiser on the fidelity loss (its style weight ``style_weight``) plus ``weight`` x the kinematic
+    analogy term (:data:`ANALOGY`)."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        scales = transfer.case_windows(data, cases)[3]
+        references = np.stack([data.windows[(c.style_action, c.content_style)] for c in cases]) * scales[:, None, None]
+        weights, options = resolve_loss("fidelity", {"style": style_weight})
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
+        change = _sorted_log_kinematics(style_t) - _sorted_log_kinematics(torch.as_tensor(references))
+        target = (_sorted_log_kinematics(content_t) + change).float()
+
+        def objective(generated):
+            return episode(generated) + weight * ((_sorted_log_kinematics(generated) - target) ** 2).mean(dim=-1)
+
+        return optimize_windows(
+            contents,
+            styles,
+            profile="fidelity",
+            weights={"style": style_weight},
+            objective=objective,
+            iterations=iterations,
+        ).generated_mm
 
     return run
 
@@ -314,13 +396,16 @@ def write_report(log: Path, results_md: Path) -> None:
             "case of the split; the judges and errors as in the section above, errors in human mm). Candidates are "
             "the faithful loss with one or two settings changed, with a smoothed signed-velocity term added, or with "
             "its velocity term replaced (or joined) by a time-free one that matches the sorted step sizes and second "
-            "differences of the generated and style prefixes (`research/transfer_profiles.py` lists them). "
+            "differences of the generated and style prefixes (the first round); then, to beat the choice, the content "
+            "re-timed to the style (one playback speed, or a free monotone timing) before the optimiser, and the "
+            "fidelity loss plus a term on the sorted log speeds, accelerations and jerks (the second round). Rows "
+            "marked *oracle* re-time the unstyled content to the truth's own step sizes, which no method knows: how "
+            "far re-timing alone could go (`research/transfer_profiles.py` lists every candidate). "
             f"**Selection rule** (`select_fidelity`): {' '.join(RULE.split())} "
-            f"**Chosen on the tune split: {select_fidelity(table)}.** Held-out rows were run after the choice, for the "
-            "chosen candidate and the faithful loss (and for information, for a few others); "
-            "seconds are wall-clock on a 2-core machine shared with other jobs. What the numbers say (the faithful "
-            "optimum copies the style action's timing; angry and reverse need re-timing): "
-            "[research/results/transfer_findings.md](../research/results/transfer_findings.md).",
+            f"**Chosen on the tune split from the first round: {select_fidelity(table)}.** {second_round(table)} "
+            "Held-out rows were run after the choice, for the chosen candidate, the faithful loss and the second "
+            "round's candidates; seconds are wall-clock on a 2-core machine shared with other jobs. What the numbers "
+            "say: [research/results/transfer_findings.md](../research/results/transfer_findings.md).",
             "",
             markdown_table(table[columns], formats),
             "",
@@ -355,7 +440,7 @@ def main(argv: list[str] | None = None) -> int:
             previous = previous[previous["recognised_perceptual"].notna()]
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
-    families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
+    families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS, ANALOGY]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -376,6 +461,10 @@ def main(argv: list[str] | None = None) -> int:
             target, timing = RETIMING_BOUNDS[name]
             profile, weights, options = "-", {}, {"content": f"re-timed ({timing}) to the {target}"}
             method = retiming_bound_method(data, target, timing)
+        elif name in ANALOGY:
+            weight, style_weight = ANALOGY[name]
+            profile, weights, options = "fidelity", {"analogy": weight, "style": style_weight}, {"reference": "B"}
+            method = analogy_method(data, weight, style_weight, args.iterations)
         elif name in LOG_KINEMATICS:
             weight, orders = LOG_KINEMATICS[name]
             profile, weights, options = "fidelity", {"log_kinematics": weight}, {"orders": list(orders)}

@@ -125,8 +125,10 @@ def test_benchmark_runs_every_method_and_reports(small_data, tmp_path: Path) -> 
     table = transfer.run_benchmark(data, methods, splits=transfer.SPLITS)
     summary = transfer.summarise(table)
     forward = summary[(summary["direction"] == "forward") & (summary["split"] == "tune")].set_index("method")
-    assert set(forward.index) == {"follow", "truth", "optimize faithful", "policy synthetic"}
+    assert set(forward.index) == {"follow", "truth", "style", "optimize faithful", "policy synthetic"}
     assert forward.loc["truth", "closed_median"] == pytest.approx(1.0)
+    for judge in ("recognised", "recognised_1nn", "recognised_perceptual"):  # every clip is a style and a truth
+        assert forward.loc["style", judge] == pytest.approx(forward.loc["truth", judge])
     assert forward.loc["follow", "content_error_mm"] < 1e-9
     reverse = summary[summary["direction"] == "reverse"]
     assert "policy synthetic" not in set(reverse["method"])  # a policy transfers only its own emotion

@@ -382,6 +382,17 @@ def truth_method(data: TransferData) -> Method:
     return run
 
 
+def style_method(
+    contents: NDArray[np.float64], styles: NDArray[np.float64], cases: Sequence[Case]
+) -> NDArray[np.float64]:
+    """The style demo itself, in place of the content: what copying the style would give.
+
+    Every clip is the style of some cases and the truth of others, and each case's judges leave out both its
+    actions, so the classifier judges recognise the style exactly as often as the truth: the truth's recognition is
+    the style demo's own. Its content error is the price of copying the style outright."""
+    return styles.copy()
+
+
 def run_benchmark(
     data: TransferData,
     methods: Mapping[str, tuple[Method, Sequence[str]]],
@@ -646,7 +657,7 @@ def benchmark_methods(
     iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
 ) -> dict[str, tuple[Method, Sequence[str]]]:
-    """The methods the command reports: follow and the truth (both directions), the optimiser under each profile
+    """The methods the command reports: follow, the truth and the style demo itself (both directions), the optimiser under each profile
     (both), the bundled policy families and any ``policies`` (name -> label -> policy source; forward only, since
     a policy transfers its one emotion)."""
     from npst3_gym.core.losses import loss_profile
@@ -654,6 +665,7 @@ def benchmark_methods(
     methods: dict[str, tuple[Method, Sequence[str]]] = {
         "follow": (follow_method, DIRECTIONS),
         "truth": (truth_method(data), DIRECTIONS),
+        "style": (style_method, DIRECTIONS),
     }
     for profile in profiles:
         name = loss_profile(profile).name
