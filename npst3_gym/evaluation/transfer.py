@@ -24,6 +24,10 @@ Protocol (docs/results.md, "Ground truth"):
 - **Splits.** :data:`TUNE_ACTIONS` and :data:`HELD_OUT_ACTIONS` (each two gestures and three
   locomotions): a case is ``tune`` or ``held-out`` when A and B both lie in that half, else ``mixed``.
   Profiles are chosen on ``tune`` cases only.
+- **References.** ``follow`` (the content, unstyled), ``truth`` and ``style`` (the style demo itself in place of
+  the motion). Every clip is a style in some cases and the truth in others, and each case's judges leave out both
+  its actions, so the classifier judges recognise the style exactly as often as the truth: matching the truth's
+  recognition means reading as the emotion as clearly as the demonstration does.
 - **Judges**, none of which sees an encoder or a loss: a nearest-centroid kinematic classifier
   (:class:`npst3_gym.core.kinematics.StyleClassifier`) and a 1-nearest-neighbour one, both trained on the
   real clips of every action except A and B, label the motion; the *closed* share of the kinematic
@@ -574,7 +578,10 @@ def markdown_section(table: Any, data: TransferData, *, command: str, figure: st
         "nearest-centroid judge's features), content and end errors (human mm), the rhythm (the correlation of the "
         "motion's speed profile with the style's and with the truth's: a method that copies the style action's "
         "timing scores high on the first), "
-        "jitter (reversal rate) against the truth's. Profiles were chosen on the tune split only "
+        "jitter (reversal rate) against the truth's. `style` is the style demo itself in place of the motion: every "
+        "clip is a style in some cases and the truth in others, and each case's judges leave out both its actions, so "
+        "the classifier judges recognise the style exactly as often as the truth. Profiles were chosen on the tune "
+        "split only "
         f"(A and B in {', '.join(TUNE_ACTIONS)}); held-out: A and B in {', '.join(HELD_OUT_ACTIONS)}.",
         "",
         f"Nearest-centroid judges on the real clips, leave one action out: {judges.clip_accuracy():.0%} (raw), "
@@ -657,9 +664,9 @@ def benchmark_methods(
     iterations: int = OPTIMIZE_ITERATIONS,
     encoder: Any = None,
 ) -> dict[str, tuple[Method, Sequence[str]]]:
-    """The methods the command reports: follow, the truth and the style demo itself (both directions), the optimiser under each profile
-    (both), the bundled policy families and any ``policies`` (name -> label -> policy source; forward only, since
-    a policy transfers its one emotion)."""
+    """The methods the command reports: follow, the truth and the style demo itself (both directions), the
+    optimiser under each profile (both), the bundled policy families and any ``policies`` (name -> label -> policy
+    source; forward only, since a policy transfers its one emotion)."""
     from npst3_gym.core.losses import loss_profile
 
     methods: dict[str, tuple[Method, Sequence[str]]] = {
