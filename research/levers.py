@@ -24,7 +24,7 @@ def _demos(critic: dict[str, Any] | None = None, **demos: Any) -> dict[str, Any]
     return {
         "policy_kwargs": critic or {"preset": "cpu", "reward_critic": True},
         "learning_starts": 0,
-        "callback": [*REWARD_CRITIC["callback"], {DEMOS: {"episodes": 200, **demos}}],
+        "callback": [*REWARD_CRITIC["callback"], {DEMOS: {"episodes": 200, **demos}}],  # ``demos`` may override
     }
 
 
@@ -122,6 +122,20 @@ LEVERS: dict[str, dict[str, Any]] = {
         **_CLONE,
         **_DAGGER,
     ),
+    # the clone's held-out gain is below its validation gain (calm 0.28 / 0.39, sad 0.37 / 0.53) and TD3 lowers it:
+    # five times the optimiser's episodes for the clone to generalise, and the clone kept while the critic learns it
+    # (the actor held still for 2,000 updates, then at 1/100 of the critic's rate)
+    "demos1000-clone-dagger-share0.5-warmup-actor0.01": {
+        **_demos(
+            {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+            episodes=1000,
+            demo_share=0.5,
+            demo_capacity=60_000,
+            **_CLONE,
+            **_DAGGER,
+        ),
+        "critic_warmup": 2000,
+    },
     "demos-clone-dagger-share0.5-decay": _demos(demo_share=0.5, demo_decay_updates=5000, **_CLONE, **_DAGGER),
     "demos-clone-dagger": _demos(**_CLONE, **_DAGGER),
     "demos-clone-dagger-share0.5-nocritic": _demos({"preset": "cpu"}, demo_share=0.5, **_CLONE, **_DAGGER),

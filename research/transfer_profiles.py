@@ -97,17 +97,22 @@ LOG_KINEMATICS: dict[str, tuple[float, tuple[int, ...]]] = {
     "fidelity + log kinematics distribution x0.3": (0.3, (1, 2, 3)),
     "fidelity + log kinematics distribution x3": (3.0, (1, 2, 3)),
 }
+#: The same terms optimised with :data:`ROUGH_TERM_OPTIMISER` (the ones above: the default optimiser).
+LOG_KINEMATICS_SLOW: dict[str, tuple[float, tuple[int, ...]]] = {
+    "fidelity + log speed distribution x0.3, lr 0.02 x300": (0.3, (1,)),
+    "fidelity + log kinematics distribution x0.3, lr 0.02 x300": (0.3, (1, 2, 3)),
+}
 
 #: Emotion as a change of the action, not a level: the style comes with its *reference*, the style's action acted
 #: in the content's style (forward: the normal version of B; reverse: B in the content's emotion), and the term asks
 #: the sorted log speeds, accelerations and jerks of the motion to differ from the content's as the style's differ
 #: from the reference's (an analogy, content : motion :: reference : style). It needs a second demo per style, which
-#: the benchmark has and NPST3 does not: name -> (weight, the fidelity loss's style weight).
-ANALOGY: dict[str, tuple[float, float]] = {
-    "fidelity + kinematic analogy x0.3": (0.3, 1.0),
-    "fidelity + kinematic analogy x1": (1.0, 1.0),
-    "fidelity + kinematic analogy x3": (3.0, 1.0),
-    "fidelity without style + kinematic analogy x1": (1.0, 0.0),
+#: the benchmark has and NPST3 does not: name -> (weight, the fidelity loss's style weight, the optimiser's settings:
+#: the default, or :data:`ROUGH_TERM_OPTIMISER`).
+ANALOGY: dict[str, tuple[float, float, bool]] = {
+    "fidelity + kinematic analogy x1": (1.0, 1.0, False),
+    "fidelity + kinematic analogy x1, lr 0.02 x300": (1.0, 1.0, True),
+    "fidelity without style + kinematic analogy x1, lr 0.02 x300": (1.0, 0.0, True),
 }
 
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
@@ -148,7 +153,7 @@ def select_fidelity(table: pd.DataFrame, split: str = "tune", names: tuple[str, 
 def second_round(table: pd.DataFrame) -> str:
     """The verdict on the second round: the rule's pick among its candidates on the tune split, and how it compares
     with the first round's on the held-out split (one sentence)."""
-    names = tuple(name for name in (*RETIMED, *LOG_KINEMATICS) if name in set(table["candidate"]))
+    names = tuple(name for name in (*RETIMED, *LOG_KINEMATICS, *LOG_KINEMATICS_SLOW) if name in set(table["candidate"]))
     if not names:
         return "No second-round candidate has run."
     pick, first = select_fidelity(table, names=names), select_fidelity(table)
@@ -229,6 +234,13 @@ def retiming_bound_method(data: transfer.TransferData, target: str, timing: str)
     return run
 
 
+#: The optimiser's settings for the log-kinematics and analogy terms: their jerk and log terms punish Adam's first
+#: step at the default rate (0.2, which moves every step of the window at once), and at 60 iterations the optimum
+#: stays worse than following on some windows; at rate 0.02 and 300 iterations the objective on 12 tune windows
+#: falls to 3.3, against 6.2 at the default (the fidelity loss itself: 0.48 at the default, 0.54 at these).
+ROUGH_TERM_OPTIMISER = {"learning_rate": 0.02, "iterations": 300}
+
+
 def _sorted_log_kinematics(motion, orders=(1, 2, 3)):
     """(B, 50, 3) mm -> the sorted log(|d^k x| + 0.1 mm) of each order k, concatenated (B, 49 + 48 + 47)."""
     import torch
@@ -237,9 +249,10 @@ def _sorted_log_kinematics(motion, orders=(1, 2, 3)):
     return torch.cat(parts, dim=-1)
 
 
-def analogy_method(data: transfer.TransferData, weight: float, style_weight: float, iterations: int):
+def analogy_method(data: transfer.TransferData, weight: float, style_weight: float, iterations: int, slow: bool):
     """The optimiser on the fidelity loss (its style weight ``style_weight``) plus ``weight`` x the kinematic
-    analogy term (:data:`ANALOGY`)."""
+    analogy term (:data:`ANALOGY`); ``slow``: with :data:`ROUGH_TERM_OPTIMISER`."""
+    settings = ROUGH_TERM_OPTIMISER if slow else {"iterations": iterations}
 
     def run(contents, styles, cases):
         import torch
@@ -260,12 +273,7 @@ def analogy_method(data: transfer.TransferData, weight: float, style_weight: flo
             return episode(generated) + weight * ((_sorted_log_kinematics(generated) - target) ** 2).mean(dim=-1)
 
         return optimize_windows(
-            contents,
-            styles,
-            profile="fidelity",
-            weights={"style": style_weight},
-            objective=objective,
-            iterations=iterations,
+            contents, styles, profile="fidelity", weights={"style": style_weight}, objective=objective, **settings
         ).generated_mm
 
     return run
@@ -284,8 +292,12 @@ def log_kinematics_terms(generated, style, orders):
     return total
 
 
-def log_kinematics_method(weight: float, orders: tuple[int, ...], iterations: int) -> transfer.Method:
-    """The optimiser on the fidelity profile's episode loss plus ``weight`` x :func:`log_kinematics_terms`."""
+def log_kinematics_method(
+    weight: float, orders: tuple[int, ...], iterations: int, slow: bool = False
+) -> transfer.Method:
+    """The optimiser on the fidelity profile's episode loss plus ``weight`` x :func:`log_kinematics_terms`;
+    ``slow``: with :data:`ROUGH_TERM_OPTIMISER`."""
+    settings = ROUGH_TERM_OPTIMISER if slow else {"iterations": iterations}
 
     def run(contents, styles, cases):
         import torch
@@ -302,9 +314,7 @@ def log_kinematics_method(weight: float, orders: tuple[int, ...], iterations: in
         def objective(generated):
             return episode(generated) + weight * log_kinematics_terms(generated, style32, orders)
 
-        return optimize_windows(
-            contents, styles, profile="fidelity", objective=objective, iterations=iterations
-        ).generated_mm
+        return optimize_windows(contents, styles, profile="fidelity", objective=objective, **settings).generated_mm
 
     return run
 
@@ -400,7 +410,11 @@ def write_report(log: Path, results_md: Path) -> None:
             "re-timed to the style (one playback speed, or a free monotone timing) before the optimiser, and the "
             "fidelity loss plus a term on the sorted log speeds, accelerations and jerks (the second round). Rows "
             "marked *oracle* re-time the unstyled content to the truth's own step sizes, which no method knows: how "
-            "far re-timing alone could go (`research/transfer_profiles.py` lists every candidate). "
+            "far re-timing alone could go. Rows named *kinematic analogy* see a second demo, the style's action acted "
+            "in the content's style, which NPST3 does not have: they test whether an emotion transfers as a change of "
+            "the action rather than as its level, and are not candidates (some ran forward only; rows marked "
+            "*lr 0.02 x300* used a slower optimiser that their rough terms need). `research/transfer_profiles.py` "
+            "lists every candidate. "
             f"**Selection rule** (`select_fidelity`): {' '.join(RULE.split())} "
             f"**Chosen on the tune split from the first round: {select_fidelity(table)}.** {second_round(table)} "
             "Held-out rows were run after the choice, for the chosen candidate, the faithful loss and the second "
@@ -420,6 +434,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--split", default="tune", choices=transfer.SPLITS)
     parser.add_argument("--only", nargs="*", help="candidate names to run (default: all)")
     parser.add_argument("--iterations", type=int, default=OPTIMIZE_ITERATIONS)
+    parser.add_argument("--directions", nargs="+", default=list(transfer.DIRECTIONS), choices=transfer.DIRECTIONS)
     parser.add_argument("--log", type=Path, default=LOG)
     parser.add_argument("--report", type=Path, help="only write the search's table into REPORT/results.md from --log")
     args = parser.parse_args(argv)
@@ -440,7 +455,8 @@ def main(argv: list[str] | None = None) -> int:
             previous = previous[previous["recognised_perceptual"].notna()]
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
-    families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS, ANALOGY]
+    families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -462,13 +478,16 @@ def main(argv: list[str] | None = None) -> int:
             profile, weights, options = "-", {}, {"content": f"re-timed ({timing}) to the {target}"}
             method = retiming_bound_method(data, target, timing)
         elif name in ANALOGY:
-            weight, style_weight = ANALOGY[name]
+            weight, style_weight, slow = ANALOGY[name]
             profile, weights, options = "fidelity", {"analogy": weight, "style": style_weight}, {"reference": "B"}
-            method = analogy_method(data, weight, style_weight, args.iterations)
-        elif name in LOG_KINEMATICS:
-            weight, orders = LOG_KINEMATICS[name]
+            options.update(ROUGH_TERM_OPTIMISER if slow else {})
+            method = analogy_method(data, weight, style_weight, args.iterations, slow)
+        elif name in LOG_KINEMATICS or name in LOG_KINEMATICS_SLOW:
+            slow = name in LOG_KINEMATICS_SLOW
+            weight, orders = (LOG_KINEMATICS_SLOW if slow else LOG_KINEMATICS)[name]
             profile, weights, options = "fidelity", {"log_kinematics": weight}, {"orders": list(orders)}
-            method = log_kinematics_method(weight, orders, args.iterations)
+            options.update(ROUGH_TERM_OPTIMISER if slow else {})
+            method = log_kinematics_method(weight, orders, args.iterations, slow)
         elif name in SMOOTHED:
             profile, samples, weight = SMOOTHED[name]
             weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
@@ -478,7 +497,7 @@ def main(argv: list[str] | None = None) -> int:
             method = transfer.optimize_method(
                 profile, weights=weights or None, options=options or None, iterations=args.iterations
             )
-        table = transfer.run_benchmark(data, {name: (method, transfer.DIRECTIONS)}, splits=(args.split,))
+        table = transfer.run_benchmark(data, {name: (method, tuple(args.directions))}, splits=(args.split,))
         summary = transfer.summarise(table)
         summary.insert(0, "candidate", name)
         summary["settings"] = json.dumps({"profile": profile, "weights": weights, "options": options})
