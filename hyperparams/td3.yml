@@ -26,7 +26,7 @@ NPST3-Point-v0:
 NPST3-Panda-v0:
   n_timesteps: 100000
   policy: npst3_gym.sb3.policies.NPST3Policy
-  policy_kwargs: {preset: cpu}
+  policy_kwargs: {preset: cpu, reward_critic: true}
   learning_rate: 0.001
   buffer_size: 200000
   batch_size: 256
@@ -42,12 +42,12 @@ NPST3-Panda-v0:
   target_noise_clip: 0.5
   env_wrapper:
   - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
-  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+  callback: [npst3_gym.sb3.callbacks.LossTermsCallback, npst3_gym.sb3.callbacks.RewardCriticSetup]
   monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))
 NPST3-TEO-v0:
   n_timesteps: 100000
   policy: npst3_gym.sb3.policies.NPST3Policy
-  policy_kwargs: {preset: cpu}
+  policy_kwargs: {preset: cpu, reward_critic: true}
   learning_rate: 0.001
   buffer_size: 200000
   batch_size: 256
@@ -63,5 +63,5 @@ NPST3-TEO-v0:
   target_noise_clip: 0.5
   env_wrapper:
   - npst3_gym.envs.wrappers.EnvOptions: {action_mode: residual, time_feature: true}
-  callback: npst3_gym.sb3.callbacks.LossTermsCallback
+  callback: [npst3_gym.sb3.callbacks.LossTermsCallback, npst3_gym.sb3.callbacks.RewardCriticSetup]
   monitor_kwargs: dict(info_keywords=('end_error_mm', 'mean_position_error_mm'))

@@ -10,6 +10,8 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv
 
 import npst3_gym  # noqa: F401 - registers the envs
+from npst3_gym.core.motion import RT_MM
+from npst3_gym.core.stepping import commanded_point
 from npst3_gym.envs.wrappers import EnvOptions, FlatObservation, RelativeToFollow
 from npst3_gym.sb3.callbacks import RewardCriticSetup
 from npst3_gym.sb3.critics import RewardCritic, afterstate, configure_reward_critic
@@ -59,6 +61,35 @@ def test_the_known_reward_is_the_envs_step_reward(env_kwargs, flat):
         obs, reward, terminated, _, _ = env.step(action)
         assert predicted == pytest.approx(reward, rel=1e-4, abs=1e-7)  # float32 against the env's float64
     assert terminated
+
+
+@pytest.mark.parametrize("env_id", ["NPST3-Panda-v0", "NPST3-TEO-v0"])
+def test_on_a_robot_the_afterstate_is_the_commanded_point_and_the_known_reward_near_the_envs(env_id):
+    """The robots' default (td3.yml): the afterstate writes in the point the action commands, exactly; the known
+    reward is that point's, a tracking error (~2 mm) from the reward of the point the arm reached."""
+    env = EnvOptions(gym.make(env_id, style="happy"), action_mode="residual", time_feature=True)
+    model = _model(env)
+    assert configure_reward_critic(model, env)
+    core = env.unwrapped
+    known, rewards, errors = model.critic.known_reward, [], []
+    rng = np.random.default_rng(3)
+    obs, _ = env.reset(seed=4)
+    for n in range(1, 50):
+        action = rng.normal(0.0, 0.3, 3).clip(-1, 1).astype(np.float32)
+        commanded = commanded_point(action, core.generated_mm[n - 1], core.content_mm[n], "residual")
+        tensor, _ = model.policy.obs_to_tensor(obs)
+        after = afterstate(tensor, torch.as_tensor(action)[None])
+        np.testing.assert_allclose(after["generated"][0, n].numpy() * RT_MM, commanded, atol=1e-3)  # float32, mm
+        predicted = float(known(tensor, after))
+        obs, reward, terminated, _, info = env.step(action)
+        assert 0 < info["tracking_error_mm"] < 10
+        rewards.append(reward)
+        errors.append(predicted - reward)
+    env.close()
+    assert terminated
+    # measured 0.09-0.11 of the rewards' spread (random actions, tracking error ~2 mm RMS)
+    assert np.mean(np.abs(errors)) < 0.25 * np.std(rewards)
+    assert np.corrcoef(np.array(rewards) + errors, rewards)[0, 1] > 0.95
 
 
 def test_the_actor_gets_the_exact_reward_gradient():

@@ -41,13 +41,17 @@ def _run(args, cwd):
     return result
 
 
-def _check_run(folder, env_id, robot=False):
+def _check_run(folder, env_id, robot=False, reward_critic=True):
     import gymnasium as gym
 
+    from npst3_gym.sb3.critics import RewardCritic
     from npst3_gym.sb3.zoo import find_model, saved_env_kwargs
 
     model_path = find_model(folder / "logs", env_id)
     model = TD3.load(model_path, device="cpu")
+    # td3.yml's entries, robots included, train the reward critic, given its style by the config's callback
+    assert isinstance(model.critic, RewardCritic) == reward_critic
+    assert not reward_critic or model.critic.known_reward.configured
     env = gym.make(env_id, **saved_env_kwargs(model_path))
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
@@ -81,7 +85,7 @@ def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path, config):
         ],
         tmp_path,
     )
-    _check_run(tmp_path, "NPST3-Point-v0")
+    _check_run(tmp_path, "NPST3-Point-v0", reward_critic=config in {"td3.yml", "td3_reward_critic.yml"})
 
 
 @pytest.mark.slow
@@ -202,8 +206,16 @@ def test_wrapper_rejects_unknown_commands():
 
 @pytest.mark.slow
 def test_zoo_scripts_end_to_end(tmp_path):
+    import pandas as pd
+
     scripts = PROJECT / "zoo_scripts"
-    for script in ("train_styles.py", "evaluate_styles.py", "record_videos.py", "plot_training.py"):
+    for script in (
+        "train_styles.py",
+        "evaluate_styles.py",
+        "record_videos.py",
+        "plot_training.py",
+        "held_out_curve.py",
+    ):
         assert "usage" in _run([str(scripts / script), "--help"], tmp_path).stdout
     _run(
         [
@@ -222,7 +234,12 @@ def test_zoo_scripts_end_to_end(tmp_path):
         ],
         tmp_path,
     )
-    assert list((tmp_path / "logs" / "calm").rglob("rl_model_100_steps.zip"))
+    (checkpoint,) = (tmp_path / "logs" / "calm").rglob("rl_model_100_steps.zip")
+    curve = [str(scripts / "held_out_curve.py"), "--run", str(checkpoint.parent), "--style", "calm", "--random", "0"]
+    _run([*curve, "--csv", "curve.csv", "--figure", "curve.png"], tmp_path)
+    table = pd.read_csv(tmp_path / "curve.csv")  # the checkpoint, then the final model after 3 whole episodes
+    assert list(table["steps"]) == [100, 147] and np.isfinite(table["gain_point"]).all()
+    assert (table["wall_clock_s"] > 0).all() and (tmp_path / "curve.png").stat().st_size > 1000
     _run(
         [str(scripts / "train_styles.py"), "--robot", "point", "--styles", "calm", "--steps", "60", "--resume"],
         tmp_path,
@@ -242,8 +259,6 @@ def test_zoo_scripts_end_to_end(tmp_path):
         ],
         tmp_path,
     )
-    import pandas as pd
-
     table = pd.read_csv(tmp_path / "eval.csv")
     assert set(table["method"]) == {"policy", "follow"} and np.isfinite(table["return"]).all()
     _run(

@@ -1,10 +1,13 @@
 """The held-out gain of any trained policy (an rl_zoo3 / SB3 zip, an actor file, a train-style folder).
 
     .venv/bin/python zoo_scripts/held_out_gain.py --policy logs/td3/NPST3-Point-v0_1/NPST3-Point-v0.zip --style happy
+    .venv/bin/python zoo_scripts/held_out_gain.py --policy logs/td3/NPST3-Panda-v0_1/NPST3-Panda-v0.zip --style happy \\
+        --robot panda
 
 Gain over following the content, as a fraction of what the direct optimiser reaches, on the held-out contents
-(``npst3_gym.evaluation.held_out_contents``: line, sine, circle and 20 random linear and smooth windows; the
-kinematic body) — the figure train-style prints and docs/results.md reports.
+(``npst3_gym.evaluation.held_out_contents``: line, sine, circle and 20 random linear and smooth windows), on the
+kinematic body (the figure train-style prints and docs/results.md reports) or with ``--robot`` on a robot, where
+follow, the policy and the optimiser's motion all run on the arm.
 """
 
 from __future__ import annotations
@@ -13,6 +16,7 @@ import argparse
 
 import torch
 
+from npst3_gym.core.names import ENV_BY_ROBOT
 from npst3_gym.evaluation.train_style import held_out_gain
 from npst3_gym.motions.styles import load_style
 from npst3_gym.sb3.style_policy import load_policy
@@ -23,6 +27,7 @@ def main() -> int:
     parser.add_argument("--policy", required=True, help="SB3 zip, actor .pt or train-style folder")
     parser.add_argument("--style", required=True, help="the style it was trained for (bundled name or demo file)")
     parser.add_argument("--random", type=int, default=20, help="random linear and smooth contents each")
+    parser.add_argument("--robot", choices=sorted(ENV_BY_ROBOT), default="point", help="the body to score on")
     parser.add_argument(
         "--action-mode",
         choices=("absolute", "residual"),
@@ -31,8 +36,8 @@ def main() -> int:
     args = parser.parse_args()
     torch.set_num_threads(1)
     policy = load_policy(args.policy, action_mode=args.action_mode)
-    gain = held_out_gain(policy, load_style(args.style), random=args.random)
-    print(f"{args.policy}: held-out gain over following the content {gain:.3f} ({args.style})")
+    gain = held_out_gain(policy, load_style(args.style), random=args.random, robot=args.robot)
+    print(f"{args.policy}: held-out gain over following the content {gain:.3f} ({args.style}, on {args.robot})")
     return 0
 
 

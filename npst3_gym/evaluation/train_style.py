@@ -38,17 +38,29 @@ def train_style(demo: PathLike, name: str, *, out: PathLike, **options: Any) -> 
     return trainer.train_style(demo, name, out=out, recognise=recognise_style, **options)
 
 
-def held_out_gain(policy: Any, style_mm: NDArray[np.float64], *, random: int = 20) -> float:
-    """The policy's gain over following the content on the held-out contents (kinematic body).
+def held_out_gain(
+    policy: Any,
+    style_mm: NDArray[np.float64],
+    *,
+    random: int = 20,
+    robot: str = "point",
+    planned: NDArray[np.float64] | None = None,
+) -> float:
+    """The policy's gain over following the content on the held-out contents, on one body.
 
     ``policy``: what :func:`~npst3_gym.sb3.style_policy.load_policy` takes (an actor file, a train-style folder,
-    an SB3 zip, a loaded StylePolicy)."""
+    an SB3 zip, a loaded StylePolicy). ``robot``: the body that runs follow, the policy and the optimiser's motion
+    (``point``, the kinematic body, or ``panda``/``teo``, which track the commanded points); the gain is
+    (policy − follow) / (optimise − follow) of the three mean returns on that body. ``planned``: the direct
+    optimiser's motions (C, 50, 3) mm for ``held_out_contents(random=random)`` if already computed (a curve of
+    checkpoints computes them once)."""
     import pandas as pd
 
     from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
 
     source = policy if not isinstance(policy, (str, os.PathLike)) else str(policy)
-    episodes = evaluate_style("style", source, held_out_contents(random=random), style_mm=style_mm)
+    contents = held_out_contents(random=random)
+    episodes = evaluate_style("style", source, contents, style_mm=style_mm, robots=(robot,), planned=planned)
     return float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
 
 

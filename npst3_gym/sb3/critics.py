@@ -7,7 +7,9 @@ Q(s, a) = r(s, a) + U(afterstate(s, a), a).
 The NPST3 reward of a step is a known, differentiable function of the observation before it and the
 afterstate (:func:`~npst3_gym.sb3.policies.afterstate`): the content known so far, the generated motion with
 the action's point written in, and the style (fixed for a policy). :class:`RewardCritic` computes that reward
-exactly (:class:`KnownReward`, the env's loss in torch) and learns only the rest, U ≈ γ·V(next state). The
+exactly (:class:`KnownReward`, the env's loss in torch) and learns only the rest, U ≈ γ·V(next state). On the
+robots the point written in is the commanded one, which the arm misses by its tracking error: r is then the
+reward of the commanded point, and U absorbs the difference (:class:`RewardCritic`). The
 actor's gradient dQ/da then holds the exact gradient of the immediate reward, instead of one learned from
 returns whose spread between actions is smaller than a critic's fitting error (research/results/td3.md).
 
@@ -213,6 +215,13 @@ class RewardCritic(ContinuousCritic):
     For residual actions with the time feature (as the afterstate critic). The learned part q fits what TD3's
     target leaves after the reward, γ·Q'(s', a'); the exact reward's gradient reaches the actor through the
     afterstate.
+
+    On a robot (``NPST3-Panda-v0``, ``NPST3-TEO-v0``) the afterstate holds the *commanded* point, which
+    :func:`afterstate` computes exactly from the observation (the previous executed point and the content's next
+    one), while the env rewards the point the arm reached, a tracking error away (about 2 mm RMS, at most ~5 mm
+    on Panda and TEO). r is then the reward of the commanded point: it differs from the env's step reward by
+    about a tenth of the rewards' spread between steps, and q, fitted to the env's own rewards through TD3's
+    target, absorbs the difference: q ≈ r_env − r + γ·Q'(s', a').
     """
 
     def __init__(self, *args: Any, **kwargs: Any) -> None:

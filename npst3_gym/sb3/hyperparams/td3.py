@@ -4,9 +4,9 @@ The top-level ``hyperparams/td3.yml`` is generated from this module (``python -m
 
 ``PAPER`` is the paper's Table 1 in SB3 terms (the paper network; ~4 updates/s on a 2-core CPU,
 so for a GPU). ``CPU`` is the small ``cpu`` network with SB3-default-like settings and the env's
-residual actions and time feature, which learn on a 2-core CPU (docs/training.md); the robots'
-default. ``REWARD_CRITIC`` (the CPU profile with the known step reward in the critic) is the Point
-env's default: the TD3 study's winner (research/results/td3.md).
+residual actions and time feature, which learn on a 2-core CPU (docs/training.md). ``REWARD_CRITIC``
+(the CPU profile with the known step reward in the critic) is every env's default: the TD3 study's
+winner on the Point env (research/results/td3.md); on the robots its afterstate is the commanded point.
 Actions are in units of AR = 30 mm, so the paper's action noise N(0, 0.02 RT = 6 mm) is 0.2 and
 its target policy noise 0.002 RT = 0.6 mm is 0.02.
 """
@@ -90,13 +90,14 @@ REWARD_CRITIC: dict[str, Any] = {
 }
 
 #: The default entry of each env id (``hyperparams/td3.yml``, and ``train-style --method td3``'s for the Point
-#: body): the reward critic where its afterstate is exact, on the kinematic Point env; the CPU profile for the
-#: robots, whose executed point misses the commanded one by their tracking error (the reward critic would
-#: compute the reward of a point the arm did not reach).
+#: body): the reward critic for every body. On the kinematic Point env its afterstate is the executed point; on
+#: the robots it is the commanded point, which the arm misses by its tracking error (about 2 mm, at most ~5 mm):
+#: the known reward is then that of the commanded point, and the learned part absorbs the difference
+#: (docs/training.md, "The reward critic on the robots").
 DEFAULTS: dict[str, dict[str, Any]] = {
     ENV_BY_ROBOT["point"]: REWARD_CRITIC,
-    ENV_BY_ROBOT["panda"]: CPU,
-    ENV_BY_ROBOT["teo"]: CPU,
+    ENV_BY_ROBOT["panda"]: REWARD_CRITIC,
+    ENV_BY_ROBOT["teo"]: REWARD_CRITIC,
 }
 hyperparams: dict[str, dict[str, Any]] = {env_id: dict(DEFAULTS[env_id]) for env_id in ENV_IDS}
 
