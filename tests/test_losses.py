@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from conftest import STYLE_FILES, reference_style
-from npst3_gym import losses
+from npst3_gym.core import losses
 from npst3_gym.core.losses import TERMS, LossOptions, LossWeights, episode_terms, prefix_windows, reward, step_terms
 from npst3_gym.core.motion import pad
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from npst3_gym import motion
+from npst3_gym.core import motion
 from npst3_gym.core.motion import fit_in_threshold, pad, resample, split_windows, validate_motion, zero_start
 
 
