@@ -440,7 +440,7 @@ def _td3_limit(data_dir: Path) -> list[str]:
         if warm_started:
             line += (
                 " With the optimiser's demonstrations in the replay buffer and the actor warm-started by cloning"
-                f" them (the `demos-clone*` levers) the best held-out gain is {', '.join(warm_started)}."
+                f" them (the `demos*clone*` levers) the best held-out gain is {', '.join(warm_started)}."
             )
     return [line]
 
