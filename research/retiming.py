@@ -18,7 +18,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from npst3_gym.core.losses import distribution_velocity_loss
-from npst3_gym.core.motion import ACTION_BOUND_MM, RT_MM, WINDOW_SAMPLES
+from npst3_gym.core.motion import ACTION_BOUND_MM, WINDOW_SAMPLES
 
 #: The playback speeds :func:`retiming_factor` chooses from: 1/2 to 2 times the content's own, evenly on a log
 #: scale (1 among them: a content already timed like the style keeps its timing).
@@ -54,22 +54,6 @@ def retime(motion_mm: ArrayLike, factor: float | ArrayLike) -> NDArray[np.float6
     return out if motion.ndim == 3 else out[0]
 
 
-def step_distance(motion_mm: ArrayLike, style_mm: ArrayLike, rt_mm: float = RT_MM) -> NDArray[np.float64]:
-    """How far the distribution of a motion's step sizes is from the style's, whatever their order in time: the
-    ``velocity="distribution"`` term (:func:`npst3_gym.core.losses.distribution_velocity_loss`) of whole windows.
-
-    Args:
-        motion_mm, style_mm: (..., T, 3) windows (mm), broadcast together.
-        rt_mm: the unit of the steps (mm).
-
-    Returns:
-        (...) the mean squared difference of the sorted per-axis step sizes, plus that of the sorted second
-        differences, in RT.
-    """
-    motion = np.asarray(motion_mm, dtype=np.float64)
-    return distribution_velocity_loss(motion, style_mm, motion.shape[-2], rt_mm)
-
-
 def retiming_factor(
     content_mm: ArrayLike,
     style_mm: ArrayLike,
@@ -98,7 +82,8 @@ def retiming_factor(
     for k, factor in enumerate(candidates):
         played = retime(batch, factor)
         too_fast = np.abs(np.diff(played, axis=-2)).max(axis=(-2, -1)) > step_bound_mm + 1e-9
-        cost[:, k] = np.where(too_fast, np.inf, step_distance(played, style if style.ndim == 3 else style[None]))
+        distance = distribution_velocity_loss(played, style if style.ndim == 3 else style[None], played.shape[-2])
+        cost[:, k] = np.where(too_fast, np.inf, distance)
     best = candidates[np.argmin(cost, axis=1)]
     none_fit = ~np.isfinite(cost).any(axis=1)
     best = np.where(none_fit, candidates.min(), best)

@@ -282,14 +282,10 @@ def analogy_method(data: transfer.TransferData, weight: float, style_weight: flo
 def log_kinematics_terms(generated, style, orders):
     """(B,): the mean squared difference of the sorted log(|d^k x / dt^k| + floor) of the generated and the style
     windows, summed over the orders k (floors: 1 mm/s, 10 mm/s^2, 100 mm/s^3; at 10 Hz, 0.1 mm per step^k)."""
-    import torch
-
-    total = torch.zeros(generated.shape[0], dtype=generated.dtype)
-    for order in orders:
-        g, s = (torch.diff(x, n=order, dim=-2).norm(dim=-1) for x in (generated, style))
-        g, s = (torch.sort(torch.log(x + 0.1), dim=-1).values for x in (g, s))
-        total = total + ((g - s) ** 2).mean(dim=-1)
-    return total
+    return sum(
+        ((_sorted_log_kinematics(generated, (k,)) - _sorted_log_kinematics(style, (k,))) ** 2).mean(dim=-1)
+        for k in orders
+    )
 
 
 def log_kinematics_method(

@@ -443,7 +443,6 @@ class StyleTrainer:
         return follow_start(model)
 
     def refine_recipe(self) -> None:
-
         from npst3_gym.learn.cloning import Dataset, clone_style
         from npst3_gym.learn.refine import RefineSettings, refine_actor
         from npst3_gym.sb3.style_policy import load_td3
