@@ -413,9 +413,11 @@ def write_report(log: Path, results_md: Path) -> None:
             "lists every candidate. "
             f"**Selection rule** (`select_fidelity`): {' '.join(RULE.split())} "
             f"**Chosen on the tune split from the first round: {select_fidelity(table)}.** {second_round(table)} "
-            "Held-out rows were run after the choice, for the chosen candidate, the faithful loss and the second "
-            "round's candidates; seconds are wall-clock on a 2-core machine shared with other jobs. What the numbers "
-            "say: [research/results/transfer_findings.md](../research/results/transfer_findings.md).",
+            "Held-out rows were run after the choice, for the chosen candidate, the faithful loss and some of the "
+            "second round's candidates, and mixed rows (forward only: A and B from different halves) for the chosen "
+            "candidate, the faithful loss and the references; seconds are wall-clock on a 2-core machine shared with "
+            "other jobs. What the numbers say: "
+            "[research/results/transfer_findings.md](../research/results/transfer_findings.md).",
             "",
             markdown_table(table[columns], formats),
             "",
