@@ -94,3 +94,13 @@ def test_stylize_bad_input_exits_2(tmp_path, capsys):
         assert len(err) == 1 and message in err[0], (content, err)
     assert main(["stylize", "--style", "happy", "joyful", "--out", str(tmp_path / "o")]) == 2
     assert "unknown style 'joyful'" in capsys.readouterr().err
+
+
+def test_stylize_content_scale_fits_a_room_sized_motion_into_the_frame(tmp_path, capsys):
+    walk = _csv(tmp_path / "walk.csv", "t,x,y,z\n" + "".join(f"{k / 10:.1f},{12.0 * k},0,0\n" for k in range(50)))
+    assert main(["stylize", "--content", walk, "--iterations", "1", "--out", str(tmp_path / "o")]) == 2
+    assert "--content-scale 0.51" in capsys.readouterr().err  # 588 mm in 5 s; RT = 300 mm
+    out = tmp_path / "scaled"
+    assert main(["stylize", "--content", walk, "--iterations", "1", "--content-scale", "0.5", "--out", str(out)]) == 0
+    assert pd.read_csv(out / "stylized.csv")["content_x_mm"].max() == pytest.approx(294.0)
+    assert pd.read_csv(out / "summary.csv").loc[0, "content_scale"] == 0.5

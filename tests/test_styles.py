@@ -36,9 +36,13 @@ def test_load_demo_stride():
     assert load_demo(motion, stride=10).shape == (6, 50, 3)
 
 
-def test_load_demo_too_short():
-    with pytest.raises(ValueError, match="5-s"):
-        load_demo(np.cumsum(np.ones((30, 3)), axis=0))
+def test_a_demo_shorter_than_5_s_is_held_at_its_last_sample_with_a_warning():
+    short = np.cumsum(np.ones((30, 3)), axis=0)
+    with pytest.warns(UserWarning, match="lasts 3.0 s.*holding its last sample"):
+        windows = load_demo(short)
+    assert windows.shape == (1, 50, 3)
+    np.testing.assert_allclose(windows[0, :30], short - short[0])
+    np.testing.assert_allclose(windows[0, 30:], np.repeat(windows[0, 29:30], 20, axis=0))
 
 
 def test_demo_motion_from_csv(tmp_path):

@@ -71,7 +71,7 @@ def test_policy_method_on_a_robot_returns_the_executed_path(untrained_policy):
 
 
 def test_policy_method_without_bundled_policy_says_what_to_do(monkeypatch):
-    from npst3_gym import style_policy
+    from npst3_gym.sb3 import style_policy
 
     monkeypatch.setattr(style_policy, "bundled_policy_path", lambda style, robot="point", kind="refined": None)
     with pytest.raises(FileNotFoundError, match="no bundled policy"):
@@ -88,6 +88,9 @@ def test_score_compares_with_following_the_content():
     assert score(content, content, "happy")["end_error_mm"] == 0.0
 
 
-def test_content_that_leaves_the_motion_frame_within_a_window_is_refused():
-    with pytest.raises(ValueError, match="more than RT"):
-        stylize(_line(50, step=(10.0, 0.0, 0.0)) * 1.0, "happy", iterations=1)  # 490 mm in 5 s
+def test_content_that_leaves_the_motion_frame_is_refused_with_the_scale_that_fits():
+    content = np.vstack([_line(60), _line(50, step=(10.0, 0.0, 0.0)) + _line(60)[-1]])  # 420 mm in window 1
+    with pytest.raises(ValueError, match=r"420 mm within window 1 .*more than RT.*scale it by 0\.714 or less") as error:
+        stylize(content, "happy", iterations=1)
+    assert "--content-scale 0.714" in str(error.value)
+    assert stylize(content * 0.714, "happy", iterations=1).shape == content.shape

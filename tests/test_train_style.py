@@ -59,7 +59,6 @@ def test_the_auto_window_is_the_bundled_default_and_a_files_most_typical(demo_cs
 @pytest.mark.parametrize(
     ("motion", "window", "message"),
     [
-        (np.zeros((30, 3)), "auto", "lasts 3.0 s"),
         (np.vstack([np.zeros((50, 3)), np.linspace(0, 200, 50)[:, None] * np.ones(3)]), 0, "barely moves"),
         (np.cumsum(np.full((80, 3), 1.0), axis=0) * 0.001, "auto", "looks like metres"),
         (np.cumsum(np.full((80, 3), 60.0), axis=0), "auto", "motion frame"),
@@ -69,6 +68,15 @@ def test_the_auto_window_is_the_bundled_default_and_a_files_most_typical(demo_cs
 def test_bad_demos_are_refused_with_what_to_change(tmp_path, motion, window, message):
     with pytest.raises(ValueError, match=message):
         style_window(_write_csv(tmp_path / "demo.csv", motion), window)
+
+
+def test_a_short_demo_is_one_window_held_at_its_last_sample(tmp_path):
+    gesture = np.linspace(0, 80, 33)[:, None] * np.array([1.0, 0.5, 0.2])  # a 3.3-s gesture
+    with pytest.warns(UserWarning, match="lasts 3.3 s"):
+        chosen = style_window(_write_csv(tmp_path / "bow.csv", gesture))
+    assert chosen.windows == 1 and chosen.window_mm.shape == (50, 3)
+    np.testing.assert_allclose(chosen.window_mm[33:], np.repeat(chosen.window_mm[32:33], 17, axis=0))
+    assert chosen.classifier_windows().shape == (1, 50, 3)
 
 
 def test_a_file_that_is_not_motion_is_refused_by_the_cli(tmp_path, capsys):

@@ -90,6 +90,7 @@ def _stylize(args: argparse.Namespace) -> int:
         marker=args.marker,
         joint=args.joint,
         profile=args.profile,
+        content_scale=args.content_scale,
     )
     return 0
 
@@ -348,6 +349,13 @@ def build_parser() -> argparse.ArgumentParser:
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
     stylize.add_argument(
         "--rate-hz", type=_positive_float, default=None, help="a CSV content's rate when it has no t column"
+    )
+    stylize.add_argument(
+        "--content-scale",
+        type=_positive_float,
+        default=1.0,
+        help="factor on the content's positions about its start (default 1); below 1 fits a motion captured in a "
+        "room (a walk's metres) into the robot's frame. The outputs are in the scaled frame",
     )
     stylize.add_argument("--encoder", default=None, help="encoder weights; default: bundled")
     stylize.add_argument("--force", action="store_true", help="overwrite the results already in --out")

@@ -45,12 +45,15 @@ def run_stylize(
     marker: str = DEFAULT_MARKER,
     joint: str = DEFAULT_JOINT,
     profile: str | None = None,
+    content_scale: float = 1.0,
 ) -> list[dict[str, Any]]:
     """Run the job (see the module docstring); returns the summary rows.
 
     ``styles``: bundled names or demo files, or name -> anything ``load_style`` takes (a (50, 3) window in mm).
     ``marker``, ``joint``: the C3D marker or BVH joint of content and style files.
     ``profile``: the loss profile of ``optimize`` and of the summary's losses (default: ``stylize``'s).
+    ``content_scale``: a factor on the content's positions (``load_content``'s ``scale``); the outputs are in
+    the scaled frame.
     """
     import pandas as pd
     from tqdm.auto import tqdm
@@ -76,7 +79,7 @@ def run_stylize(
     existing = [name for name in ("stylized.csv", "summary.csv", "stylized.png") if (out / name).exists()]
     if existing and not force:
         raise FileExistsError(f"{out} already holds {', '.join(existing)}; choose another --out or pass --force")
-    motion = load_content(content, rate_hz=rate_hz, marker=marker, joint=joint)
+    motion = load_content(content, rate_hz=rate_hz, marker=marker, joint=joint, scale=content_scale)
     label = Path(content).stem if Path(content).suffix else content
     expected = len(named) * estimate_seconds(len(motion), method=method, robot=robot, iterations=iterations)
     if expected >= LONG_JOB_S:  # say the cost before a long job starts (a 100k-sample content: tens of minutes)
@@ -110,6 +113,7 @@ def run_stylize(
             "robot": robot,
             "strength": strength,
             "profile": loss_profile(STYLIZE_PROFILE if profile is None else profile).name,
+            "content_scale": content_scale,
         }
         row.update(score_motion(result, motion, style, encoder, profile))
         if robot != "point":

@@ -3,6 +3,7 @@ recording the readers accept."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,12 @@ from npst3_gym.motions.readers import read_motion
 
 
 def load_content(
-    source: str, *, rate_hz: float | None = None, marker: str = DEFAULT_MARKER, joint: str = DEFAULT_JOINT
+    source: str,
+    *,
+    rate_hz: float | None = None,
+    marker: str = DEFAULT_MARKER,
+    joint: str = DEFAULT_JOINT,
+    scale: float = 1.0,
 ) -> NDArray[np.float64]:
     """A content motion (N, 3) in mm at 10 Hz starting at the origin, from an example name or a file.
 
@@ -24,11 +30,15 @@ def load_content(
             and a time column ``t`` in s, Vicon ``.log``, ``.c3d``, ``.bvh``).
         rate_hz: a CSV's sampling rate (Hz) when it has no time column.
         marker: the C3D marker; joint: the BVH joint.
+        scale: a factor (> 0) on every position about the start: below 1 it fits a motion captured in a room
+            (a walk's metres) into the robot's +-RT frame.
     """
+    if isinstance(scale, bool) or not isinstance(scale, (int, float)) or not 0.0 < scale < math.inf:
+        raise ValueError(f"scale must be a number > 0 (1: as recorded); got {scale!r}")
     if source in EXAMPLES:
-        return example_content(source)
+        return example_content(source) * scale
     if not Path(source).is_file():
         raise FileNotFoundError(f"content {source!r} is neither a bundled example {list(EXAMPLES)} nor a file")
     recording = read_motion(source, marker=marker, joint=joint, rate_hz=rate_hz)
     motion = recording.resampled(RATE_HZ)
-    return motion - motion[0]
+    return (motion - motion[0]) * scale

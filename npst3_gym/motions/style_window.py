@@ -13,9 +13,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike, sha256
-from npst3_gym.core.motion import RATE_HZ, RT_MM, WINDOW_SAMPLES, fit_in_threshold, split_windows
+from npst3_gym.core.motion import RT_MM, WINDOW_SAMPLES, fit_in_threshold, split_windows
 from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER
-from npst3_gym.motions.styles import bundled_demo, demo_motion, list_styles
+from npst3_gym.motions.styles import bundled_demo, demo_motion, hold_to_one_window, list_styles
 
 #: The most a demo window may be shrunk to fit +-RT (the paper's four windows needed up to about 2).
 MAX_SHRINK = 5.0
@@ -56,7 +56,8 @@ def style_window(
     ``window``: ``"auto"`` (the most typical window) or the index of a consecutive 5-s window. A window
     that leaves +-RT is divided by (its largest |value| / RT), as the original does, up to ``max_shrink``.
     ``rate_hz``: the sampling rate of a CSV demo without a time column (Hz).
-    Raises ValueError with what to change for a demo shorter than 5 s, a window out of range, one that
+    A demo shorter than 5 s is held at its last sample up to 5 s, with a warning (as the paper pads).
+    Raises ValueError with what to change for a window out of range, one that
     barely moves or is more than ``max_shrink`` times too big, or a file that is not a motion.
     """
     from npst3_gym.motions.style_generator import default_window
@@ -75,12 +76,8 @@ def style_window(
         motion = demo_motion(path, marker=marker, joint=joint, rate_hz=rate_hz)
         digest = sha256(path)
         auto = -1
+    motion = hold_to_one_window(motion, name)
     windows = split_windows(motion)
-    if windows.shape[0] == 0:
-        raise ValueError(
-            f"{name}: the demonstration lasts {motion.shape[0] / RATE_HZ:.1f} s; a style needs at least one 5-s window "
-            f"({WINDOW_SAMPLES} samples at {RATE_HZ:g} Hz)"
-        )
     if window == "auto":
         index = auto if auto >= 0 else default_window(motion)
     else:

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import json
 import os
+import warnings
 from importlib import resources
 from pathlib import Path
 from typing import Any, TypeAlias
@@ -25,6 +26,7 @@ from npst3_gym.core.motion import (
     WINDOW_SAMPLES,
     ResampleMethod,
     fit_in_threshold,
+    pad,
     resample,
     split_windows,
     validate_motion,
@@ -92,20 +94,31 @@ def load_demo(
     """A demonstration cut into 5-s windows: (K, 50, 3) in mm at 10 Hz, each starting at zero.
 
     Windows are consecutive (``stride`` = 50 samples) unless ``stride`` says otherwise; a
-    trailing part shorter than 5 s is dropped, as in the original. See :func:`demo_motion`
-    for the other arguments.
-
-    Raises:
-        ValueError: when the demonstration is shorter than one window (5 s).
+    trailing part shorter than 5 s is dropped, as in the original. A demo shorter than 5 s is
+    one window, padded by holding its last sample (:func:`hold_to_one_window`, with a warning).
+    See :func:`demo_motion` for the other arguments.
     """
     motion = demo_motion(source, rate_hz=rate_hz, unit=unit, marker=marker, joint=joint, method=method)
-    windows = split_windows(motion, stride=stride)
-    if windows.shape[0] == 0:
-        raise ValueError(
-            f"the demonstration lasts {motion.shape[0] / RATE_HZ:.1f} s at 10 Hz; a style needs at least one 5-s "
-            "window (50 samples)"
-        )
-    return windows
+    name = str(source) if isinstance(source, (str, os.PathLike)) else "the demonstration"
+    return split_windows(hold_to_one_window(motion, name), stride=stride)
+
+
+def hold_to_one_window(motion_mm: NDArray[np.float64], name: str) -> NDArray[np.float64]:
+    """A demonstration (N, 3) in mm at 10 Hz that lasts less than one 5-s window, held at its last sample up to
+    5 s as the paper pads (a UserWarning says so); a longer one is returned as given.
+
+    The hold reads as stillness, so a short demo's style is diluted: a demo of 5 s or more transfers better.
+    """
+    if motion_mm.shape[0] >= WINDOW_SAMPLES:
+        return motion_mm
+    warnings.warn(
+        f"{name}: the demonstration lasts {motion_mm.shape[0] / RATE_HZ:.1f} s, less than one 5-s style window; "
+        f"it is padded to 5 s by holding its last sample, as the paper pads. The hold reads as stillness: a demo "
+        f"of 5 s or more ({WINDOW_SAMPLES} samples at {RATE_HZ:g} Hz) carries its manner better",
+        UserWarning,
+        stacklevel=3,
+    )
+    return pad(motion_mm, WINDOW_SAMPLES, "last")
 
 
 def paper_styles(directory: PathLike, *, rt_mm: float = RT_MM) -> dict[str, NDArray[np.float64]]:
@@ -221,7 +234,7 @@ def load_style(
         windows = load_demo(path, marker=marker, joint=joint)
         chosen = 0 if window is None else window
     else:
-        array = validate_motion(style, name="style", min_samples=WINDOW_SAMPLES)
+        array = validate_motion(style, name="style", min_samples=2)
         if array.shape[0] == WINDOW_SAMPLES and window in (None, 0):
             return array.copy()
         windows = load_demo(array)

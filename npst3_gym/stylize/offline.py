@@ -22,6 +22,7 @@ Methods:
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 from typing import Any, Literal, TypeAlias
 
@@ -150,17 +151,22 @@ def stylize_windows(
     samples = content_mm.shape[0]
     windows, length = _window_layout(samples)
     padded = pad(content_mm, length, "last") if samples < length else content_mm
+    reaches = [
+        float(np.max(np.abs(padded[k * SPAN : k * SPAN + WINDOW_SAMPLES] - padded[k * SPAN]))) for k in range(windows)
+    ]
+    worst = int(np.argmax(reaches))
+    if reaches[worst] > RT_MM:  # checked for every window before any work, so that the fix fits them all
+        fits = math.floor(RT_MM / reaches[worst] * 1000) / 1000
+        raise ValueError(
+            f"the content moves {reaches[worst]:.0f} mm within window {worst} (samples {worst * SPAN}.."
+            f"{worst * SPAN + SPAN}), more than RT = {RT_MM:g} mm in 5 s; scale it by {fits:g} or less "
+            f"(npst3-gym stylize --content-scale {fits:g}; in Python multiply content_mm) or slow it down"
+        )
     out = np.empty_like(padded)
     out[0] = padded[0]
     for k in tqdm(range(windows), desc="windows", unit="window", disable=not progress or windows == 1):
         window = padded[k * SPAN : k * SPAN + WINDOW_SAMPLES]
         origin = window[0]
-        reach = float(np.max(np.abs(window - origin)))
-        if reach > RT_MM:
-            raise ValueError(
-                f"the content moves {reach:.0f} mm within window {k} (samples {k * SPAN}..{k * SPAN + SPAN}), more "
-                f"than RT = {RT_MM:g} mm in 5 s; scale it down or slow it down (rate_hz)"
-            )
         generated = window_stylizer(window - origin, out[k * SPAN] - origin)
         out[k * SPAN + 1 : k * SPAN + WINDOW_SAMPLES] = generated[1:] + origin
     return out[:samples]
