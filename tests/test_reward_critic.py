@@ -43,6 +43,7 @@ def _style(seed: int) -> np.ndarray:
             {"style": _style(1), "loss_options": {"velocity": "signed"}, "weights": {"style": 3.0, "velocity": 0.5}},
             True,
         ),
+        ({"style": "sad", "content": "smooth", "profile": "fidelity"}, False),  # velocity="distribution"
     ],
 )
 def test_the_known_reward_is_the_envs_step_reward(env_kwargs, flat):
@@ -122,6 +123,19 @@ def test_a_saved_reward_critic_keeps_its_style_and_an_unset_one_says_what_to_do(
         _model(_env()).critic(tensor, action)
 
 
+def test_a_reward_critic_saved_before_the_distribution_term_loads_as_it_was_trained():
+    env = _env(style="calm")
+    model = _model(env)
+    configure_reward_critic(model, env)
+    old = {k: v for k, v in model.critic.state_dict().items() if "sorted" not in k and "distribution" not in k}
+    fresh = _model(env).critic
+    fresh.load_state_dict(old)  # strict: the buffers the first saved critics lack are not "missing"
+    obs, _ = env.reset(seed=1)
+    tensor, _ = model.policy.obs_to_tensor(obs)
+    action = torch.full((1, 3), -0.4)
+    torch.testing.assert_close(fresh(tensor, action), model.critic(tensor, action))
+
+
 def test_what_the_reward_critic_cannot_compute_is_refused():
     with pytest.raises(ValueError, match="RelativeToFollow"):
         env = RelativeToFollow(_env())
@@ -131,9 +145,6 @@ def test_what_the_reward_critic_cannot_compute_is_refused():
         configure_reward_critic(_model(vec), vec)
     env = _env(loss_options={"padding": "last"})
     with pytest.raises(ValueError, match="padding='zeros'"):
-        configure_reward_critic(_model(env), env)
-    env = _env(loss_options={"velocity": "distribution"})
-    with pytest.raises(ValueError, match="velocity='distribution'"):
         configure_reward_critic(_model(env), env)
     mixed = DummyVecEnv([lambda: _env(style="calm"), lambda: _env(style="sad")])
     with pytest.raises(ValueError, match="one style"):

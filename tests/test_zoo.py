@@ -89,6 +89,24 @@ def test_rl_zoo3_train_point_with_the_yaml_config(tmp_path, config):
 
 
 @pytest.mark.slow
+def test_rl_zoo3_trains_the_fidelity_profile_with_the_reward_critic(tmp_path):
+    from npst3_gym.sb3.style_policy import load_policy
+    from npst3_gym.sb3.zoo import find_model
+
+    config = str(PROJECT / "hyperparams" / "td3.yml")
+    command = ["-m", "rl_zoo3.train", "--algo", "td3", "--env", "NPST3-Point-v0", "--gym-packages", "npst3_gym"]
+    options = ["--env-kwargs", "profile:'fidelity'", "style:'sad'", "-n", "300", "--save-freq", "200"]
+    _run([*command, "--conf-file", config, *options, "-tb", "tb", "-f", "logs"], tmp_path)
+    _check_run(tmp_path, "NPST3-Point-v0")
+    model_path = find_model(tmp_path / "logs", "NPST3-Point-v0")
+    assert bool(TD3.load(model_path, device="cpu").critic.known_reward.distribution_velocity)  # the time-free term
+    (checkpoint,) = model_path.parent.glob("rl_model_200_steps.zip")
+    for path in (model_path, checkpoint):  # the final model and a checkpoint know their run's profile and style
+        policy = load_policy(str(path))
+        assert (policy.profile, policy.style, policy.action_mode) == ("fidelity", "sad", "residual")
+
+
+@pytest.mark.slow
 def test_rl_zoo3_train_teo_with_the_module_config(tmp_path):
     _run(
         [

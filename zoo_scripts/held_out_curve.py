@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
+from npst3_gym.core.losses import PROFILE_NAMES
 from npst3_gym.core.names import ENV_BY_ROBOT, OPTIMIZE_ITERATIONS
 from npst3_gym.evaluation import held_out_contents
 from npst3_gym.evaluation.train_style import held_out_gain
@@ -79,21 +80,30 @@ def main() -> int:
     parser.add_argument("--every", type=int, default=1, help="score every k-th checkpoint (and always the last)")
     parser.add_argument("--csv", type=Path, required=True)
     parser.add_argument("--figure", type=Path, help="gain against env steps and wall-clock (png)")
+    parser.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        help="loss profile of the returns (default: the run's env_kwargs, else faithful)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     import pandas as pd
 
     style = load_style(args.style)
-    contents = held_out_contents(random=args.random)
-    planned = optimize_windows(np.stack(list(contents.values())), style, iterations=OPTIMIZE_ITERATIONS).generated_mm
     models = checkpoints(args.run)
+    if not models:
+        raise SystemExit(f"{args.run}: no rl_model_<steps>_steps.zip or final <env id>.zip; give an rl_zoo3 run folder")
+    profile = args.profile or load_policy(str(models[-1][1]), action_mode="residual").profile
+    contents = held_out_contents(random=args.random)
+    stacked = np.stack(list(contents.values()))
+    planned = optimize_windows(stacked, style, iterations=OPTIMIZE_ITERATIONS, profile=profile).generated_mm
     chosen = [m for k, m in enumerate(models) if k % args.every == 0 or k == len(models) - 1]
     rows = []
     for steps, path in chosen:
         policy = load_policy(str(path), action_mode="residual")
         row: dict[str, float] = {"steps": steps, "wall_clock_s": round(wall_clock(args.run, steps), 1)}
         for robot in args.robot:
-            gain = held_out_gain(policy, style, random=args.random, robot=robot, planned=planned)
+            gain = held_out_gain(policy, style, random=args.random, robot=robot, planned=planned, profile=profile)
             row[f"gain_{robot}"] = round(gain, 4)
         rows.append(row)
         print(", ".join(f"{key} {value}" for key, value in row.items()), flush=True)
@@ -101,7 +111,8 @@ def main() -> int:
     args.csv.parent.mkdir(parents=True, exist_ok=True)
     table.to_csv(args.csv, index=False)
     if args.figure is not None:
-        plot(table, args.robot, f"TD3 (zoo config) on {args.run.name}, style {args.style}", args.figure)
+        title = f"TD3 (zoo config) on {args.run.name}, style {args.style}, profile {profile}"
+        plot(table, args.robot, title, args.figure)
     return 0
 
 

@@ -16,6 +16,7 @@ import argparse
 
 import torch
 
+from npst3_gym.core.losses import PROFILE_NAMES
 from npst3_gym.core.names import ENV_BY_ROBOT
 from npst3_gym.evaluation.train_style import held_out_gain
 from npst3_gym.motions.styles import load_style
@@ -33,11 +34,20 @@ def main() -> int:
         choices=("absolute", "residual"),
         help="for a zip with no rl_zoo3 config beside it (e.g. an optimize trial's best_model.zip)",
     )
+    parser.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        help="loss profile of the returns (default: the policy's own, else faithful)",
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
     policy = load_policy(args.policy, action_mode=args.action_mode)
-    gain = held_out_gain(policy, load_style(args.style), random=args.random, robot=args.robot)
-    print(f"{args.policy}: held-out gain over following the content {gain:.3f} ({args.style}, on {args.robot})")
+    profile = args.profile or policy.profile
+    gain = held_out_gain(policy, load_style(args.style), random=args.random, robot=args.robot, profile=profile)
+    print(
+        f"{args.policy}: held-out gain over following the content {gain:.3f} ({args.style}, on {args.robot}, "
+        f"profile {profile})"
+    )
     return 0
 
 

@@ -45,6 +45,7 @@ def held_out_gain(
     random: int = 20,
     robot: str = "point",
     planned: NDArray[np.float64] | None = None,
+    profile: str | None = None,
 ) -> float:
     """The policy's gain over following the content on the held-out contents, on one body.
 
@@ -53,14 +54,17 @@ def held_out_gain(
     (``point``, the kinematic body, or ``panda``/``teo``, which track the commanded points); the gain is
     (policy − follow) / (optimise − follow) of the three mean returns on that body. ``planned``: the direct
     optimiser's motions (C, 50, 3) mm for ``held_out_contents(random=random)`` if already computed (a curve of
-    checkpoints computes them once)."""
+    checkpoints computes them once) under ``profile``, the loss profile of every return (default: the policy's own,
+    its card's or its zoo run's ``env_kwargs``)."""
     import pandas as pd
 
     from npst3_gym.evaluation import evaluate_style, gain_table, held_out_contents
 
     source = policy if not isinstance(policy, (str, os.PathLike)) else str(policy)
     contents = held_out_contents(random=random)
-    episodes = evaluate_style("style", source, contents, style_mm=style_mm, robots=(robot,), planned=planned)
+    episodes = evaluate_style(
+        "style", source, contents, style_mm=style_mm, robots=(robot,), planned=planned, profile=profile
+    )
     return float(gain_table(pd.DataFrame([e.row() for e in episodes]))["gain"].iloc[0])
 
 

@@ -14,7 +14,8 @@ actor's gradient dQ/da then holds the exact gradient of the immediate reward, in
 returns whose spread between actions is smaller than a critic's fitting error (research/results/td3.md).
 
 SB3's TD3 is unchanged: its target r + γ·Q'(s', a') and its losses are the stock ones; only the critic's
-function is structured. The known reward is the env's own: the critic refuses ``RelativeToFollow`` (its
+function is structured. The known reward is the env's own, with any velocity term (the time-free
+``velocity="distribution"`` of the ``fidelity`` profile too): the critic refuses ``RelativeToFollow`` (its
 reward is another function) and loss options other than the original code's zero padding and time Gram.
 The style, encoder and weights come from the training env (:func:`configure_reward_critic`, or the
 :class:`~npst3_gym.sb3.callbacks.RewardCriticSetup` callback of a zoo config), are saved with the model
@@ -39,6 +40,37 @@ from npst3_gym.envs.spaces import FLAT_MOTION_SIZE
 from npst3_gym.envs.vector import NPST3PointVectorEnv
 
 _BUFFERS = ("encoder_weight", "encoder_bias", "style_grams", "style_steps", "weights", "absolute_velocity")
+#: The buffers of ``velocity="distribution"`` (added after the first saved reward critics: a model saved without
+#: them loads with the index-aligned velocity term it was trained with).
+_DISTRIBUTION_BUFFERS = ("style_sorted_steps", "style_sorted_accelerations", "distribution_velocity")
+
+
+def sorted_prefix_sizes(motion_rt: np.ndarray, order: int) -> np.ndarray:
+    """For every prefix length n = 2..50 of a motion (50, 3) in RT: the per-axis sizes |Δ^order| of its first n
+    samples, sorted, zero-padded: (49, 50 - order, 3) (row n - 2 holds n - order sizes)."""
+    sizes = np.abs(np.diff(motion_rt, n=order, axis=0))
+    out = np.zeros((WINDOW_SAMPLES - 1, sizes.shape[0], 3))
+    for length in range(2, WINDOW_SAMPLES + 1):
+        count = max(length - order, 0)
+        out[length - 2, :count] = np.sort(sizes[:count], axis=0)
+    return out
+
+
+def distribution_term(
+    generated: torch.Tensor, samples: torch.Tensor, reference: torch.Tensor, order: int
+) -> torch.Tensor:
+    """One order of ``velocity="distribution"`` (:func:`npst3_gym.core.losses.distribution_velocity_loss`) in
+    torch, (B,): the mean squared difference of the sorted per-axis sizes |Δ^order| of ``generated[b, :samples[b]]``
+    (B, 50, 3, in RT) and of the style prefix's (``reference``, :func:`sorted_prefix_sizes`); 0 with no such size."""
+    sizes = torch.diff(generated, n=order, dim=1).abs()
+    count = samples - order
+    valid = torch.arange(sizes.shape[1], device=sizes.device)[None, :] < count[:, None]
+    # sizes past the prefix are pushed to the end of the sort and masked out of the mean
+    ordered = torch.sort(sizes.masked_fill(~valid[..., None], 1e6), dim=1).values
+    squared = ((ordered - reference[samples - 2]) ** 2) * valid[..., None]
+    return torch.where(
+        count > 0, squared.sum(dim=(1, 2)) / (3 * count.clamp(min=1)), torch.zeros_like(count, dtype=squared.dtype)
+    )
 
 
 def encoder_features(motion_rt: torch.Tensor, weight: torch.Tensor, bias: torch.Tensor) -> torch.Tensor:
@@ -121,9 +153,13 @@ class KnownReward(nn.Module):
     weights: torch.Tensor
     absolute_velocity: torch.Tensor
 
+    style_sorted_steps: torch.Tensor
+    style_sorted_accelerations: torch.Tensor
+    distribution_velocity: torch.Tensor
+
     def __init__(self) -> None:
         super().__init__()
-        for name in _BUFFERS:
+        for name in _BUFFERS + _DISTRIBUTION_BUFFERS:
             self.register_buffer(name, torch.zeros(0))
 
     @property
@@ -142,12 +178,6 @@ class KnownReward(nn.Module):
                 "the reward critic computes the original code's loss (padding='zeros', gram='time'); "
                 f"this env has {core.loss_options}"
             )
-        if core.loss_options.velocity == "distribution":
-            raise ValueError(
-                "the reward critic computes the index-aligned velocity term (velocity='absolute' or 'signed'); this "
-                "env has velocity='distribution': train it with TD3's own critic (drop the reward critic's "
-                "policy_kwargs) or choose another profile"
-            )
         encoder = core.encoder
         weight = encoder.kernel.reshape(KERNEL_SIZE, 3, encoder.channels).transpose(2, 1, 0)  # (C, 3, k)
         lengths = np.arange(2, WINDOW_SAMPLES + 1)
@@ -161,15 +191,25 @@ class KnownReward(nn.Module):
             "style_steps": np.abs(steps) if absolute else steps,
             "weights": core.weights.as_array(),
             "absolute_velocity": np.array([float(absolute)]),
+            "style_sorted_steps": sorted_prefix_sizes(core.style_mm / RT_MM, 1),
+            "style_sorted_accelerations": sorted_prefix_sizes(core.style_mm / RT_MM, 2),
+            "distribution_velocity": np.array([float(core.loss_options.velocity == "distribution")]),
         }
         device = self.style_grams.device
         for name, value in values.items():
             setattr(self, name, torch.tensor(np.ascontiguousarray(value), dtype=torch.float32, device=device))
 
     def _load_from_state_dict(self, state_dict: Mapping[str, Any], prefix: str, *args: Any, **kwargs: Any) -> None:
-        for name in _BUFFERS:  # the buffers' sizes come from the env: take them from what is loaded
+        for name in (
+            _BUFFERS + _DISTRIBUTION_BUFFERS
+        ):  # the buffers' sizes come from the env: take them from what is loaded
             if prefix + name in state_dict:
                 setattr(self, name, torch.empty_like(state_dict[prefix + name], device=self.style_grams.device))
+        saved_before_distribution = (
+            prefix + _BUFFERS[0] in state_dict and prefix + _DISTRIBUTION_BUFFERS[0] not in state_dict
+        )
+        if saved_before_distribution:
+            state_dict = {**state_dict, **{prefix + name: getattr(self, name) for name in _DISTRIBUTION_BUFFERS}}
         super()._load_from_state_dict(state_dict, prefix, *args, **kwargs)
 
     def terms(self, observations: Any, after: Any) -> torch.Tensor:
@@ -195,11 +235,16 @@ class KnownReward(nn.Module):
         last, previous = generated[rows, samples - 1], generated[rows, samples - 2]
         move = last - previous
         move = torch.where(self.absolute_velocity > 0, move.abs(), move)
+        velocity_term = ((move - self.style_steps[samples - 2]) ** 2).mean(dim=1)
+        if self.distribution_velocity.numel() and bool(self.distribution_velocity > 0):
+            velocity_term = distribution_term(generated, samples, self.style_sorted_steps, 1) + distribution_term(
+                generated, samples, self.style_sorted_accelerations, 2
+            )
         position_term = ((last - content[rows, samples - 1]) ** 2).mean(dim=1)
         terms = {
             "content": content_term,
             "style": style_term,
-            "velocity": ((move - self.style_steps[samples - 2]) ** 2).mean(dim=1),
+            "velocity": velocity_term,
             "position": position_term,
             "end_position": torch.where(samples == WINDOW_SAMPLES, position_term, torch.zeros_like(position_term)),
         }

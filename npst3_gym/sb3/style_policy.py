@@ -323,7 +323,8 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
         actor = policy.actor
     else:
         time_feature = "step" in getattr(model.observation_space, "spaces", {})
-    return StylePolicy(actor, mode, time_feature, saved.get("style"), {"source": str(path)})
+    card = {"source": str(path), **({"profile": saved["profile"]} if saved.get("profile") is not None else {})}
+    return StylePolicy(actor, mode, time_feature, saved.get("style"), card)
 
 
 #: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode

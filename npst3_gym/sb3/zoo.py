@@ -519,10 +519,15 @@ def check_run_folder(args: list[str]) -> None:
 
 def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     """The env keyword arguments a zoo run was trained with: its config's env_kwargs and EnvOptions
-    wrapper, then its command line's env_kwargs (args.yml)."""
+    wrapper, then its command line's env_kwargs (args.yml). ``model_path``: the run's ``<env id>.zip``, or one of
+    its checkpoints (``rl_model_<steps>_steps.zip``: the run folder's one ``<env id>/`` settings folder is read)."""
 
     run = Path(model_path).parent
     env_id = Path(model_path).stem
+    if not (run / env_id).is_dir():  # a checkpoint: its run's settings folder, if there is exactly one
+        settings = [folder for folder in run.iterdir() if (folder / "config.yml").is_file()] if run.is_dir() else []
+        if len(settings) == 1:
+            env_id = settings[0].name
     kwargs: dict[str, Any] = {}
     entries: dict[str, Any] = {}
     config = run / env_id / "config.yml"
