@@ -103,6 +103,19 @@ LOG_KINEMATICS_SLOW: dict[str, tuple[float, tuple[int, ...]]] = {
     "fidelity + log kinematics distribution x0.3, lr 0.02 x300": (0.3, (1, 2, 3)),
 }
 
+#: The fidelity loss plus a whole-window term on the path's *shape*, whatever the order in time: the sorted
+#: log(curvature + 1e-4 /mm) of the motion against the style's (a 1-D Wasserstein-2 distance), curvature
+#: |v x a| / (|v|^3 + 1 (mm/s)^3) as the judges compute it. A diagnostic of the angry cases (forward, tune and
+#: held-out) found the fidelity optimum far curvier than the angry style and truth (their straight strokes; +0.62
+#: against -0.64 in the perceptual judge's standardised feature), and curvier than the style in every emotion: the
+#: per-axis step distributions say nothing of how the axes' steps combine into a direction: name -> weight.
+CURVATURE: dict[str, float] = {
+    "fidelity + log curvature distribution x0.01": 0.01,
+    "fidelity + log curvature distribution x0.03": 0.03,
+    "fidelity + log curvature distribution x0.1": 0.1,
+    "fidelity + log curvature distribution x0.3": 0.3,
+}
+
 #: Emotion as a change of the action, not a level: the style comes with its *reference*, the style's action acted
 #: in the content's style (forward: the normal version of B; reverse: B in the content's emotion), and the term asks
 #: the sorted log speeds, accelerations and jerks of the motion to differ from the content's as the style's differ
@@ -153,7 +166,11 @@ def select_fidelity(table: pd.DataFrame, split: str = "tune", names: tuple[str, 
 def second_round(table: pd.DataFrame) -> str:
     """The verdict on the second round: the rule's pick among its candidates on the tune split, and how it compares
     with the first round's on the held-out split (one sentence)."""
-    names = tuple(name for name in (*RETIMED, *LOG_KINEMATICS, *LOG_KINEMATICS_SLOW) if name in set(table["candidate"]))
+    names = tuple(
+        name
+        for name in (*RETIMED, *LOG_KINEMATICS, *LOG_KINEMATICS_SLOW, *CURVATURE)
+        if name in set(table["candidate"])
+    )
     if not names:
         return "No second-round candidate has run."
     pick, first = select_fidelity(table, names=names), select_fidelity(table)
@@ -274,6 +291,46 @@ def analogy_method(data: transfer.TransferData, weight: float, style_weight: flo
 
         return optimize_windows(
             contents, styles, profile="fidelity", weights={"style": style_weight}, objective=objective, **settings
+        ).generated_mm
+
+    return run
+
+
+def sorted_log_curvature(motion):
+    """(B, 50, 3) mm at 10 Hz -> the sorted log(|v x a| / (|v|^3 + 1) + 1e-4), (B, 48): the judges' curvature (1/mm,
+    :func:`npst3_gym.core.kinematics.window_features`) with a floor on |v|^3 ((mm/s)^3) that keeps a still hand's
+    gradient finite."""
+    import torch
+
+    velocity = torch.diff(motion, dim=-2) * 10.0
+    acceleration = torch.diff(velocity, dim=-2) * 10.0
+    middle = velocity[..., 1:, :]
+    turn = torch.sqrt((torch.linalg.cross(middle, acceleration, dim=-1) ** 2).sum(dim=-1) + 1e-12)
+    speed = torch.sqrt((middle**2).sum(dim=-1) + 1e-12)
+    return torch.sort(torch.log(turn / (speed**3 + 1.0) + 1e-4), dim=-1).values
+
+
+def curvature_method(weight: float, iterations: int) -> transfer.Method:
+    """The optimiser on the fidelity profile's episode loss plus ``weight`` x the mean squared difference of the
+    motion's :func:`sorted_log_curvature` and the style's (:data:`CURVATURE`)."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        weights, options = resolve_loss("fidelity")
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
+        target = sorted_log_curvature(style_t.float())
+
+        def objective(generated):
+            return episode(generated) + weight * ((sorted_log_curvature(generated) - target) ** 2).mean(dim=-1)
+
+        return optimize_windows(
+            contents, styles, profile="fidelity", objective=objective, iterations=iterations
         ).generated_mm
 
     return run
@@ -454,7 +511,7 @@ def main(argv: list[str] | None = None) -> int:
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
     families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
-    families += [LOG_KINEMATICS_SLOW, ANALOGY]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -486,6 +543,9 @@ def main(argv: list[str] | None = None) -> int:
             profile, weights, options = "fidelity", {"log_kinematics": weight}, {"orders": list(orders)}
             options.update(ROUGH_TERM_OPTIMISER if slow else {})
             method = log_kinematics_method(weight, orders, args.iterations, slow)
+        elif name in CURVATURE:
+            profile, weights, options = "fidelity", {"log_curvature": CURVATURE[name]}, {}
+            method = curvature_method(CURVATURE[name], args.iterations)
         elif name in SMOOTHED:
             profile, samples, weight = SMOOTHED[name]
             weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
