@@ -234,7 +234,7 @@ def load_style(
         windows = load_demo(path, marker=marker, joint=joint)
         chosen = 0 if window is None else window
     else:
-        array = validate_motion(style, name="style", min_samples=2)
+        array = validate_motion(style, name="style", min_samples=WINDOW_SAMPLES)
         if array.shape[0] == WINDOW_SAMPLES and window in (None, 0):
             return array.copy()
         windows = load_demo(array)
