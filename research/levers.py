@@ -101,6 +101,23 @@ LEVERS: dict[str, dict[str, Any]] = {
         "critic_warmup": 2000,
         "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01, "reward_critic": True},
     },
+    # the polisher in a trust region: the actor a correction of at most 0.15 per axis (action units) of its frozen
+    # start (npst3_gym.sb3.policies.AnchoredActor), so a critic that cannot yet judge the start cannot walk it away
+    "anchored-polish": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
+    },
+    # the same with exploration and target smoothing inside the bound: the critic learns the value of (nearly) the
+    # actor itself, not of a policy jittering by +-0.5 that calm and sad punish (target noise 0.2 clipped at 0.5)
+    "anchored-polish-lownoise": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "noise_std": 0.03,
+        "target_policy_noise": 0.02,
+        "target_noise_clip": 0.05,
+        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
+    },
     # demonstrations in the replay buffer (npst3_gym.learn.demos, issue 27): optimiser episodes and DAgger relabels,
     # each transition the env's own; `share0.5`: kept apart, half of every batch; without it mixed in, aging out
     "demos": _demos(),
@@ -128,6 +145,19 @@ LEVERS: dict[str, dict[str, Any]] = {
     "demos1000-clone-dagger-share0.5-warmup-actor0.01": {
         **_demos(
             {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+            episodes=1000,
+            demo_share=0.5,
+            demo_capacity=60_000,
+            **_CLONE,
+            **_DAGGER,
+        ),
+        "critic_warmup": 2000,
+    },
+    # the same warm start, but TD3 corrects the clone within a trust region (npst3_gym.sb3.policies.AnchoredActor:
+    # the clone is the frozen anchor, the actor at most 0.15 per axis from it), where the unbounded actor lost it
+    "demos1000-clone-dagger-share0.5-warmup-anchored": {
+        **_demos(
+            {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
             episodes=1000,
             demo_share=0.5,
             demo_capacity=60_000,

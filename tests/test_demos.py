@@ -16,6 +16,7 @@ from npst3_gym.learn.demos import (
     DemoCallback,
     DemoDictReplayBuffer,
     DemoNStepReplayBuffer,
+    Transitions,
     clone_actor,
     dagger_relabels,
     demo_buffer,
@@ -207,3 +208,32 @@ def test_the_callback_runs_from_a_zoo_config_under_rl_zoo3(tmp_path):
     result = run([sys.executable, *args], cwd=tmp_path)  # 250 env steps; run() kills the group at DEADLINE_S
     assert result.returncode == 0, result.stdout[-3000:] + result.stderr[-3000:]
     assert {"demos/transitions", "demos/optimiser_s"} <= _scalars(tmp_path / "tb")  # logged at the 4th episode
+
+
+def test_cloning_an_anchored_actor_fits_its_anchor_and_restarts_the_correction_at_zero():
+    env = make_env()
+    model = TD3(
+        NPST3Policy,
+        env,
+        device="cpu",
+        seed=0,
+        buffer_size=2000,
+        batch_size=32,
+        learning_starts=0,
+        policy_kwargs={"preset": "cpu", "anchor_bound": 0.1},
+    )
+    found, _ = optimiser_episodes(twin_env(model.get_env()), model.replay_buffer, training_contents(1, 6), iterations=2)
+    # labels far outside the 0.1 bound around following: only the anchor can learn them
+    wanted = np.array([0.6, -0.4, 0.3], dtype=np.float32)
+    data = Transitions(found.observations, [wanted] * len(found))
+    losses = clone_actor(model, data, epochs=30, batch_size=16)
+    actor = model.policy.actor
+    observations = {key: torch.as_tensor(np.stack([o[key] for o in data.observations])) for key in data.observations[0]}
+    with torch.no_grad():
+        acted, anchor = actor(observations), actor.anchor_action(observations)
+    np.testing.assert_allclose(anchor.numpy(), np.tile(wanted, (len(data), 1)), atol=0.05)
+    assert losses[-1] < losses[0]
+    torch.testing.assert_close(acted, anchor)  # the correction restarted at zero: the actor acts as its anchor
+    assert not any(p.requires_grad for p in actor.anchor_parameters())  # TD3 cannot move it afterwards
+    target = model.policy.actor_target.state_dict()
+    assert all(torch.equal(value, target[key]) for key, value in actor.state_dict().items())

@@ -239,3 +239,56 @@ def test_an_afterstate_critic_passes_the_action_gradient_through_the_next_point(
     assert not torch.allclose(direct, through)  # the next point's features carry part of dQ/da
     with pytest.raises(ValueError, match="time feature"):
         TD3(NPST3Policy, gym.make("NPST3-Point-v0"), policy_kwargs={"afterstate_critic": True})
+
+
+def _anchored(tmp_path=None, **kwargs):
+    env = gym.make("NPST3-Point-v0", time_feature=True, action_mode="residual", style="calm")
+    return TD3(
+        NPST3Policy,
+        env,
+        learning_rate=1e-2,
+        policy_kwargs={"preset": "cpu", "anchor_bound": 0.15, **kwargs},
+        buffer_size=200,
+        learning_starts=10,
+        batch_size=8,
+        seed=0,
+        device="cpu",
+    )
+
+
+def test_an_anchored_actor_starts_as_its_init_policy_and_stays_within_its_bound(tmp_path):
+    from npst3_gym.sb3.policies import AnchoredActor
+    from npst3_gym.sb3.style_policy import load_policy, save_policy, start_from
+
+    model = start_from(_anchored(), "calm")
+    assert isinstance(model.policy.actor, AnchoredActor) and isinstance(model.policy.actor_target, AnchoredActor)
+    anchor = load_policy("calm")
+    env = model.get_env()
+    observations = []
+    obs = env.reset()
+    for _ in range(20):
+        observations.append({key: value[0] for key, value in obs.items()})
+        obs = env.step(model.predict(obs, deterministic=True)[0])[0]
+    start = np.array([model.predict(o, deterministic=True)[0] for o in observations])
+    wanted = np.array([anchor.act(o) for o in observations])
+    np.testing.assert_allclose(start, wanted, atol=1e-5)  # the actor starts exactly as its anchor
+    model.learn(60)  # a learning rate of 1e-2: the correction runs to its bound within these updates
+    moved = np.array([model.predict(o, deterministic=True)[0] for o in observations])
+    deviation = np.abs(moved - wanted)
+    assert deviation.max() > 0.05  # TD3 did move it ...
+    assert deviation.max() <= 0.15 + 1e-5  # ... and never further than the bound
+    # the frozen anchor is saved with the actor: the policy file acts as the trained model
+    weights = save_policy(model, tmp_path / "calm", action_mode="residual", style="calm")
+    reloaded = load_policy(weights)
+    np.testing.assert_allclose([reloaded.act(o) for o in observations], moved, atol=1e-5)
+    model.save(tmp_path / "model.zip")
+    zipped = TD3.load(tmp_path / "model.zip", device="cpu")
+    np.testing.assert_allclose([zipped.predict(o, deterministic=True)[0] for o in observations], moved, atol=1e-5)
+
+
+def test_an_anchored_actor_without_an_init_policy_corrects_following_and_its_bound_is_checked():
+    model = _anchored()
+    obs = model.get_env().reset()
+    np.testing.assert_array_equal(model.predict(obs, deterministic=True)[0], np.zeros((1, 3)))  # follow
+    with pytest.raises(ValueError, match="anchor_bound must be in"):
+        _anchored(anchor_bound=0.0)

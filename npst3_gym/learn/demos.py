@@ -309,10 +309,17 @@ def clone_actor(
     model: Any, data: Transitions, *, epochs: int = 20, batch_size: int = 256, seed: int = 0
 ) -> list[float]:
     """Behaviour cloning of ``model``'s actor on stored transitions (MSE on the actions, Adam at the actor's
-    rate), then its target copied: the warm start. Returns each epoch's mean loss."""
+    rate), then its target copied: the warm start. An :class:`~npst3_gym.sb3.policies.AnchoredActor` has its
+    anchor cloned (its correction then starts again at zero, so TD3 corrects the clone within the bound).
+    Returns each epoch's mean loss."""
+    from npst3_gym.sb3.policies import AnchoredActor
+
     if not len(data):
         raise ValueError("no demonstrations to clone: store some first")
     actor = model.policy.actor
+    anchored = isinstance(actor, AnchoredActor)
+    network = actor.anchor_action if anchored else actor
+    parameters = actor.anchor_parameters() if anchored else list(actor.parameters())
     if isinstance(data.observations[0], dict):
         observations: Any = {
             key: torch.as_tensor(np.stack([o[key] for o in data.observations])) for key in data.observations[0]
@@ -321,10 +328,12 @@ def clone_actor(
         observations = torch.as_tensor(np.stack(data.observations))
     labels = torch.as_tensor(np.stack(data.actions))
     rate = model.policy.actor.optimizer.param_groups[0]["lr"]
-    optimizer = torch.optim.Adam(actor.parameters(), lr=rate)
+    optimizer = torch.optim.Adam(parameters, lr=rate)
     generator = torch.Generator().manual_seed(seed)
     losses = []
     actor.train()
+    for parameter in parameters:
+        parameter.requires_grad_(True)
     for _ in range(epochs):
         order = torch.randperm(len(labels), generator=generator)
         total = 0.0
@@ -335,13 +344,17 @@ def clone_actor(
                 if isinstance(observations, dict)
                 else observations[index]
             )
-            loss = torch.nn.functional.mse_loss(actor(batch), labels[index])
+            loss = torch.nn.functional.mse_loss(network(batch), labels[index])
             optimizer.zero_grad()
             loss.backward()
             optimizer.step()
             total += loss.item() * len(index)
         losses.append(total / len(labels))
     actor.eval()
+    if anchored:
+        for parameter in parameters:
+            parameter.requires_grad_(False)
+        actor.restart_correction()
     model.policy.actor_target.load_state_dict(actor.state_dict())
     return losses
 

@@ -26,6 +26,7 @@ not the state distribution of the current policy. The paper preset keeps BatchNo
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Sequence
 from typing import Any
 
@@ -33,7 +34,7 @@ import torch
 from gymnasium import spaces
 from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
-from stable_baselines3.td3.policies import MultiInputPolicy
+from stable_baselines3.td3.policies import Actor, MultiInputPolicy
 from torch import nn
 
 from npst3_gym.core.motion import WINDOW_SAMPLES
@@ -223,6 +224,87 @@ class ScaledAdam(torch.optim.Adam):
                 group["lr"] = rate
 
 
+class AnchoredActor(Actor):
+    """TD3's actor as a bounded correction of a frozen anchor actor: a = clip(anchor(s) + bound * mu(s), -1, 1).
+
+    The anchor is a copy of the actor's own network, frozen (no gradient, so TD3's update moves only the
+    correction) and saved with it. It starts as *follow* (residual action 0); :func:`set_anchor` makes it a
+    trained actor (``init_policy``). The correction's last layer starts at zero, so the actor starts exactly as
+    its anchor, and however TD3 moves it, no action leaves the anchor's by more than ``bound`` per axis (in the
+    action space's units, which span [-1, 1]): a trust region around a warm start that TD3's critic cannot
+    yet judge.
+    """
+
+    def __init__(self, *args: Any, anchor_bound: float, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        if not 0 < anchor_bound <= 2:
+            raise ValueError(
+                f"anchor_bound must be in (0, 2] (action units: the action box is [-1, 1]); got {anchor_bound}"
+            )
+        self.anchor_bound = float(anchor_bound)
+        self.anchor_extractor = copy.deepcopy(self.features_extractor)
+        self.anchor_mu = copy.deepcopy(self.mu)
+        for parameter in [*self.anchor_extractor.parameters(), *self.anchor_mu.parameters()]:
+            parameter.requires_grad_(False)
+        for network in (self.anchor_mu, self.mu):
+            _zero_last_layer(network)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(anchor_bound=self.anchor_bound)
+        return data
+
+    def anchor_action(self, obs: torch.Tensor) -> torch.Tensor:
+        """The anchor's action alone (differentiable in the anchor's weights where they require grad)."""
+        return self.anchor_mu(self.extract_features(obs, self.anchor_extractor))
+
+    def anchor_parameters(self) -> list[nn.Parameter]:
+        """The anchor's weights (frozen: TD3 never moves them; a warm start such as cloning fits them)."""
+        return [*self.anchor_extractor.parameters(), *self.anchor_mu.parameters()]
+
+    def restart_correction(self) -> None:
+        """Start the correction again from the anchor's weights with a zero last layer: the actor acts as its
+        anchor (after the anchor was fitted, e.g. cloned)."""
+        state = self.state_dict()
+        self.load_state_dict({**state, **_renamed(state, {v: k for k, v in _ANCHOR_PREFIXES.items()})})
+        _zero_last_layer(self.mu)
+
+    def forward(self, obs: torch.Tensor) -> torch.Tensor:
+        with torch.no_grad():
+            anchor = self.anchor_action(obs)
+        correction = self.mu(self.extract_features(obs, self.features_extractor))
+        return torch.clamp(anchor + self.anchor_bound * correction, -1.0, 1.0)
+
+
+def set_anchor(actor: AnchoredActor, state: dict[str, torch.Tensor]) -> None:
+    """Make ``state`` (a plain actor's state dict: ``features_extractor.*``, ``mu.*``) the anchor of ``actor``,
+    and start its correction from the same weights with a zero last layer (so the actor acts as the anchor)."""
+    with torch.no_grad():
+        actor.load_state_dict({**actor.state_dict(), **_renamed(state, _ANCHOR_PREFIXES)})
+    actor.restart_correction()
+
+
+#: A plain actor's state-dict prefixes and the anchor's.
+_ANCHOR_PREFIXES = {"features_extractor.": "anchor_extractor.", "mu.": "anchor_mu."}
+
+
+def _renamed(state: dict[str, torch.Tensor], prefixes: dict[str, str]) -> dict[str, torch.Tensor]:
+    """The entries of ``state`` under the keys of ``prefixes``, renamed to its values (copies)."""
+    renamed = {}
+    for key, value in state.items():
+        prefix = next((p for p in prefixes if key.startswith(p)), None)
+        if prefix is not None:
+            renamed[prefixes[prefix] + key[len(prefix) :]] = value.clone()
+    return renamed
+
+
+def _zero_last_layer(network: nn.Module) -> None:
+    with torch.no_grad():
+        last = _last_linear(network)
+        last.weight.zero_()
+        last.bias.zero_()
+
+
 class NPST3Policy(MultiInputPolicy):
     """SB3 TD3 policy for the NPST3 envs: :class:`TwinConvExtractor` and a preset (``"cpu"`` or ``"paper"``).
 
@@ -231,7 +313,9 @@ class NPST3Policy(MultiInputPolicy):
     preset's), ``final_layer_init`` (uniform +-value for the last actor and critic layers, or
     None), ``actor_lr_scale`` (the actor's learning rate / the critic's), ``afterstate_critic``
     (:class:`AfterstateCritic`), ``reward_critic`` (:class:`~npst3_gym.sb3.critics.RewardCritic`: the
-    known step reward plus a learned afterstate value; configure it from the env before training).
+    known step reward plus a learned afterstate value; configure it from the env before training),
+    ``anchor_bound`` (:class:`AnchoredActor`: the actor a bounded correction of a frozen anchor, the
+    ``init_policy`` or following).
     """
 
     def __init__(
@@ -245,6 +329,7 @@ class NPST3Policy(MultiInputPolicy):
         actor_lr_scale: float | None = None,
         afterstate_critic: bool = False,
         reward_critic: bool = False,
+        anchor_bound: float | None = None,
         **kwargs: Any,
     ) -> None:
         if preset not in PRESETS:
@@ -265,6 +350,7 @@ class NPST3Policy(MultiInputPolicy):
         for name, wanted in (("afterstate_critic", self.afterstate_critic), ("reward_critic", self.reward_critic)):
             if wanted and not has_step:
                 raise ValueError(f"{name} needs the time feature (time_feature=True) and residual actions")
+        self.anchor_bound = None if anchor_bound is None else float(anchor_bound)
         self.final_layer_init = settings["final_layer_init"] if final_layer_init == "preset" else final_layer_init
         self.actor_lr_scale = float(settings["actor_lr_scale"] if actor_lr_scale is None else actor_lr_scale)
         super().__init__(
@@ -275,7 +361,9 @@ class NPST3Policy(MultiInputPolicy):
         super()._build(lr_schedule)
         if self.final_layer_init is not None:
             bound = float(self.final_layer_init)
-            last_layers = [_last_linear(self.actor.mu)] + [_last_linear(q) for q in self.critic.q_networks]
+            # an anchored actor's correction keeps its zero start (the actor acts as its anchor)
+            actors = [] if isinstance(self.actor, AnchoredActor) else [_last_linear(self.actor.mu)]
+            last_layers = actors + [_last_linear(q) for q in self.critic.q_networks]
             for layer in last_layers:
                 nn.init.uniform_(layer.weight, -bound, bound)
                 nn.init.uniform_(layer.bias, -bound, bound)
@@ -285,6 +373,12 @@ class NPST3Policy(MultiInputPolicy):
             self.actor.optimizer = ScaledAdam(
                 self.actor.parameters(), lr_scale=self.actor_lr_scale, lr=lr_schedule(1), **self.optimizer_kwargs
             )
+
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
+        if self.anchor_bound is None:
+            return super().make_actor(features_extractor)
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return AnchoredActor(**actor_kwargs, anchor_bound=self.anchor_bound).to(self.device)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> ContinuousCritic:
         if not (self.afterstate_critic or self.reward_critic):
@@ -302,6 +396,7 @@ class NPST3Policy(MultiInputPolicy):
             actor_lr_scale=self.actor_lr_scale,
             afterstate_critic=self.afterstate_critic,
             reward_critic=self.reward_critic,
+            anchor_bound=self.anchor_bound,
         )
         return data
 
@@ -322,10 +417,10 @@ def scalable_actor_optimizer(model: Any) -> Any:
 
 
 def follow_start(model: Any) -> Any:
-    """Make a TD3 model's actor follow the content (residual action 0: its last layer zero), targets too."""
-    with torch.no_grad():
-        last = [m for m in model.policy.actor.mu.modules() if isinstance(m, torch.nn.Linear)][-1]
-        last.weight.zero_()
-        last.bias.zero_()
+    """Make a TD3 model's actor follow the content (residual action 0: its last layer zero), targets too; an
+    :class:`AnchoredActor`'s anchor too."""
+    _zero_last_layer(model.policy.actor.mu)
+    if isinstance(model.policy.actor, AnchoredActor):
+        _zero_last_layer(model.policy.actor.anchor_mu)
     model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
     return model

@@ -50,7 +50,7 @@ FORMAT = "npst3-gym actor v1"
 #: The card field holding the sha256 of the rest of the card (:func:`card_checksum`).
 CARD_CHECKSUM = "card_sha256"
 #: The keywords a card's ``policy_kwargs`` may hold (those :func:`save_policy` writes).
-CARD_POLICY_KWARGS: frozenset[str] = frozenset({"preset", "net_arch", "features_extractor_kwargs"})
+CARD_POLICY_KWARGS: frozenset[str] = frozenset({"preset", "net_arch", "features_extractor_kwargs", "anchor_bound"})
 
 
 @dataclass
@@ -157,6 +157,8 @@ def _network_kwargs(policy: Any) -> dict[str, Any]:
         "net_arch": policy.net_arch,
         "features_extractor_kwargs": dict(policy.features_extractor_kwargs),
     }
+    if getattr(policy, "anchor_bound", None) is not None:  # an anchored actor: its anchor's weights are in its file
+        kwargs["anchor_bound"] = policy.anchor_bound
     return json.loads(json.dumps(kwargs))  # tuples → lists; fails loudly on anything not JSON
 
 
@@ -427,8 +429,13 @@ def start_from(model: Any, init_policy: Any) -> Any:
     source = load_policy(init_policy)
     if (source.action_mode, source.time_feature) != ("residual", True):
         raise ValueError(f"init_policy {init_policy!r}: needs residual actions and the time feature")
+    from npst3_gym.sb3.policies import AnchoredActor, set_anchor
+
     try:
-        model.policy.actor.load_state_dict(source.actor.state_dict())
+        if isinstance(model.policy.actor, AnchoredActor) and not isinstance(source.actor, AnchoredActor):
+            set_anchor(model.policy.actor, source.actor.state_dict())  # the source becomes the anchor TD3 corrects
+        else:
+            model.policy.actor.load_state_dict(source.actor.state_dict())
     except RuntimeError:
         raise ValueError(f"init_policy {init_policy!r}: its actor is another network than the TD3 config's") from None
     model.policy.actor_target.load_state_dict(model.policy.actor.state_dict())
