@@ -108,6 +108,13 @@ LEVERS: dict[str, dict[str, Any]] = {
         "critic_warmup": 2000,
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
     },
+    # the same in a trust region a fifth as wide (0.9 mm): does TD3 lose the start by a wrong direction (as much
+    # as the bound allows) or by too long a step along a right one (a loss that shrinks with the bound's square)?
+    "anchored-polish-bound0.03": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.03, "actor_lr_scale": 0.1},
+    },
     # the same with exploration and target smoothing inside the bound: the critic learns the value of (nearly) the
     # actor itself, not of a policy jittering by +-0.5 that calm and sad punish (target noise 0.2 clipped at 0.5)
     "anchored-polish-lownoise": {

@@ -7,8 +7,8 @@ Reads every ``<run>/lever_result.json`` and ``<run>/progress.json`` that ``resea
 wrote; rewrites the section "## Stock TD3: one lever at a time" (nothing else in the file). The rows of the
 CSV already there whose runs are not in ``--levers-dir`` (runs of earlier sessions) are kept, so the table
 holds every run; the figure is drawn from the runs found, and the curves of the demonstrations levers
-(``demos*``, issue 27) go to their own figure (``--demos-figure``), leaving the other figure as it is when
-none of its runs are found.
+(``demos*``, issue 27) go to their own figure (``--demos-figure``), those of the trust-region levers
+(``*anchored*``) to a third (``--anchored-figure``); a figure none of whose runs are found is left as it is.
 """
 
 from __future__ import annotations
@@ -55,6 +55,7 @@ def main() -> int:
     parser.add_argument("--figure", default="docs/figures/td3_levers.png")
     parser.add_argument("--csv", default="docs/results_data/td3_levers.csv")
     parser.add_argument("--demos-figure", default="docs/figures/td3_demos.png")
+    parser.add_argument("--anchored-figure", default="docs/figures/td3_anchored.png")
     args = parser.parse_args()
     import matplotlib
 
@@ -91,9 +92,11 @@ def main() -> int:
     Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
     table.drop(columns=["validation_curve"], errors="ignore").to_csv(args.csv, index=False, float_format="%.4f")
 
-    demo_curves = {key: curve for key, curve in curves.items() if key[1].startswith("demos")}
-    other_curves = {key: curve for key, curve in curves.items() if not key[1].startswith("demos")}
-    for figure_file, chosen in ((args.figure, other_curves), (args.demos_figure, demo_curves)):
+    anchored_curves = {key: curve for key, curve in curves.items() if "anchored" in key[1]}
+    demo_curves = {k: c for k, c in curves.items() if k[1].startswith("demos") and k not in anchored_curves}
+    other_curves = {k: c for k, c in curves.items() if k not in anchored_curves and k not in demo_curves}
+    figures = ((args.figure, other_curves), (args.demos_figure, demo_curves), (args.anchored_figure, anchored_curves))
+    for figure_file, chosen in figures:
         if chosen:
             _plot(plt, chosen, figure_file)
 
@@ -101,6 +104,7 @@ def main() -> int:
     # links relative to the page (research/results/ links back into docs/)
     figure_path = Path(os.path.relpath(args.figure, Path(args.markdown).parent)).as_posix()
     demos_path = Path(os.path.relpath(args.demos_figure, Path(args.markdown).parent)).as_posix()
+    anchored_path = Path(os.path.relpath(args.anchored_figure, Path(args.markdown).parent)).as_posix()
     csv_path = Path(os.path.relpath(args.csv, Path(args.markdown).parent)).as_posix()
     section = "\n".join(
         [
@@ -126,6 +130,14 @@ def main() -> int:
             "optimiser's seconds (*demos: optimiser*); *demos: clone's validation gain* is the cloned actor's",
             "before TD3's first step, and *best actor at* says whether a TD3 checkpoint beat it.",
             "",
+            "The `anchored*` levers keep TD3 in a trust region around a warm start: the actor is",
+            "`npst3_gym.sb3.policies.AnchoredActor`, a frozen anchor plus a correction of at most 0.15 per axis",
+            "(action units), the actor at a tenth of the critic's rate after 2,000 critic-only updates, with the",
+            "reward critic. `anchored-polish`: the anchor is the style's bundled actor; `-lownoise`: exploration",
+            "noise 0.03 and target noise 0.02 (clip 0.05) inside the bound; `demos1000-clone-...-anchored`: the",
+            "anchor is the clone of 1,000",
+            "optimised episodes, as its unanchored twin's.",
+            "",
             "The critic probe (`research.critic_probe`, on the run's last model, 32 states on 8",
             "validation contents): *sign agreement* — of candidate-action pairs, how often Q orders them as the",
             "replayed returns do (0.5 is chance); *rank corr.* — Spearman's rho of Q against the returns;",
@@ -139,11 +151,13 @@ def main() -> int:
             "",
             f"![Validation gain against env steps, the demonstrations levers]({demos_path})",
             "",
+            f"![Validation gain against env steps, the anchored levers]({anchored_path})",
+            "",
         ]
     )
     Path(args.markdown).parent.mkdir(parents=True, exist_ok=True)
     write_markdown_section(args.markdown, HEADING, section, title=TITLE)
-    print(f"wrote {args.markdown} ({HEADING}), {args.figure}, {args.demos_figure}, {args.csv}")
+    print(f"wrote {args.markdown} ({HEADING}), the figures that had runs, {args.csv}")
     return 0
 
 

@@ -240,6 +240,9 @@ def test_several_envs_run_in_the_batched_vector_env_and_feed_a_reward_critic(dem
     assert model.policy.critic.known_reward.configured  # the style reached the critic through the vector env
     policy = npst3_gym.load_policy(actor)
     assert policy.predict(policy.make_env().reset(seed=0)[0])[0].shape == (3,)
+    # the run's last model loads with the run's env options (residual actions), read from its progress.json
+    last = npst3_gym.load_policy(tmp_path / "td3" / "model.zip")
+    assert (last.action_mode, last.time_feature, last.profile) == ("residual", True, "faithful")
     relative = {**lever_config("relative-envs4"), "n_timesteps": 2000, "learning_starts": 1900, "batch_size": 64}
     train_style(demo_csv, "mine", out=tmp_path / "relative", method="td3", td3_config=relative, progress=False)
     assert json.loads((tmp_path / "relative" / "progress.json").read_text())["settings"]["vector_env"] == "dummy"

@@ -520,9 +520,14 @@ def check_run_folder(args: list[str]) -> None:
 def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     """The env keyword arguments a zoo run was trained with: its config's env_kwargs and EnvOptions
     wrapper, then its command line's env_kwargs (args.yml). ``model_path``: the run's ``<env id>.zip``, or one of
-    its checkpoints (``rl_model_<steps>_steps.zip``: the run folder's one ``<env id>/`` settings folder is read)."""
+    its checkpoints (``rl_model_<steps>_steps.zip``: the run folder's one ``<env id>/`` settings folder is read),
+    or a ``train-style --method td3`` run's ``model.zip`` (its ``progress.json``: the EnvOptions of its
+    ``env_wrapper`` and its profile)."""
 
     run = Path(model_path).parent
+    progress = run / "progress.json"
+    if Path(model_path).name == "model.zip" and progress.is_file():
+        return _train_style_env_kwargs(progress)
     env_id = Path(model_path).stem
     if not (run / env_id).is_dir():  # a checkpoint: its run's settings folder, if there is exactly one
         settings = [folder for folder in run.iterdir() if (folder / "config.yml").is_file()] if run.is_dir() else []
@@ -534,13 +539,33 @@ def saved_env_kwargs(model_path: str | Path) -> dict[str, Any]:
     if config.is_file():
         entries = dict(read_run_yaml(config))
         kwargs.update(entries.get("env_kwargs") or {})
-    for wrapper in entries.get("env_wrapper") or []:
-        for name, options in wrapper.items() if isinstance(wrapper, dict) else ():
-            if normalise(name) == ENV_OPTIONS_WRAPPER:
-                kwargs.update({k: v for k, v in (options or {}).items() if v is not None})
+    kwargs.update(_env_options(entries.get("env_wrapper")))
     args = run / env_id / "args.yml"
     if args.is_file():
         kwargs.update(dict(read_run_yaml(args)).get("env_kwargs") or {})
+    return kwargs
+
+
+def _env_options(env_wrapper: Any) -> dict[str, Any]:
+    """The options of the EnvOptions wrapper in a config's ``env_wrapper`` list (none: {})."""
+    options: dict[str, Any] = {}
+    for wrapper in env_wrapper or []:
+        for name, given in wrapper.items() if isinstance(wrapper, dict) else ():
+            if normalise(name) == ENV_OPTIONS_WRAPPER:
+                options.update({k: v for k, v in (given or {}).items() if v is not None})
+    return options
+
+
+def _train_style_env_kwargs(progress: Path) -> dict[str, Any]:
+    import json
+
+    try:
+        state = json.loads(progress.read_text())
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
+        raise ValueError(f"{progress}: not a train-style progress file ({error})") from error
+    kwargs = _env_options((state.get("settings") or {}).get("env_wrapper"))
+    if state.get("profile") is not None:
+        kwargs["profile"] = state["profile"]
     return kwargs
 
 
