@@ -52,11 +52,9 @@ def anchor_drift(model: Any, style: Any, contents: np.ndarray) -> dict[str, floa
                 probe = mine.clone().requires_grad_(True)
                 after = afterstate(tensor, probe)
                 reward = critic.known_reward(tensor, after).sum()
-                learned = critic.q_networks[0](
-                    torch.cat([critic.extract_features(after, critic.features_extractor), probe], dim=1)
-                ).sum()
                 (g_r,) = torch.autograd.grad(reward, probe, retain_graph=True)
-                (g_q,) = torch.autograd.grad(learned, probe)
+                (g_total,) = torch.autograd.grad(critic.q1_forward(tensor, probe).sum(), probe)
+                g_q = g_total - g_r  # Q = r + q: the learned part's gradient
                 with torch.no_grad():
                     r_anchor = critic.known_reward(tensor, afterstate(tensor, anchor))
                 correction = (mine - anchor).numpy().ravel().astype(np.float64)

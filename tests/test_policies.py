@@ -13,16 +13,14 @@ from npst3_gym.sb3.hyperparams import td3, td3_cpu, td3_loss_features, td3_paper
 from npst3_gym.sb3.policies import NPST3Policy, ScaledAdam, TwinConvExtractor
 
 
-def _model(preset, learning_rate, **env_kwargs):
+def _model(preset, learning_rate, policy_kwargs=None, settings=None, **env_kwargs):
     env = gym.make("NPST3-Point-v0", **env_kwargs)
     return TD3(
         NPST3Policy,
         env,
         learning_rate=learning_rate,
-        policy_kwargs={"preset": preset},
-        buffer_size=100,
-        learning_starts=0,
-        batch_size=4,
+        policy_kwargs={"preset": preset, **(policy_kwargs or {})},
+        **{"buffer_size": 100, "learning_starts": 0, "batch_size": 4, **(settings or {})},
         seed=0,
         device="cpu",
     )
@@ -241,18 +239,15 @@ def test_an_afterstate_critic_passes_the_action_gradient_through_the_next_point(
         TD3(NPST3Policy, gym.make("NPST3-Point-v0"), policy_kwargs={"afterstate_critic": True})
 
 
-def _anchored(tmp_path=None, **kwargs):
-    env = gym.make("NPST3-Point-v0", time_feature=True, action_mode="residual", style="calm")
-    return TD3(
-        NPST3Policy,
-        env,
-        learning_rate=1e-2,
-        policy_kwargs={"preset": "cpu", "anchor_bound": 0.15, **kwargs},
-        buffer_size=200,
-        learning_starts=10,
-        batch_size=8,
-        seed=0,
-        device="cpu",
+def _anchored(**kwargs):
+    return _model(
+        "cpu",
+        1e-2,
+        {"anchor_bound": 0.15, **kwargs},
+        {"buffer_size": 200, "learning_starts": 10, "batch_size": 8},
+        time_feature=True,
+        action_mode="residual",
+        style="calm",
     )
 
 

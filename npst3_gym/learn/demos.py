@@ -332,7 +332,7 @@ def clone_actor(
     generator = torch.Generator().manual_seed(seed)
     losses = []
     actor.train()
-    for parameter in parameters:
+    for parameter in parameters if anchored else ():
         parameter.requires_grad_(True)
     for _ in range(epochs):
         order = torch.randperm(len(labels), generator=generator)

@@ -244,7 +244,7 @@ class AnchoredActor(Actor):
         self.anchor_bound = float(anchor_bound)
         self.anchor_extractor = copy.deepcopy(self.features_extractor)
         self.anchor_mu = copy.deepcopy(self.mu)
-        for parameter in [*self.anchor_extractor.parameters(), *self.anchor_mu.parameters()]:
+        for parameter in self.anchor_parameters():
             parameter.requires_grad_(False)
         for network in (self.anchor_mu, self.mu):
             _zero_last_layer(network)

@@ -46,6 +46,7 @@ from __future__ import annotations
 import contextlib
 import importlib
 import io
+import json
 import math
 import re
 import runpy
@@ -557,8 +558,6 @@ def _env_options(env_wrapper: Any) -> dict[str, Any]:
 
 
 def _train_style_env_kwargs(progress: Path) -> dict[str, Any]:
-    import json
-
     try:
         state = json.loads(progress.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as error:
