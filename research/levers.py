@@ -125,6 +125,21 @@ LEVERS: dict[str, dict[str, Any]] = {
         "target_noise_clip": 0.05,
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
     },
+    # the trust region with a pessimistic actor: five learned heads, the actor climbs r + their minimum
+    # (npst3_gym.sb3.critics.RewardCritic): anchor_drift found the correction following the learned part's dq/da
+    # where it disagrees with the returns, so climb only where an ensemble agrees
+    "anchored-polish-pessimistic5": {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        "policy_kwargs": {
+            "preset": "cpu",
+            "reward_critic": True,
+            "anchor_bound": 0.15,
+            "actor_lr_scale": 0.1,
+            "n_critics": 5,
+            "pessimistic_actor": True,
+        },
+    },
     # demonstrations in the replay buffer (npst3_gym.learn.demos, issue 27): optimiser episodes and DAgger relabels,
     # each transition the env's own; `share0.5`: kept apart, half of every batch; without it mixed in, aging out
     "demos": _demos(),

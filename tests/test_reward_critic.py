@@ -108,6 +108,26 @@ def test_the_actor_gets_the_exact_reward_gradient():
     assert known.abs().sum() > 0 and not torch.allclose(known, total)  # the reward's part plus the learned part
 
 
+def test_a_pessimistic_actor_climbs_the_minimum_of_the_critic_heads(tmp_path):
+    env = _env(style="calm")
+    model = _model(env, learning_starts=10, policy_kwargs={"n_critics": 3, "pessimistic_actor": True})
+    model.learn(30, callback=RewardCriticSetup())  # the heads part ways as they learn
+    obs, _ = env.reset(seed=3)
+    tensor, _ = model.policy.obs_to_tensor(obs)
+    actions = torch.linspace(-1, 1, 15).reshape(5, 3)
+    tensor = {key: value.repeat(5, *[1] * (value.dim() - 1)) for key, value in tensor.items()}
+    heads = torch.cat(model.critic(tensor, actions), dim=1)
+    assert heads.shape == (5, 3) and not torch.allclose(heads[:, 0], heads[:, 1])
+    torch.testing.assert_close(model.critic.q1_forward(tensor, actions)[:, 0], heads.min(dim=1).values)
+    model.save(tmp_path / "model.zip")
+    assert TD3.load(tmp_path / "model.zip", device="cpu").critic.pessimistic_actor
+    stock = _model(env, policy_kwargs={"n_critics": 3})
+    configure_reward_critic(stock, env)
+    torch.testing.assert_close(stock.critic.q1_forward(tensor, actions), stock.critic(tensor, actions)[0])
+    with pytest.raises(ValueError, match="reward_critic: true"):
+        TD3(NPST3Policy, env, policy_kwargs={"pessimistic_actor": True})
+
+
 def test_a_saved_reward_critic_keeps_its_style_and_an_unset_one_says_what_to_do(tmp_path):
     env = _env(style=_style(2))
     model = _model(env, learning_starts=20)

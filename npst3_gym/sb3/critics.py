@@ -267,11 +267,16 @@ class RewardCritic(ContinuousCritic):
     on Panda and TEO). r is then the reward of the commanded point: it differs from the env's step reward by
     about a tenth of the rewards' spread between steps, and q, fitted to the env's own rewards through TD3's
     target, absorbs the difference: q ≈ r_env − r + γ·Q'(s', a').
+
+    ``pessimistic_actor``: the actor's objective (:meth:`q1_forward`, what SB3's TD3 maximises) is
+    r + min_i q_i over all ``n_critics`` learned heads instead of the first head's r + q_1, so the actor climbs
+    only where the heads agree (TD3's target already takes their minimum).
     """
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, pessimistic_actor: bool = False, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.known_reward = KnownReward()
+        self.pessimistic_actor = pessimistic_actor
 
     def forward(self, obs: Any, actions: torch.Tensor) -> tuple[torch.Tensor, ...]:
         after = afterstate(obs, actions)
@@ -282,8 +287,10 @@ class RewardCritic(ContinuousCritic):
 
     def q1_forward(self, obs: Any, actions: torch.Tensor) -> torch.Tensor:
         after = afterstate(obs, actions)
-        features = self.extract_features(after, self.features_extractor)
-        return self.known_reward(obs, after).unsqueeze(1) + self.q_networks[0](torch.cat([features, actions], dim=1))
+        features = torch.cat([self.extract_features(after, self.features_extractor), actions], dim=1)
+        heads = self.q_networks if self.pessimistic_actor else self.q_networks[:1]
+        learned = torch.stack([q_net(features) for q_net in heads]).min(dim=0).values
+        return self.known_reward(obs, after).unsqueeze(1) + learned
 
 
 def configure_reward_critic(model: Any, env: Any) -> bool:

@@ -314,6 +314,8 @@ class NPST3Policy(MultiInputPolicy):
     None), ``actor_lr_scale`` (the actor's learning rate / the critic's), ``afterstate_critic``
     (:class:`AfterstateCritic`), ``reward_critic`` (:class:`~npst3_gym.sb3.critics.RewardCritic`: the
     known step reward plus a learned afterstate value; configure it from the env before training),
+    ``pessimistic_actor`` (with ``reward_critic``: the actor climbs the minimum of the critic's ``n_critics``
+    learned heads, not the first one),
     ``anchor_bound`` (:class:`AnchoredActor`: the actor a bounded correction of a frozen anchor, the
     ``init_policy`` or following).
     """
@@ -330,6 +332,7 @@ class NPST3Policy(MultiInputPolicy):
         afterstate_critic: bool = False,
         reward_critic: bool = False,
         anchor_bound: float | None = None,
+        pessimistic_actor: bool = False,
         **kwargs: Any,
     ) -> None:
         if preset not in PRESETS:
@@ -350,6 +353,9 @@ class NPST3Policy(MultiInputPolicy):
         for name, wanted in (("afterstate_critic", self.afterstate_critic), ("reward_critic", self.reward_critic)):
             if wanted and not has_step:
                 raise ValueError(f"{name} needs the time feature (time_feature=True) and residual actions")
+        self.pessimistic_actor = check_flag(pessimistic_actor, "pessimistic_actor")
+        if self.pessimistic_actor and not self.reward_critic:
+            raise ValueError("pessimistic_actor is an option of the reward critic: add reward_critic: true")
         self.anchor_bound = None if anchor_bound is None else float(anchor_bound)
         self.final_layer_init = settings["final_layer_init"] if final_layer_init == "preset" else final_layer_init
         self.actor_lr_scale = float(settings["actor_lr_scale"] if actor_lr_scale is None else actor_lr_scale)
@@ -385,7 +391,7 @@ class NPST3Policy(MultiInputPolicy):
             return super().make_critic(features_extractor)
         critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
         if self.reward_critic:
-            return RewardCritic(**critic_kwargs).to(self.device)
+            return RewardCritic(**critic_kwargs, pessimistic_actor=self.pessimistic_actor).to(self.device)
         return AfterstateCritic(**critic_kwargs).to(self.device)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
@@ -397,6 +403,7 @@ class NPST3Policy(MultiInputPolicy):
             afterstate_critic=self.afterstate_critic,
             reward_critic=self.reward_critic,
             anchor_bound=self.anchor_bound,
+            pessimistic_actor=self.pessimistic_actor,
         )
         return data
 
