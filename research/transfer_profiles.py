@@ -128,6 +128,17 @@ ANALOGY: dict[str, tuple[float, float, bool]] = {
     "fidelity without style + kinematic analogy x1, lr 0.02 x300": (1.0, 0.0, True),
 }
 
+#: The profile's loss on the features of an encoder trained with expressive motion among its data
+#: (``python -m research.expressive_encoder``: the bundled encoder's C3D data plus Bandai-Namco clips in styles the
+#: benchmark does not judge; dataset 2 only, or dataset 2 and dataset 1's other styles), so that its Gram matrices
+#: may tell expressive manners apart: name -> (profile, the encoder's weights, relative to the repository).
+ENCODERS: dict[str, tuple[str, str]] = {
+    "fidelity, expressive encoder (dataset 2)": ("fidelity", "runs/encoder-expressive-d2/encoder.pt"),
+    "faithful, expressive encoder (dataset 2)": ("faithful", "runs/encoder-expressive-d2/encoder.pt"),
+    "fidelity, expressive encoder (datasets 1+2)": ("fidelity", "runs/encoder-expressive-d12/encoder.pt"),
+    "faithful, expressive encoder (datasets 1+2)": ("faithful", "runs/encoder-expressive-d12/encoder.pt"),
+}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -511,7 +522,7 @@ def main(argv: list[str] | None = None) -> int:
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
     families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
-    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -546,6 +557,13 @@ def main(argv: list[str] | None = None) -> int:
         elif name in CURVATURE:
             profile, weights, options = "fidelity", {"log_curvature": CURVATURE[name]}, {}
             method = curvature_method(CURVATURE[name], args.iterations)
+        elif name in ENCODERS:
+            profile, encoder = ENCODERS[name]
+            if not Path(encoder).is_file():
+                print(f"skipped {name!r}: no {encoder} (python -m research.expressive_encoder)", flush=True)
+                continue
+            weights, options = {}, {"encoder": encoder}
+            method = transfer.optimize_method(profile, encoder=encoder, iterations=args.iterations)
         elif name in SMOOTHED:
             profile, samples, weight = SMOOTHED[name]
             weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
