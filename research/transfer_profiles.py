@@ -139,6 +139,13 @@ ENCODERS: dict[str, tuple[str, str]] = {
     "faithful, expressive encoder (datasets 1+2)": ("faithful", "runs/encoder-expressive-d12/encoder.pt"),
 }
 
+#: The style Gram from every window of the style's demo instead of its first (issue 25's first idea): the fidelity
+#: loss with its style term the mean of the style terms against each 5-s window of the style clip, 1 s apart (at most
+#: this many, evenly spread; the first is the benchmark's own style window). A clip shorter than 5 s has one window
+#: (angry and normal clips mostly: the median active lengths are 3.7 and 3.9 s, sad's 8.1 s): name -> the most
+#: windows.
+MULTI_WINDOW: dict[str, int] = {"fidelity, style Gram over the style clip's windows (up to 6)": 6}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -275,6 +282,62 @@ def _sorted_log_kinematics(motion, orders=(1, 2, 3)):
 
     parts = [torch.sort(torch.log(torch.diff(motion, n=k, dim=-2).norm(dim=-1) + 0.1), dim=-1).values for k in orders]
     return torch.cat(parts, dim=-1)
+
+
+def style_clip_windows(clip_path: Path, most: int) -> np.ndarray:
+    """The 5-s windows (K, 50, 3) of a style clip in human mm, 1 s apart (at most ``most``, evenly spread), each
+    starting at the origin; the first is the benchmark's own (:func:`npst3_gym.evaluation.transfer.clip_window`)."""
+    from npst3_gym.core.motion import RATE_HZ, WINDOW_SAMPLES, resample, split_windows
+
+    hand_mm, rate_hz = transfer.body_frame_hand(clip_path)
+    first = transfer.clip_window(hand_mm, rate_hz)[None]
+    at_rate = resample(hand_mm, rate_hz=rate_hz, target_hz=RATE_HZ)
+    later = split_windows(at_rate, stride=10)[1:] if len(at_rate) > WINDOW_SAMPLES else np.zeros((0, 50, 3))
+    windows = np.concatenate([first, later - later[:, :1]])
+    chosen = np.unique(np.linspace(0, len(windows) - 1, min(most, len(windows))).round().astype(int))
+    return windows[chosen]
+
+
+def multi_window_method(data_dir: Path, most: int, iterations: int) -> transfer.Method:
+    """The optimiser on the fidelity loss whose style term is the mean over the style clip's windows
+    (:data:`MULTI_WINDOW`, :func:`style_clip_windows`), each scaled by the case's factor and fitted in +-RT."""
+
+    def run(contents, styles, cases):
+        from dataclasses import replace
+
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.core.motion import RT_MM, fit_in_threshold
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        paths = {(clip.action, clip.style): clip.path for clip in transfer.find_clips(data_dir)}
+        per_case = []
+        for case, style in zip(cases, styles, strict=True):
+            windows = style_clip_windows(paths[(case.style_action, case.style_style)], most)
+            factor = float(np.abs(style).max() / max(np.abs(windows[0]).max(), 1e-9))  # the case's scale
+            per_case.append(fit_in_threshold(windows * factor, RT_MM, joint=False)[0])
+        slots = max(len(w) for w in per_case)
+        stacked = np.stack([np.concatenate([w, np.repeat(w[:1], slots - len(w), axis=0)]) for w in per_case])
+        mask = torch.tensor([[k < len(w) for k in range(slots)] for w in per_case], dtype=torch.float32)
+        encoder = load_encoder(None)
+        weights, options = resolve_loss("fidelity")
+        content_t = torch.as_tensor(contents)
+        rest = EpisodeLossTorch(encoder, content_t, torch.as_tensor(styles), replace(weights, style=0.0), options)
+        only_style = replace(weights, content=0.0, velocity=0.0, position=0.0, end_position=0.0)
+        terms = [
+            EpisodeLossTorch(encoder, content_t, torch.as_tensor(stacked[:, k]), only_style, options)
+            for k in range(slots)
+        ]
+
+        def objective(generated):
+            style = torch.stack([term(generated) for term in terms], dim=1)  # (B, slots)
+            return rest(generated) + (style * mask).sum(dim=1) / mask.sum(dim=1)
+
+        return optimize_windows(contents, styles, objective=objective, iterations=iterations).generated_mm
+
+    return run
 
 
 def analogy_method(data: transfer.TransferData, weight: float, style_weight: float, iterations: int, slow: bool):
@@ -522,7 +585,7 @@ def main(argv: list[str] | None = None) -> int:
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
     families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
-    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -564,6 +627,9 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             weights, options = {}, {"encoder": encoder}
             method = transfer.optimize_method(profile, encoder=encoder, iterations=args.iterations)
+        elif name in MULTI_WINDOW:
+            profile, weights, options = "fidelity", {}, {"style_windows": MULTI_WINDOW[name]}
+            method = multi_window_method(Path(args.data), MULTI_WINDOW[name], args.iterations)
         elif name in SMOOTHED:
             profile, samples, weight = SMOOTHED[name]
             weights, options = {"smoothed_velocity": weight}, {"smoothing_samples": samples}
