@@ -146,6 +146,15 @@ ENCODERS: dict[str, tuple[str, str]] = {
 #: windows.
 MULTI_WINDOW: dict[str, int] = {"fidelity, style Gram over the style clip's windows (up to 6)": 6}
 
+#: The fidelity profile with a lighter style term (the first round only made it heavier, x3 to x1000, on the
+#: faithful loss): does the Gram term keep the optimum moving where the angry truth stops (section 9 of the
+#: findings)? name -> weights overrides of the fidelity profile.
+FIDELITY_WEIGHTS: dict[str, dict[str, float]] = {
+    "fidelity, style x0.3": {"style": 0.3},
+    "fidelity, style x0.1": {"style": 0.1},
+    "fidelity without style": {"style": 0.0},
+}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -536,7 +545,8 @@ def write_report(log: Path, results_md: Path) -> None:
             "differences of the generated and style prefixes (the first round); then, to beat the choice, the content "
             "re-timed to the style (one playback speed, or a free monotone timing) before the optimiser, and the "
             "fidelity loss plus a term on the sorted log speeds, accelerations and jerks (the second round); then the "
-            "fidelity loss plus a curvature term, the style term averaged over every window of the style clip, and "
+            "fidelity loss plus a curvature term, with a lighter style term, with the style term averaged over every "
+            "window of the style clip, and "
             "the fidelity and faithful losses on the features of an encoder trained with expressive motion among its "
             "data (`research/expressive_encoder.py`; *dataset 2*: Bandai-Namco dataset 2, *datasets 1+2*: and "
             "dataset 1's styles that the judges do not use) (the third round). Rows "
@@ -589,7 +599,7 @@ def main(argv: list[str] | None = None) -> int:
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
     families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
-    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW, FIDELITY_WEIGHTS]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -631,6 +641,9 @@ def main(argv: list[str] | None = None) -> int:
                 continue
             weights, options = {}, {"encoder": encoder}
             method = transfer.optimize_method(profile, encoder=encoder, iterations=args.iterations)
+        elif name in FIDELITY_WEIGHTS:
+            profile, weights, options = "fidelity", FIDELITY_WEIGHTS[name], {}
+            method = transfer.optimize_method(profile, weights=weights, iterations=args.iterations)
         elif name in MULTI_WINDOW:
             profile, weights, options = "fidelity", {}, {"style_windows": MULTI_WINDOW[name]}
             method = multi_window_method(Path(args.data), MULTI_WINDOW[name], args.iterations)
