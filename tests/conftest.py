@@ -13,6 +13,16 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
+
+#: Hypothesis profiles (``HYPOTHESIS_PROFILE``). ``fast``, the default and CI's: the same examples on every run
+#: (derandomised, no example database), so no test passes or fails by the sampler's luck. ``long``: many random
+#: examples, to look for new failures by hand (``HYPOTHESIS_PROFILE=long pytest tests/test_fuzz.py``); a failure it
+#: finds becomes an ``@example`` of its test.
+_FUZZ = {"deadline": None, "suppress_health_check": [HealthCheck.function_scoped_fixture]}
+settings.register_profile("fast", max_examples=40, derandomize=True, database=None, **_FUZZ)
+settings.register_profile("long", max_examples=2000, **_FUZZ)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fast"))
 
 PROJECT = Path(__file__).resolve().parents[1]
 STYLE_FILES = {"happy": "0_happy", "calm": "1_calm", "sad": "2_sad", "angry": "3_angry"}

@@ -1,28 +1,20 @@
 """Property-based tests: every input either works or raises the project's documented error, with a message.
 
-Profiles (``HYPOTHESIS_PROFILE``): ``fast`` (default, bounded for the README's test command) and
-``long`` (thousands of examples: ``HYPOTHESIS_PROFILE=long .venv/bin/python -m pytest tests/test_fuzz.py``).
+Profiles (``HYPOTHESIS_PROFILE``, tests/conftest.py): ``fast`` (default, the same bounded examples on every run of
+the README's test command) and ``long`` (thousands of random ones: ``HYPOTHESIS_PROFILE=long .venv/bin/python -m
+pytest tests/test_fuzz.py``).
 """
 
-import os
 import tempfile
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import given
 from hypothesis import strategies as st
 
 import npst3_gym  # noqa: F401
-
-settings.register_profile(
-    "fast", max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-settings.register_profile(
-    "long", max_examples=2000, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture]
-)
-settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "fast"))
 
 SUFFIXES = [".csv", ".txt", ".log", ".c3d", ".bvh", ".bvh.gz"]
 FLOATS = st.floats(allow_nan=True, allow_infinity=True, width=64)

@@ -7,6 +7,7 @@ import contextlib
 import math
 import os
 import pwd
+import re
 import shutil
 import signal
 import socket
@@ -17,7 +18,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 from processes import run, started, wait_for
 
@@ -447,16 +448,19 @@ def test_the_trial_timeout_is_taken_out_of_optimize_arguments():
 
 @settings(max_examples=40, deadline=None)
 @given(count=st.one_of(st.integers(-(10**6), 10**6).map(str), st.text(max_size=6)))
+@example(count="²")  # str.isdigit() holds and int() fails: a random draw found it
+@example(count="٣")  # an Arabic-Indic three: int() takes it, the zoo's command line should not
 def test_n_trials_is_a_whole_number_at_least_one_or_a_one_line_error(count):
     from npst3_gym.sb3.zoo import _optimize_arguments
 
+    whole = re.fullmatch(r"\+?[0-9]+", count) is not None and int(count) >= 1
     try:
         _optimize_arguments(["--env", "NPST3-Point-v0", "--n-trials", count])
     except ValueError as error:
         assert "\n" not in str(error)
-        assert not (count.isdigit() and int(count) >= 1) or "--n-trials" not in str(error)
+        assert not whole or "--n-trials" not in str(error)
     else:
-        assert count.lstrip("+").isdigit() and int(count) >= 1
+        assert whole
 
 
 def test_prepare_study_makes_the_study_once_and_opens_it_again(tmp_path):

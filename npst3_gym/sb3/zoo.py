@@ -338,7 +338,7 @@ def _optimize_arguments(rest: list[str]) -> tuple[int, dict[str, Any], list[str]
             raise ValueError(f"{name} is for train; optimize starts every trial from scratch")
     for name in ("--n-trials", "--max-total-trials"):
         text = _option(rest, name)
-        if text is not None and not (text.lstrip("+").isdigit() and int(text) >= 1):
+        if text is not None and not (re.fullmatch(r"\+?[0-9]+", text) and int(text) >= 1):  # str.isdigit: "²"
             raise ValueError(f"{name} must be a whole number of trials >= 1; got {text!r}")
     check_command_line(rest)
     out = _with_defaults(rest, "train")
