@@ -256,6 +256,11 @@ def test_the_td3_method_trains_stock_td3_and_never_keeps_worse_than_following(de
     assert card["validation"]["gain"] >= 0.0  # it starts as follow and keeps the best
     stages = [row["stage"] for row in json.loads((tmp_path / "td3" / "progress.json").read_text())["curve"]]
     assert stages == ["td3 step 0", "td3 step 500"]
+    # it ended between two checks (every 2,000 steps) and still kept its last model: a longer run goes on from it
+    assert TD3.load(tmp_path / "td3" / "model.zip", device="cpu").num_timesteps == 500
+    train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", steps=600, resume=True, progress=False)
+    progress = json.loads((tmp_path / "td3" / "progress.json").read_text())
+    assert [row["stage"] for row in progress["curve"]] == [*stages, "td3 step 600"] and progress["td3_steps"] == 600
 
 
 def _train_style_cli(demo, out, *extra):

@@ -25,7 +25,8 @@ The output folder holds ``actor.pt``/``actor.json`` (the model card: demo file a
 method, settings, wall-clock, validation gain and recognition), ``curve.png`` (validation gain against
 wall-clock), ``tb/`` (TensorBoard), ``progress.json`` and the checkpoints that ``resume=True`` goes on
 from (a kill loses at most one round, :data:`CHECK_EVERY` refinement steps or :data:`TD3_CHECK_EVERY`
-env steps). ``load_policy(out)`` loads the result.
+env steps; a TD3 run that ends between two checks keeps its last model, ``model.zip``, too).
+``load_policy(out)`` loads the result.
 
 This layer cannot judge style recognition (the classifier is in :mod:`npst3_gym.evaluation`): the ``recognise``
 argument does, as :func:`npst3_gym.evaluation.train_style.train_style` (what the command runs) passes it.
@@ -668,30 +669,33 @@ class StyleTrainer:
 
         extra = config_callbacks(config.get("callback"))
 
+        def keep_stats() -> None:
+            for callback in extra:
+                if hasattr(callback, "stats"):
+                    state.setdefault("callbacks", {})[type(callback).__name__] = callback.stats.summary()
+
+        def save_checkpoint(model: Any) -> None:
+            run.save_replay_buffer("replay.pkl", model)
+            run.save_model("model.zip", model)
+            state["td3_steps"] = model.num_timesteps
+            state["td3_updates"] = int(model._n_updates)
+            keep_stats()
+            run.save_torch("checkpoint.pt", {"phase": "td3", "steps": model.num_timesteps})
+            run.save_progress()
+
         class Checkpoints(BaseCallback):
             def _on_training_start(self) -> None:
                 # a callback that changed the actor before the first step (a demonstrations' warm start): scored
                 if self.num_timesteps == 0 and any(getattr(c, "clone_epochs", 0) for c in extra):
                     trainer.score(self.model, "td3 demos 0")
-                self._keep_stats()
-
-            def _keep_stats(self) -> None:
-                for callback in extra:
-                    if hasattr(callback, "stats"):
-                        state.setdefault("callbacks", {})[type(callback).__name__] = callback.stats.summary()
+                keep_stats()
 
             def _on_step(self) -> bool:
                 # critic warm-up: the actor stays as it is until the critic has had `warmup` updates
                 actor_optimizer.lr_scale = 0.0 if self.model._n_updates < warmup else actor_scale
                 if self.num_timesteps % TD3_CHECK_EVERY == 0:
                     trainer.score(self.model, f"td3 step {self.num_timesteps}")
-                    run.save_replay_buffer("replay.pkl", model)
-                    run.save_model("model.zip", self.model)
-                    state["td3_steps"] = self.num_timesteps
-                    state["td3_updates"] = int(self.model._n_updates)
-                    self._keep_stats()
-                    run.save_torch("checkpoint.pt", {"phase": "td3", "steps": self.num_timesteps})
-                    run.save_progress()
+                    save_checkpoint(self.model)
                 trainer.tick()
                 return budget.left() > 0
 
@@ -699,6 +703,8 @@ class StyleTrainer:
         if left > 0:
             model.learn(left, callback=CallbackList([*extra, Checkpoints()]), reset_num_timesteps=False)
         self.score(model, f"td3 step {model.num_timesteps}")
+        if model.num_timesteps != state.get("td3_steps"):  # it stopped between checks (--steps, --minutes): kept too
+            save_checkpoint(model)
         env.close()
 
 
