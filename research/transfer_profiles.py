@@ -142,7 +142,7 @@ ENCODERS: dict[str, tuple[str, str]] = {
 #: The style Gram from every window of the style's demo instead of its first (issue 25's first idea): the fidelity
 #: loss with its style term the mean of the style terms against each 5-s window of the style clip, 1 s apart (at most
 #: this many, evenly spread; the first is the benchmark's own style window). A clip shorter than 5 s has one window
-#: (angry and normal clips mostly: the median active lengths are 3.7 and 3.9 s, sad's 8.1 s): name -> the most
+#: (angry and normal clips mostly: their median lengths are 3.7 and 3.9 s, sad's 8.1 s): name -> the most
 #: windows.
 MULTI_WINDOW: dict[str, int] = {"fidelity, style Gram over the style clip's windows (up to 6)": 6}
 
