@@ -140,6 +140,16 @@ LEVERS: dict[str, dict[str, Any]] = {
             "pessimistic_actor": True,
         },
     },
+    # the trust region with a critic trained four times as much at the same number of actor updates (4 gradient
+    # steps per env step, the actor every 8th: half an actor update per env step, as with the default delay 2), and
+    # the critic-only warm-up as long in env steps (8,000 updates): does a more accurate critic point the right way?
+    "anchored-polish-critic4x": {
+        "init_policy": "{style}",
+        "critic_warmup": 8000,
+        "gradient_steps": 4,
+        "policy_delay": 8,
+        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
+    },
     # demonstrations in the replay buffer (npst3_gym.learn.demos, issue 27): optimiser episodes and DAgger relabels,
     # each transition the env's own; `share0.5`: kept apart, half of every batch; without it mixed in, aging out
     "demos": _demos(),
