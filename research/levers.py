@@ -28,6 +28,19 @@ def _demos(critic: dict[str, Any] | None = None, **demos: Any) -> dict[str, Any]
     }
 
 
+def _anchored(policy: dict[str, Any] | None = None, **config: Any) -> dict[str, Any]:
+    """A trust-region polisher of the style's bundled actor: the reward critic, the actor a correction of at most
+    0.15 per axis of its frozen start at a tenth of the critic's rate after 2,000 critic-only updates; ``policy``
+    changes its policy_kwargs, ``config`` the rest."""
+    policy_kwargs = {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1}
+    return {
+        "init_policy": "{style}",
+        "critic_warmup": 2000,
+        **config,
+        "policy_kwargs": {**policy_kwargs, **(policy or {})},
+    }
+
+
 #: The demonstrations levers' common settings: 200 optimised episodes; clone: the actor warm-started by cloning
 #: them (40 epochs); dagger: 24 relabels (8 of the actor's episodes x 3 prefixes) every 500 env steps.
 _CLONE = {"clone_epochs": 40}
@@ -103,53 +116,28 @@ LEVERS: dict[str, dict[str, Any]] = {
     },
     # the polisher in a trust region: the actor a correction of at most 0.15 per axis (action units) of its frozen
     # start (npst3_gym.sb3.policies.AnchoredActor), so a critic that cannot yet judge the start cannot walk it away
-    "anchored-polish": {
-        "init_policy": "{style}",
-        "critic_warmup": 2000,
-        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
-    },
+    "anchored-polish": _anchored(),
     # the same in a trust region a fifth as wide (0.9 mm): does TD3 lose the start by a wrong direction (as much
     # as the bound allows) or by too long a step along a right one (a loss that shrinks with the bound's square)?
-    "anchored-polish-bound0.03": {
-        "init_policy": "{style}",
-        "critic_warmup": 2000,
-        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.03, "actor_lr_scale": 0.1},
-    },
+    "anchored-polish-bound0.03": _anchored({"anchor_bound": 0.03}),
     # the same with exploration and target smoothing inside the bound: the critic learns the value of (nearly) the
     # actor itself, not of a policy jittering by +-0.5 that calm and sad punish (target noise 0.2 clipped at 0.5)
-    "anchored-polish-lownoise": {
-        "init_policy": "{style}",
-        "critic_warmup": 2000,
-        "noise_std": 0.03,
-        "target_policy_noise": 0.02,
-        "target_noise_clip": 0.05,
-        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
-    },
+    "anchored-polish-lownoise": _anchored(noise_std=0.03, target_policy_noise=0.02, target_noise_clip=0.05),
     # the trust region with a pessimistic actor: five learned heads, the actor climbs r + their minimum
     # (npst3_gym.sb3.critics.RewardCritic): anchor_drift found the correction following the learned part's dq/da
     # where it disagrees with the returns, so climb only where an ensemble agrees
-    "anchored-polish-pessimistic5": {
-        "init_policy": "{style}",
-        "critic_warmup": 2000,
-        "policy_kwargs": {
-            "preset": "cpu",
-            "reward_critic": True,
-            "anchor_bound": 0.15,
-            "actor_lr_scale": 0.1,
-            "n_critics": 5,
-            "pessimistic_actor": True,
-        },
-    },
+    "anchored-polish-pessimistic5": _anchored({"n_critics": 5, "pessimistic_actor": True}),
     # the trust region with a critic trained four times as much at the same number of actor updates (4 gradient
     # steps per env step, the actor every 8th: half an actor update per env step, as with the default delay 2), and
     # the critic-only warm-up as long in env steps (8,000 updates): does a more accurate critic point the right way?
-    "anchored-polish-critic4x": {
-        "init_policy": "{style}",
-        "critic_warmup": 8000,
-        "gradient_steps": 4,
-        "policy_delay": 8,
-        "policy_kwargs": {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
-    },
+    "anchored-polish-critic4x": _anchored(critic_warmup=8000, gradient_steps=4, policy_delay=8),
+    # the trust region, undiscounted: the step reward is the loss of the window so far, so an early step's effect is
+    # spread over every later step's reward, and gamma 0.99 weighs the last (the whole window's) by 0.99^48 = 0.62
+    # where the gain (an undiscounted return) weighs it 1; the episode is 49 steps, so gamma 1 is well defined
+    "anchored-polish-gamma1": _anchored(gamma=1.0),
+    # the trust region with gamma 0: the learned part fits 0 and the correction climbs the known step reward alone;
+    # if it loses what every gamma-0.99 variant loses, the learned part does not set the correction's direction
+    "anchored-polish-gamma0": _anchored(gamma=0.0),
     # demonstrations in the replay buffer (npst3_gym.learn.demos, issue 27): optimiser episodes and DAgger relabels,
     # each transition the env's own; `share0.5`: kept apart, half of every batch; without it mixed in, aging out
     "demos": _demos(),
