@@ -173,6 +173,15 @@ LEVERS: dict[str, dict[str, Any]] = {
         ),
         "critic_warmup": 2000,
     },
+    # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
+    # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
+    "demos1000-dagger-share0.5-actor0.1": _demos(
+        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1},
+        episodes=1000,
+        demo_share=0.5,
+        demo_capacity=60_000,
+        **_DAGGER,
+    ),
     # the same warm start, but TD3 corrects the clone within a trust region (npst3_gym.sb3.policies.AnchoredActor:
     # the clone is the frozen anchor, the actor at most 0.15 per axis from it), where the unbounded actor lost it
     "demos1000-clone-dagger-share0.5-warmup-anchored": {

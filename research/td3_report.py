@@ -8,7 +8,8 @@ wrote; rewrites the section "## Stock TD3: one lever at a time" (nothing else in
 CSV already there whose runs are not in ``--levers-dir`` (runs of earlier sessions) are kept, so the table
 holds every run; the figure is drawn from the runs found, and the curves of the demonstrations levers
 (``demos*``, issue 27) go to their own figure (``--demos-figure``), those of the trust-region levers
-(``*anchored*``) to a third (``--anchored-figure``); a figure none of whose runs are found is left as it is.
+(``*anchored*``) to a third (``--anchored-figure``); a figure is redrawn only when every run of its family in the
+table is found (else it would lose the curves of earlier sessions' runs), and left as it is otherwise.
 """
 
 from __future__ import annotations
@@ -46,6 +47,13 @@ COLUMNS = {
 }
 #: The key of a run in the table.
 KEY = ["style", "lever", "seed"]
+
+
+def _figure_of(lever: str, others: str, demos: str, anchored: str) -> str:
+    """The figure a lever's curve goes to: the trust-region levers', the demonstrations levers', or the others'."""
+    if "anchored" in lever:
+        return anchored
+    return demos if lever.startswith("demos") else others
 
 
 def main() -> int:
@@ -92,13 +100,15 @@ def main() -> int:
     Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
     table.drop(columns=["validation_curve"], errors="ignore").to_csv(args.csv, index=False, float_format="%.4f")
 
-    anchored_curves = {key: curve for key, curve in curves.items() if "anchored" in key[1]}
-    demo_curves = {k: c for k, c in curves.items() if k[1].startswith("demos") and k not in anchored_curves}
-    other_curves = {k: c for k, c in curves.items() if k not in anchored_curves and k not in demo_curves}
-    figures = ((args.figure, other_curves), (args.demos_figure, demo_curves), (args.anchored_figure, anchored_curves))
-    for figure_file, chosen in figures:
-        if chosen:
-            _plot(plt, chosen, figure_file)
+    families: dict[str, list[tuple[str, str]]] = {args.figure: [], args.demos_figure: [], args.anchored_figure: []}
+    for style, lever in table[["style", "lever"]].itertuples(index=False):
+        families[_figure_of(str(lever), args.figure, args.demos_figure, args.anchored_figure)].append((style, lever))
+    for figure_file, keys in families.items():
+        missing = [key for key in keys if key not in curves]
+        if keys and not missing:
+            _plot(plt, {key: curves[key] for key in keys}, figure_file)
+        elif keys:
+            print(f"{figure_file} left as it is: {len(missing)} of its {len(keys)} runs are not in {args.levers_dir}")
 
     shown = table[[c for c in COLUMNS if c in table.columns]].rename(columns=COLUMNS)
     # links relative to the page (research/results/ links back into docs/)
@@ -137,9 +147,11 @@ def main() -> int:
             "`-lownoise`: exploration noise 0.03 and target noise 0.02 (clip 0.05) inside the bound;",
             "`-pessimistic5`: five learned critic heads, the actor climbing the known reward plus their minimum",
             "(`pessimistic_actor`); `-critic4x`: four critic updates per env step, the actor every eighth (as many",
-            "actor updates as the others), the warm-up 8,000 critic updates (2,000 env steps);",
-            "`demos1000-clone-...-anchored`: the anchor is the clone of 1,000 optimised episodes, as in its",
-            "unanchored twin. The `anchored-polish`, `-pessimistic5` and `-critic4x` runs stopped at 4,000 steps.",
+            "actor updates as the others), the warm-up 8,000 critic updates (2,000 env steps); `-gamma1`, `-gamma0`:",
+            "the discount 1 (the gain's own, undiscounted) or 0 (the known step reward alone; its probe compares Q",
+            "with the step reward, so it is 1 by construction); `demos1000-clone-...-anchored`: the anchor is the",
+            "clone of 1,000 optimised episodes, as in its unanchored twin. The `anchored-polish`, `-pessimistic5`,",
+            "`-critic4x` and `-gamma*` runs stopped at 4,000 steps.",
             "",
             "The critic probe (`research.critic_probe`, on the run's last model, 32 states on 8",
             "validation contents): *sign agreement* — of candidate-action pairs, how often Q orders them as the",
