@@ -6,6 +6,7 @@ writes their table; a test checks that every lever is a config ``npst3-gym train
 
 from __future__ import annotations
 
+import copy
 from typing import Any
 
 from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOLLOW, REWARD_CRITIC
@@ -40,6 +41,9 @@ def _anchored(policy: dict[str, Any] | None = None, **config: Any) -> dict[str, 
         "policy_kwargs": {**policy_kwargs, **(policy or {})},
     }
 
+
+#: The reward critic's policy_kwargs with the actor at a tenth of the critic's rate.
+_CRITIC_ACTOR01 = {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}
 
 #: The demonstrations levers' common settings: 200 optimised episodes; clone: the actor warm-started by cloning
 #: them (40 epochs); dagger: 24 relabels (8 of the actor's episodes x 3 prefixes) every 500 env steps.
@@ -97,7 +101,7 @@ LEVERS: dict[str, dict[str, Any]] = {
         "policy_kwargs": {"preset": "cpu", "reward_critic": True, "features_extractor_kwargs": {"loss_features": True}}
     },
     # the actor at 1/10 of the critic's rate: smaller steps along the exact reward's gradient
-    "reward-critic-actor0.1": {"policy_kwargs": {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}},
+    "reward-critic-actor0.1": {"policy_kwargs": _CRITIC_ACTOR01},
     # four envs (the batched vector env): four transitions per gradient update, a quarter of the updates at equal steps
     "reward-critic-envs4": {"n_envs": 4, "policy_kwargs": {"preset": "cpu", "reward_critic": True}},
     # the same, the actor held still for the first 2,000 updates while the learned part of the critic settles
@@ -144,15 +148,11 @@ LEVERS: dict[str, dict[str, Any]] = {
     "demos-share0.5": _demos(demo_share=0.5),
     "demos-clone-share0.5": _demos(demo_share=0.5, **_CLONE),
     "demos-clone-dagger-share0.5": _demos(demo_share=0.5, **_CLONE, **_DAGGER),
-    "demos-dagger-share0.5-actor0.1": _demos(
-        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}, demo_share=0.5, **_DAGGER
-    ),
-    "demos-clone-dagger-share0.5-actor0.1": _demos(
-        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1}, demo_share=0.5, **_CLONE, **_DAGGER
-    ),
+    "demos-dagger-share0.5-actor0.1": _demos(_CRITIC_ACTOR01, demo_share=0.5, **_DAGGER),
+    "demos-clone-dagger-share0.5-actor0.1": _demos(_CRITIC_ACTOR01, demo_share=0.5, **_CLONE, **_DAGGER),
     # the warm start cloned again after 3 DAgger rounds of 32 contents x 3 prefixes (the relabels stored too)
     "demos-clone3-dagger-share0.5-actor0.1": _demos(
-        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1},
+        _CRITIC_ACTOR01,
         demo_share=0.5,
         clone_rounds=3,
         clone_round_episodes=32,
@@ -176,7 +176,7 @@ LEVERS: dict[str, dict[str, Any]] = {
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
     "demos1000-dagger-share0.5-actor0.1": _demos(
-        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1},
+        _CRITIC_ACTOR01,
         episodes=1000,
         demo_share=0.5,
         demo_capacity=60_000,
@@ -211,7 +211,7 @@ def lever_config(name: str, style: str | None = None) -> dict[str, Any]:
     the polisher's ``init_policy`` (the style's bundled policy)."""
     if name not in LEVERS:
         raise ValueError(f"unknown lever {name!r}; choose one of {sorted(LEVERS)}")
-    config = {**CPU, **LEVERS[name]}
+    config = copy.deepcopy({**CPU, **LEVERS[name]})  # the levers share their dicts: a run may not change them
     if config.get("init_policy") == "{style}":
         if style is None:
             raise ValueError(f"lever {name!r} starts from the style's bundled policy: give the style")

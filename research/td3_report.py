@@ -49,11 +49,11 @@ COLUMNS = {
 KEY = ["style", "lever", "seed"]
 
 
-def _figure_of(lever: str, others: str, demos: str, anchored: str) -> str:
-    """The figure a lever's curve goes to: the trust-region levers', the demonstrations levers', or the others'."""
+def _family(lever: str) -> str:
+    """The figure a lever's curve goes to: ``anchored`` (the trust-region levers), ``demos`` or ``others``."""
     if "anchored" in lever:
-        return anchored
-    return demos if lever.startswith("demos") else others
+        return "anchored"
+    return "demos" if lever.startswith("demos") else "others"
 
 
 def main() -> int:
@@ -100,10 +100,12 @@ def main() -> int:
     Path(args.csv).parent.mkdir(parents=True, exist_ok=True)
     table.drop(columns=["validation_curve"], errors="ignore").to_csv(args.csv, index=False, float_format="%.4f")
 
-    families: dict[str, list[tuple[str, str]]] = {args.figure: [], args.demos_figure: [], args.anchored_figure: []}
+    figure_files = {"others": args.figure, "demos": args.demos_figure, "anchored": args.anchored_figure}
+    families: dict[str, list[tuple[str, str]]] = {family: [] for family in figure_files}
     for style, lever in table[["style", "lever"]].itertuples(index=False):
-        families[_figure_of(str(lever), args.figure, args.demos_figure, args.anchored_figure)].append((style, lever))
-    for figure_file, keys in families.items():
+        families[_family(str(lever))].append((style, lever))
+    for family, keys in families.items():
+        figure_file = figure_files[family]
         missing = [key for key in keys if key not in curves]
         if keys and not missing:
             _plot(plt, {key: curves[key] for key in keys}, figure_file)

@@ -702,7 +702,9 @@ class StyleTrainer:
         left = total - int(state.get("td3_steps", 0))
         if left > 0:
             model.learn(left, callback=CallbackList([*extra, Checkpoints()]), reset_num_timesteps=False)
-        self.score(model, f"td3 step {model.num_timesteps}")
+        last = f"td3 step {model.num_timesteps}"
+        if state["curve"][-1]["stage"] != last:  # not scored by the check it ended on (nor before a resume)
+            self.score(model, last)
         if model.num_timesteps != state.get("td3_steps"):  # it stopped between checks (--steps, --minutes): kept too
             save_checkpoint(model)
         env.close()
