@@ -155,6 +155,19 @@ FIDELITY_WEIGHTS: dict[str, dict[str, float]] = {
     "fidelity without style": {"style": 0.0},
 }
 
+#: The fidelity loss plus a term on the *joint* distribution of the 3-D steps (the fourth round). The fidelity term
+#: sorts each axis's step sizes on its own, so it cannot tell a straight stroke (the axes' steps together, along one
+#: direction) from a curvy wander that moves every axis at other times, nor a burst-then-still hand from one that
+#: keeps moving (section 9 of the findings: the optimum is curvier and moves at a higher median speed than the angry
+#: truth). This term compares the signed steps (and second differences) of the generated and the style prefixes
+#: projected on 13 fixed directions (the axes, the face and the body diagonals), each projection sorted: a sliced
+#: Wasserstein-2 distance between the two sets of step vectors, whatever their order in time: name -> weight.
+SLICED: dict[str, float] = {
+    "fidelity + sliced step distribution x30": 30.0,
+    "fidelity + sliced step distribution x100": 100.0,
+    "fidelity + sliced step distribution x300": 300.0,
+}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -419,6 +432,65 @@ def curvature_method(weight: float, iterations: int) -> transfer.Method:
     return run
 
 
+def slice_directions():
+    """The (13, 3) unit directions of :data:`SLICED`: the 3 axes, the 6 face diagonals and the 4 body diagonals."""
+    import itertools
+
+    import torch
+
+    rows = [v for v in itertools.product((-1, 0, 1), repeat=3) if any(v)]
+    unique = [v for v in rows if next(c for c in v if c) > 0]  # one of each +-pair: a projection is signed
+    directions = torch.tensor(unique, dtype=torch.float32)
+    return directions / directions.norm(dim=-1, keepdim=True)
+
+
+def sliced_terms(generated, style):
+    """Per step (B, 49): the mean squared difference (in RT) of the sorted signed projections of the generated
+    prefix's steps on :func:`slice_directions` and the style prefix's, and the same for the second differences
+    from step 2 on (a sliced Wasserstein-2 distance between the prefixes' step vectors)."""
+    import torch
+
+    from npst3_gym.core.motion import RT_MM
+
+    directions = slice_directions()
+    total = torch.zeros(generated.shape[0], generated.shape[1] - 1)
+    for order in (1, 2):
+        g = (torch.diff(generated, n=order, dim=-2) / RT_MM) @ directions.T  # (B, M, 13)
+        s = (torch.diff(style, n=order, dim=-2) / RT_MM) @ directions.T
+        g, s = (x.transpose(1, 2).reshape(-1, x.shape[1]) for x in (g, s))
+        g_sorted, valid = _sorted_prefixes(g)
+        s_sorted, _ = _sorted_prefixes(s)
+        squares = torch.where(valid, (g_sorted - s_sorted) ** 2, 0.0).sum(-1) / valid.sum(-1)
+        total[:, order - 1 :] += squares.reshape(generated.shape[0], len(directions), -1).mean(dim=1)
+    return total
+
+
+def sliced_method(weight: float, iterations: int) -> transfer.Method:
+    """The optimiser on the fidelity profile's episode loss plus ``weight`` x :func:`sliced_terms` summed over the
+    steps (:data:`SLICED`)."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        weights, options = resolve_loss("fidelity")
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
+        style32 = style_t.float()
+
+        def objective(generated):
+            return episode(generated) + weight * sliced_terms(generated, style32).sum(dim=-1)
+
+        return optimize_windows(
+            contents, styles, profile="fidelity", objective=objective, iterations=iterations
+        ).generated_mm
+
+    return run
+
+
 def log_kinematics_terms(generated, style, orders):
     """(B,): the mean squared difference of the sorted log(|d^k x / dt^k| + floor) of the generated and the style
     windows, summed over the orders k (floors: 1 mm/s, 10 mm/s^2, 100 mm/s^3; at 10 Hz, 0.1 mm per step^k)."""
@@ -549,7 +621,8 @@ def write_report(log: Path, results_md: Path) -> None:
             "window of the style clip, and "
             "the fidelity and faithful losses on the features of an encoder trained with expressive motion among its "
             "data (`research/expressive_encoder.py`; *dataset 2*: Bandai-Namco dataset 2, *datasets 1+2*: and "
-            "dataset 1's styles that the judges do not use) (the third round). Rows "
+            "dataset 1's styles that the judges do not use) (the third round); then the fidelity loss plus a sliced "
+            "Wasserstein distance between the generated and the style prefixes' 3-D steps (the fourth round). Rows "
             "marked *oracle* re-time the unstyled content to the truth's own step sizes, which no method knows: how "
             "far re-timing alone could go. Rows named *kinematic analogy* see a second demo, the style's action acted "
             "in the content's style, which NPST3 does not have: they test whether an emotion transfers as a change of "
@@ -599,7 +672,7 @@ def main(argv: list[str] | None = None) -> int:
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
     families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
-    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW, FIDELITY_WEIGHTS]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW, FIDELITY_WEIGHTS, SLICED]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -634,6 +707,9 @@ def main(argv: list[str] | None = None) -> int:
         elif name in CURVATURE:
             profile, weights, options = "fidelity", {"log_curvature": CURVATURE[name]}, {}
             method = curvature_method(CURVATURE[name], args.iterations)
+        elif name in SLICED:
+            profile, weights, options = "fidelity", {"sliced_steps": SLICED[name]}, {"directions": 13}
+            method = sliced_method(SLICED[name], args.iterations)
         elif name in ENCODERS:
             profile, encoder = ENCODERS[name]
             if not Path(encoder).is_file():
