@@ -110,7 +110,9 @@ def wrapper_entries(
     """An rl_zoo3 config's ``env_wrapper`` entry (a dotted class name, a one-key mapping ``{dotted name: keyword
     arguments}``, or a list of them) as (name, keyword arguments) pairs, in order."""
     items = entry_items(env_wrapper)
-    pairs = [(item, {}) if isinstance(item, str) else next(iter(dict(item).items())) for item in items]
+    pairs: list[tuple[Any, Any]] = [
+        (item, {}) if isinstance(item, str) else next(iter(dict(item).items())) for item in items
+    ]
     return [(str(name), dict(kwargs or {})) for name, kwargs in pairs]
 
 

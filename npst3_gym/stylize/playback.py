@@ -123,7 +123,7 @@ def write_video(frames: list[NDArray[np.uint8]], path: str | Path, *, fps: float
 
             with imageio.get_writer(target, fps=fps, codec="libx264", macro_block_size=8) as writer:
                 for frame in frames:
-                    writer.append_data(frame)  # type: ignore[attr-defined]
+                    writer.append_data(frame)  # type: ignore[attr-defined,unused-ignore]  # typed in newer imageio
             return target
         except ImportError:
             target = target.with_suffix(".gif")
