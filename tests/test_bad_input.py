@@ -82,12 +82,14 @@ def test_a_malformed_card_is_a_one_line_error_in_the_cli_too(actor_copy, capsys,
 
 
 def test_the_bundled_cards_are_sealed():
+    from npst3_gym.core.losses import PROFILE_NAMES
     from npst3_gym.sb3.style_policy import POLICY_KINDS, _bundled_folder, card_checksum, list_policies
 
     for kind in POLICY_KINDS:
-        for name in list_policies(kind):
-            card = json.loads((_bundled_folder(kind) / f"{name}.json").read_text())
-            assert card["card_sha256"] == card_checksum(card), name
+        for profile in PROFILE_NAMES:
+            for name in list_policies(kind, profile):
+                card = json.loads((_bundled_folder(kind, profile) / f"{name}.json").read_text())
+                assert card["card_sha256"] == card_checksum(card), name
 
 
 @pytest.mark.parametrize("mode", ["x", "", "Residual", 1])

@@ -13,7 +13,7 @@ from npst3_gym.sb3 import style_policy
 def test_root_load_policy_is_the_real_function():
     assert npst3_gym.load_policy is style_policy.load_policy
     parameters = inspect.signature(npst3_gym.load_policy).parameters
-    assert list(parameters) == ["source", "robot", "action_mode", "kind"]
+    assert list(parameters) == ["source", "robot", "action_mode", "kind", "profile"]
     assert parameters["source"].annotation == "PolicySource" and parameters["kind"].annotation == "PolicyKind"
 
 

@@ -73,7 +73,9 @@ def test_policy_method_on_a_robot_returns_the_executed_path(untrained_policy):
 def test_policy_method_without_bundled_policy_says_what_to_do(monkeypatch):
     from npst3_gym.sb3 import style_policy
 
-    monkeypatch.setattr(style_policy, "bundled_policy_path", lambda style, robot="point", kind="refined": None)
+    monkeypatch.setattr(
+        style_policy, "bundled_policy_path", lambda style, robot="point", kind="refined", profile=None: None
+    )
     with pytest.raises(FileNotFoundError, match="no bundled policy"):
         stylize(_line(10), "happy", method="policy")
 

@@ -2,6 +2,10 @@
 
     .venv/bin/python -m tools.bundle_policies happy=runs/clone/happy/actor.pt calm=logs/.../NPST3-Point-v0.zip
 
+A policy trained on another loss profile than ``faithful`` (its card's, or its rl_zoo3 run's env_kwargs') is scored on
+that profile and belongs in that profile's subfolder (``--out npst3_gym/data/policies/td3/fidelity``), where
+``load_policy(style, kind="td3", profile="fidelity")`` finds it.
+
 Each policy (an actor file written by zoo_scripts/clone_styles.py, or an SB3 TD3 zip of an rl_zoo3
 run, whose env options come from its config) is written as a small actor file whose model card
 keeps the training facts and adds its evaluation on the held-out contents (kinematic body):
@@ -26,14 +30,15 @@ PACKAGE_POLICIES = Path(__file__).resolve().parents[1] / "npst3_gym" / "data" / 
 
 
 def validation_scores(style: str, policy) -> dict[str, float | str]:
-    """Gain and style recognition on the 16 validation contents (seed 777; how bundled policies are chosen)."""
+    """Gain (on the policy's own loss profile) and style recognition on the 16 validation contents (seed 777; how
+    bundled policies are chosen)."""
 
     from npst3_gym.evaluation import demo_classifier, recognition_rate
     from npst3_gym.learn.cloning import Validation
     from npst3_gym.learn.rollout import rollout
     from npst3_gym.motions.styles import list_styles, load_style
 
-    validation = Validation.prepare(load_style(style))
+    validation = Validation.prepare(load_style(style), profile=policy.profile)
     with torch.no_grad():
         options = {"action_mode": policy.action_mode, "time_feature": policy.time_feature}
         motions = rollout(policy.actor, torch.as_tensor(validation.contents), **options).numpy()

@@ -15,7 +15,7 @@ from typing import Any
 
 from npst3_gym.core.losses import PROFILE_NAMES, STYLIZE_PROFILE
 from npst3_gym.core.motion import RATE_HZ
-from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, ROBOTS
+from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, POLICY_KINDS, ROBOTS
 from npst3_gym.learn.train_style import METHODS as TRAIN_METHODS  # numpy only
 from npst3_gym.stylize.offline import METHODS  # numpy only: --help stays instant
 
@@ -91,6 +91,7 @@ def _stylize(args: argparse.Namespace) -> int:
         joint=args.joint,
         profile=args.profile,
         content_scale=args.content_scale,
+        kind=args.kind,
     )
     return 0
 
@@ -344,7 +345,15 @@ def build_parser() -> argparse.ArgumentParser:
         choices=PROFILE_NAMES,
         default=None,
         help=f"loss profile that optimize minimises and the summary scores (default {STYLIZE_PROFILE}; "
-        "faithful: the original code's, paper: the paper's text, fidelity: transfers acted emotions best)",
+        "faithful: the original code's, paper: the paper's text, fidelity: transfers acted emotions best); with "
+        "--method policy: the profile the bundled policies were trained on (default faithful) and the summary's "
+        "(default: the policy's own)",
+    )
+    stylize.add_argument(
+        "--kind",
+        choices=POLICY_KINDS,
+        default="refined",
+        help="with --method policy: which bundled policies (refined: every style; td3: stock TD3's, where bundled)",
     )
     stylize.add_argument("--no-video", action="store_true", help="skip the robot videos")
     stylize.add_argument(

@@ -46,12 +46,16 @@ def run_stylize(
     joint: str = DEFAULT_JOINT,
     profile: str | None = None,
     content_scale: float = 1.0,
+    kind: str = "refined",
 ) -> list[dict[str, Any]]:
     """Run the job (see the module docstring); returns the summary rows.
 
     ``styles``: bundled names or demo files, or name -> anything ``load_style`` takes (a (50, 3) window in mm).
     ``marker``, ``joint``: the C3D marker or BVH joint of content and style files.
-    ``profile``: the loss profile of ``optimize`` and of the summary's losses (default: ``stylize``'s).
+    ``profile``: the loss profile of ``optimize`` and of the summary's losses (default: ``stylize``'s). With
+    ``method="policy"``: the profile the bundled policies were trained on (default ``faithful``), and the summary's
+    (default: the policy's own, from its card).
+    ``kind``: with ``method="policy"`` and no ``policy`` file, which bundled policies (``refined`` or ``td3``).
     ``content_scale``: a factor on the content's positions (``load_content``'s ``scale``); the outputs are in
     the scaled frame.
     """
@@ -69,6 +73,8 @@ def run_stylize(
         raise ValueError("give at least one style")
     if policy is not None and len(styles) > 1:
         raise ValueError("--policy names one policy file: give one --style with it")
+    if kind != "refined" and (method != "policy" or policy is not None):
+        raise ValueError(f"--kind {kind} picks the bundled policies of --method policy: drop --kind, or --policy FILE")
     from npst3_gym.motions.styles import list_styles, load_style
 
     named: dict[str, Any] = dict(styles) if isinstance(styles, Mapping) else {_style_label(s): s for s in styles}
@@ -76,6 +82,17 @@ def run_stylize(
         window = load_style(style, marker=marker, joint=joint)
         if not (isinstance(style, str) and style in list_styles()):
             named[name] = window
+    policies: dict[str, Any] = {}
+    if method == "policy":  # every policy loaded before any work is done: a missing one is named at once
+        from npst3_gym.sb3.style_policy import load_policy
+
+        for name, style in named.items():
+            if policy is not None:
+                policies[name] = load_policy(policy, robot)
+            elif isinstance(style, str):
+                policies[name] = load_policy(style, robot, kind=kind, profile=profile)  # type: ignore[arg-type]
+            else:
+                raise ValueError(f"style {name!r} is a demo file, not a bundled style: give --policy with it")
     existing = [name for name in ("stylized.csv", "summary.csv", "stylized.png") if (out / name).exists()]
     if existing and not force:
         raise FileExistsError(f"{out} already holds {', '.join(existing)}; choose another --out or pass --force")
@@ -94,11 +111,12 @@ def run_stylize(
     stylized: dict[str, np.ndarray] = {}
     rows: list[dict[str, Any]] = []
     for name, style in tqdm(named.items(), desc=f"stylizing {label}", unit="style", disable=len(named) == 1):
+        scored_on = profile if profile is not None or method != "policy" else policies[name].profile
         result = stylize(
             motion,
             style,
             method=method,
-            policy=policy,
+            policy=policies.get(name),
             robot=robot,
             strength=strength,
             iterations=iterations,
@@ -112,10 +130,12 @@ def run_stylize(
             "method": method,
             "robot": robot,
             "strength": strength,
-            "profile": loss_profile(STYLIZE_PROFILE if profile is None else profile).name,
+            "profile": loss_profile(STYLIZE_PROFILE if scored_on is None else scored_on).name,
             "content_scale": content_scale,
         }
-        row.update(score_motion(result, motion, style, encoder, profile))
+        if method == "policy":
+            row["policy"] = f"bundled {kind}" if policy is None else str(policy)
+        row.update(score_motion(result, motion, style, encoder, scored_on))
         if robot != "point":
             played = playback(
                 result, robot, points=10 * len(result), video=out / f"{name}_{robot}.mp4" if video else None

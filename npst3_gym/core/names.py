@@ -33,3 +33,9 @@ def check_robot(robot: str) -> str:
     if robot not in ROBOTS:
         raise ValueError(f"robot must be one of {list(ROBOTS)}; got {robot!r}")
     return robot
+
+
+#: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode
+#: loss) and ``"td3"`` (stock SB3 TD3, bundled for the styles where it reaches held-out gain >= 0.5).
+PolicyKind: TypeAlias = Literal["refined", "td3"]
+POLICY_KINDS: tuple[PolicyKind, ...] = ("refined", "td3")

@@ -31,15 +31,15 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
-from typing import Any, Literal, TypeAlias
+from typing import Any, TypeAlias
 
 import numpy as np
 from numpy.typing import NDArray
 
 from npst3_gym.core.files import PathLike, atomic_write, sha256, warn_pickle_once
-from npst3_gym.core.losses import loss_profile
+from npst3_gym.core.losses import PROFILE_NAMES, ProfileName, loss_profile
 from npst3_gym.core.motion import WINDOW_SAMPLES
-from npst3_gym.core.names import ENV_BY_ROBOT, check_robot
+from npst3_gym.core.names import ENV_BY_ROBOT, POLICY_KINDS, PolicyKind, check_robot
 from npst3_gym.core.options import check_flag
 from npst3_gym.core.stepping import ACTION_MODES, ActionMode
 from npst3_gym.envs.spaces import action_space, observation_space
@@ -329,22 +329,23 @@ def _load_zip(path: Path, action_mode: str | None) -> StylePolicy:
     return StylePolicy(actor, mode, time_feature, saved.get("style"), card)
 
 
-#: Kinds of bundled policies: ``"refined"`` (one per style: cloned from the optimiser, refined on the episode
-#: loss) and ``"td3"`` (stock SB3 TD3, bundled for the styles where it reaches held-out gain >= 0.5).
-PolicyKind: TypeAlias = Literal["refined", "td3"]
-POLICY_KINDS: tuple[PolicyKind, ...] = ("refined", "td3")
-
-
-def _bundled_folder(kind: str = "refined") -> Path:
+def _bundled_folder(kind: str = "refined", profile: str | None = None) -> Path:
+    """The package folder of the bundled policies of a kind trained on a loss profile (None: ``faithful``, the
+    envs' default, on which every kind has its main set; another profile's set is a subfolder named after it)."""
     if kind not in POLICY_KINDS:
         raise ValueError(f"kind must be one of {list(POLICY_KINDS)}; got {kind!r}")
+    profile_name = loss_profile(profile).name  # checks the name
     folder = Path(str(resources.files("npst3_gym") / "data" / "policies"))
-    return folder if kind == "refined" else folder / kind
+    folder = folder if kind == "refined" else folder / kind
+    return folder if profile_name == "faithful" else folder / profile_name
 
 
-def bundled_policy_path(style: str, robot: str = "point", kind: str = "refined") -> Path | None:
-    """The bundled actor file of a kind for a style (the robot's own if one was trained, else the point body's)."""
-    folder = _bundled_folder(kind)
+def bundled_policy_path(
+    style: str, robot: str = "point", kind: str = "refined", profile: str | None = None
+) -> Path | None:
+    """The bundled actor file of a kind and loss profile (None: ``faithful``) for a style (the robot's own if one was
+    trained, else the point body's); None if there is none."""
+    folder = _bundled_folder(kind, profile)
     for name in (f"{style}_{robot}", f"{style}_point"):
         candidate = folder / f"{name}.pt"
         if candidate.is_file():
@@ -352,10 +353,22 @@ def bundled_policy_path(style: str, robot: str = "point", kind: str = "refined")
     return None
 
 
-def list_policies(kind: str = "refined") -> list[str]:
-    """Names (``style_robot``) of the bundled policies of a kind (:data:`POLICY_KINDS`)."""
-    folder = _bundled_folder(kind)
+def list_policies(kind: str = "refined", profile: str | None = None) -> list[str]:
+    """Names (``style_robot``) of the bundled policies of a kind (:data:`POLICY_KINDS`) trained on a loss profile
+    (None: ``faithful``)."""
+    folder = _bundled_folder(kind, profile)
     return sorted(p.stem for p in folder.glob("*.pt")) if folder.is_dir() else []
+
+
+def bundled_sets() -> str:
+    """The bundled policy sets, one phrase (``kind`` / ``profile``: how many), for error messages."""
+    parts = []
+    for kind in POLICY_KINDS:
+        for profile in PROFILE_NAMES:
+            count = len(list_policies(kind, profile))
+            if count:
+                parts.append(f"kind={kind!r} profile={profile!r}: {count}")
+    return "bundled sets: " + ", ".join(parts)
 
 
 def _agreeing(policy: StylePolicy, action_mode: str | None) -> StylePolicy:
@@ -379,6 +392,7 @@ def load_policy(
     *,
     action_mode: ActionMode | None = None,
     kind: PolicyKind = "refined",
+    profile: ProfileName | None = None,
 ) -> StylePolicy:
     """Load a style policy.
 
@@ -391,6 +405,9 @@ def load_policy(
         action_mode: for a zip without an rl_zoo3 config, the action mode it was trained with
             (``"absolute"`` or ``"residual"``); for any other source None or the policy's own (else ValueError).
         kind: for a bundled style name, which of :data:`POLICY_KINDS` (``"td3"``: stock TD3's, where bundled).
+        profile: for a bundled style name, the loss profile the policy was trained on (None: ``faithful``, the
+            envs' default; ``load_policy("happy", kind="td3", profile="fidelity")``); for any other source None
+            (a file's card says its profile: ``.profile``).
     """
     if action_mode is not None and action_mode not in ACTION_MODES:
         raise ValueError(f"action_mode must be one of {list(ACTION_MODES)} or None; got {action_mode!r}")
@@ -405,15 +422,27 @@ def load_policy(
     if isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source:
         if source not in list_styles():
             raise ValueError(f"unknown style {source!r}; bundled styles are {list_styles()} (or give a .pt/.zip file)")
-        bundled = bundled_policy_path(source, robot, kind)
+        bundled = bundled_policy_path(source, robot, kind, profile)
         if bundled is None:
+            on = "" if loss_profile(profile).name == "faithful" else f" trained on the {profile} profile"
             raise FileNotFoundError(
-                f"no bundled {'' if kind == 'refined' else kind + ' '}policy for style {source!r} "
-                f"(bundled: {list_policies(kind) or 'none'}); "
+                f"no bundled {'' if kind == 'refined' else kind + ' '}policy{on} for style {source!r} "
+                f"(bundled: {list_policies(kind, profile) or 'none'}; {bundled_sets()}); "
                 "train one with `npst3-gym train-style --demo FILE --name NAME --out DIR` and pass that folder, "
                 "or use method='optimize'"
             )
-        return _agreeing(_load_actor_file(bundled), action_mode)
+        loaded = _load_actor_file(bundled)
+        if loaded.profile != loss_profile(profile).name:  # a file bundled into another profile's set
+            raise ValueError(
+                f"{bundled}: its card says it was trained on the {loaded.profile} profile, but it is in the "
+                f"{loss_profile(profile).name} set; bundle it into its own profile's folder (tools/bundle_policies.py)"
+            )
+        return _agreeing(loaded, action_mode)
+    if profile is not None:
+        raise ValueError(
+            f"profile={profile!r} picks among the bundled policies of a style name; {source!r} is a file, whose card "
+            "says its profile (StylePolicy.profile): leave profile out"
+        )
     path = Path(source)
     if not path.is_file():
         raise FileNotFoundError(f"policy file not found: {path}")
