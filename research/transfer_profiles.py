@@ -168,6 +168,16 @@ SLICED: dict[str, float] = {
     "fidelity + sliced step distribution x300": 300.0,
 }
 
+#: The fidelity loss plus a term on the window's extent (the fourth round): the squared differences (in RT) of the
+#: generated window's per-axis ranges from the style's. The angry diagnostic (section 9 of the findings) found the
+#: optimum far wider than the angry truth and centroid (+0.93 against +0.29 and +0.34 in the perceptual judge's
+#: standardised extent): the content's path with the style action's excursions added on top: name -> weight.
+EXTENT: dict[str, float] = {
+    "fidelity + extent x1": 1.0,
+    "fidelity + extent x10": 10.0,
+    "fidelity + extent x100": 100.0,
+}
+
 #: Rows for comparison, not candidates: the unstyled content and the truth itself.
 REFERENCES: tuple[str, ...] = ("follow (reference)", "truth (reference)")
 
@@ -491,6 +501,35 @@ def sliced_method(weight: float, iterations: int) -> transfer.Method:
     return run
 
 
+def extent_method(weight: float, iterations: int) -> transfer.Method:
+    """The optimiser on the fidelity profile's episode loss plus ``weight`` x the summed squared differences (RT) of
+    the generated and the style windows' per-axis ranges (:data:`EXTENT`)."""
+
+    def run(contents, styles, cases):
+        import torch
+
+        from npst3_gym.core.losses import resolve_loss
+        from npst3_gym.core.motion import RT_MM
+        from npst3_gym.encoder import load_encoder
+        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
+
+        weights, options = resolve_loss("fidelity")
+        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
+        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
+        style32 = style_t.float()
+        target = (style32.amax(dim=-2) - style32.amin(dim=-2)) / RT_MM
+
+        def objective(generated):
+            ranges = (generated.amax(dim=-2) - generated.amin(dim=-2)) / RT_MM
+            return episode(generated) + weight * ((ranges - target) ** 2).sum(dim=-1)
+
+        return optimize_windows(
+            contents, styles, profile="fidelity", objective=objective, iterations=iterations
+        ).generated_mm
+
+    return run
+
+
 def log_kinematics_terms(generated, style, orders):
     """(B,): the mean squared difference of the sorted log(|d^k x / dt^k| + floor) of the generated and the style
     windows, summed over the orders k (floors: 1 mm/s, 10 mm/s^2, 100 mm/s^3; at 10 Hz, 0.1 mm per step^k)."""
@@ -622,7 +661,8 @@ def write_report(log: Path, results_md: Path) -> None:
             "the fidelity and faithful losses on the features of an encoder trained with expressive motion among its "
             "data (`research/expressive_encoder.py`; *dataset 2*: Bandai-Namco dataset 2, *datasets 1+2*: and "
             "dataset 1's styles that the judges do not use) (the third round); then the fidelity loss plus a sliced "
-            "Wasserstein distance between the generated and the style prefixes' 3-D steps (the fourth round). Rows "
+            "Wasserstein distance between the generated and the style prefixes' 3-D steps, or a term on the window's "
+            "per-axis ranges against the style's (the fourth round). Rows "
             "marked *oracle* re-time the unstyled content to the truth's own step sizes, which no method knows: how "
             "far re-timing alone could go. Rows named *kinematic analogy* see a second demo, the style's action acted "
             "in the content's style, which NPST3 does not have: they test whether an emotion transfers as a change of "
@@ -672,7 +712,7 @@ def main(argv: list[str] | None = None) -> int:
             done = set(zip(previous["candidate"], previous["split"], strict=True))
     args.log.parent.mkdir(parents=True, exist_ok=True)
     families = [REFERENCES, CANDIDATES, SMOOTHED, DISTRIBUTION, RETIMED, RETIMING_BOUNDS, LOG_KINEMATICS]
-    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW, FIDELITY_WEIGHTS, SLICED]
+    families += [LOG_KINEMATICS_SLOW, ANALOGY, CURVATURE, ENCODERS, MULTI_WINDOW, FIDELITY_WEIGHTS, SLICED, EXTENT]
     for name in args.only or [name for family in families for name in family]:
         if (name, args.split) in done:
             continue
@@ -707,6 +747,9 @@ def main(argv: list[str] | None = None) -> int:
         elif name in CURVATURE:
             profile, weights, options = "fidelity", {"log_curvature": CURVATURE[name]}, {}
             method = curvature_method(CURVATURE[name], args.iterations)
+        elif name in EXTENT:
+            profile, weights, options = "fidelity", {"extent": EXTENT[name]}, {}
+            method = extent_method(EXTENT[name], args.iterations)
         elif name in SLICED:
             profile, weights, options = "fidelity", {"sliced_steps": SLICED[name]}, {"directions": 13}
             method = sliced_method(SLICED[name], args.iterations)
