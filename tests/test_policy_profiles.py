@@ -73,3 +73,16 @@ def test_a_kind_that_picks_nothing_is_a_one_line_error(argv, tmp_path, capsys):
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "Traceback" not in err
     assert not (tmp_path / "out" / "summary.csv").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv", "message"),
+    [
+        (["online", "--style", "calm", "--kind", "td3"], "no bundled td3 policy for style 'calm'"),
+        (["online", "--policy", "x.pt", "--profile", "fidelity"], "drop them with --policy FILE"),
+    ],
+)
+def test_online_picks_a_bundled_set_or_says_why_not(argv, message, capsys):
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and message in err

@@ -129,12 +129,18 @@ def _benchmark_transfer(args: argparse.Namespace) -> int:
 def _online(args: argparse.Namespace) -> int:
     from npst3_gym.stylize.online import OnlineStylizer, filter_stream
 
-    stylizer = OnlineStylizer(
-        args.policy or args.style, strength=args.strength, robot=args.robot, ramp_ticks=args.ramp_ticks
-    )
-    print(
-        f"npst3-gym online: {args.style if args.policy is None else args.policy}, reading x,y,z lines", file=sys.stderr
-    )
+    if args.policy is not None:
+        if args.kind != "refined" or args.profile is not None:
+            raise ValueError("--kind and --profile pick a bundled policy: drop them with --policy FILE")
+        source: Any = args.policy
+        label = args.policy
+    else:
+        from npst3_gym.sb3.style_policy import load_policy
+
+        source = load_policy(args.style, args.robot, kind=args.kind, profile=args.profile)
+        label = f"{args.style} ({args.kind}, {source.profile})"
+    stylizer = OnlineStylizer(source, strength=args.strength, robot=args.robot, ramp_ticks=args.ramp_ticks)
+    print(f"npst3-gym online: {label}, reading x,y,z lines", file=sys.stderr)
 
     def write(line: str) -> None:
         sys.stdout.write(line)
@@ -390,6 +396,15 @@ def build_parser() -> argparse.ArgumentParser:
         "carries: only zips you trust)",
     )
     online.add_argument("--robot", choices=ROBOTS, default="point", help="which bundled policy")
+    online.add_argument(
+        "--kind", choices=POLICY_KINDS, default="refined", help="which bundled policies (refined, or td3 where bundled)"
+    )
+    online.add_argument(
+        "--profile",
+        choices=PROFILE_NAMES,
+        default=None,
+        help="the loss profile the bundled policy was trained on (default faithful)",
+    )
     online.add_argument("--strength", type=_positive_fraction, default=1.0, help="0 (content) .. 1 (full style)")
     online.add_argument(
         "--ramp-ticks", type=_non_negative, default=10, help="ticks over which the style fades in (default 10 = 1 s)"
