@@ -416,30 +416,10 @@ def sorted_log_curvature(motion):
     return torch.sort(torch.log(turn / (speed**3 + 1.0) + 1e-4), dim=-1).values
 
 
-def curvature_method(weight: float, iterations: int) -> transfer.Method:
-    """The optimiser on the fidelity profile's episode loss plus ``weight`` x the mean squared difference of the
-    motion's :func:`sorted_log_curvature` and the style's (:data:`CURVATURE`)."""
-
-    def run(contents, styles, cases):
-        import torch
-
-        from npst3_gym.core.losses import resolve_loss
-        from npst3_gym.encoder import load_encoder
-        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
-
-        weights, options = resolve_loss("fidelity")
-        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
-        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
-        target = sorted_log_curvature(style_t.float())
-
-        def objective(generated):
-            return episode(generated) + weight * ((sorted_log_curvature(generated) - target) ** 2).mean(dim=-1)
-
-        return optimize_windows(
-            contents, styles, profile="fidelity", objective=objective, iterations=iterations
-        ).generated_mm
-
-    return run
+def curvature_term(generated, style):
+    """(B,): the mean squared difference of the motion's :func:`sorted_log_curvature` and the style's
+    (:data:`CURVATURE`)."""
+    return ((sorted_log_curvature(generated) - sorted_log_curvature(style)) ** 2).mean(dim=-1)
 
 
 def slice_directions():
@@ -475,59 +455,15 @@ def sliced_terms(generated, style):
     return total
 
 
-def sliced_method(weight: float, iterations: int) -> transfer.Method:
-    """The optimiser on the fidelity profile's episode loss plus ``weight`` x :func:`sliced_terms` summed over the
-    steps (:data:`SLICED`)."""
+def extent_term(generated, style):
+    """(B,): the summed squared differences (RT) of the generated and the style windows' per-axis ranges
+    (:data:`EXTENT`)."""
+    from npst3_gym.core.motion import RT_MM
 
-    def run(contents, styles, cases):
-        import torch
+    def ranges(motion):
+        return (motion.amax(dim=-2) - motion.amin(dim=-2)) / RT_MM
 
-        from npst3_gym.core.losses import resolve_loss
-        from npst3_gym.encoder import load_encoder
-        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
-
-        weights, options = resolve_loss("fidelity")
-        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
-        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
-        style32 = style_t.float()
-
-        def objective(generated):
-            return episode(generated) + weight * sliced_terms(generated, style32).sum(dim=-1)
-
-        return optimize_windows(
-            contents, styles, profile="fidelity", objective=objective, iterations=iterations
-        ).generated_mm
-
-    return run
-
-
-def extent_method(weight: float, iterations: int) -> transfer.Method:
-    """The optimiser on the fidelity profile's episode loss plus ``weight`` x the summed squared differences (RT) of
-    the generated and the style windows' per-axis ranges (:data:`EXTENT`)."""
-
-    def run(contents, styles, cases):
-        import torch
-
-        from npst3_gym.core.losses import resolve_loss
-        from npst3_gym.core.motion import RT_MM
-        from npst3_gym.encoder import load_encoder
-        from npst3_gym.learn.optimize import EpisodeLossTorch, optimize_windows
-
-        weights, options = resolve_loss("fidelity")
-        content_t, style_t = torch.as_tensor(contents), torch.as_tensor(styles)
-        episode = EpisodeLossTorch(load_encoder(None), content_t, style_t, weights, options)
-        style32 = style_t.float()
-        target = (style32.amax(dim=-2) - style32.amin(dim=-2)) / RT_MM
-
-        def objective(generated):
-            ranges = (generated.amax(dim=-2) - generated.amin(dim=-2)) / RT_MM
-            return episode(generated) + weight * ((ranges - target) ** 2).sum(dim=-1)
-
-        return optimize_windows(
-            contents, styles, profile="fidelity", objective=objective, iterations=iterations
-        ).generated_mm
-
-    return run
+    return ((ranges(generated) - ranges(style)) ** 2).sum(dim=-1)
 
 
 def log_kinematics_terms(generated, style, orders):
@@ -539,11 +475,9 @@ def log_kinematics_terms(generated, style, orders):
     )
 
 
-def log_kinematics_method(
-    weight: float, orders: tuple[int, ...], iterations: int, slow: bool = False
-) -> transfer.Method:
-    """The optimiser on the fidelity profile's episode loss plus ``weight`` x :func:`log_kinematics_terms`;
-    ``slow``: with :data:`ROUGH_TERM_OPTIMISER`."""
+def fidelity_plus_method(term, weight: float, iterations: int, slow: bool = False) -> transfer.Method:
+    """The optimiser on the fidelity profile's episode loss plus ``weight`` x ``term(generated, style)`` ((B,) from
+    the (B, 50, 3) mm windows, torch); ``slow``: with :data:`ROUGH_TERM_OPTIMISER`."""
     settings = ROUGH_TERM_OPTIMISER if slow else {"iterations": iterations}
 
     def run(contents, styles, cases):
@@ -559,7 +493,7 @@ def log_kinematics_method(
         style32 = style_t.float()
 
         def objective(generated):
-            return episode(generated) + weight * log_kinematics_terms(generated, style32, orders)
+            return episode(generated) + weight * term(generated, style32)
 
         return optimize_windows(contents, styles, profile="fidelity", objective=objective, **settings).generated_mm
 
@@ -743,16 +677,18 @@ def main(argv: list[str] | None = None) -> int:
             weight, orders = (LOG_KINEMATICS_SLOW if slow else LOG_KINEMATICS)[name]
             profile, weights, options = "fidelity", {"log_kinematics": weight}, {"orders": list(orders)}
             options.update(ROUGH_TERM_OPTIMISER if slow else {})
-            method = log_kinematics_method(weight, orders, args.iterations, slow)
+            method = fidelity_plus_method(
+                lambda g, s, orders=orders: log_kinematics_terms(g, s, orders), weight, args.iterations, slow
+            )
         elif name in CURVATURE:
             profile, weights, options = "fidelity", {"log_curvature": CURVATURE[name]}, {}
-            method = curvature_method(CURVATURE[name], args.iterations)
+            method = fidelity_plus_method(curvature_term, CURVATURE[name], args.iterations)
         elif name in EXTENT:
             profile, weights, options = "fidelity", {"extent": EXTENT[name]}, {}
-            method = extent_method(EXTENT[name], args.iterations)
+            method = fidelity_plus_method(extent_term, EXTENT[name], args.iterations)
         elif name in SLICED:
             profile, weights, options = "fidelity", {"sliced_steps": SLICED[name]}, {"directions": 13}
-            method = sliced_method(SLICED[name], args.iterations)
+            method = fidelity_plus_method(lambda g, s: sliced_terms(g, s).sum(dim=-1), SLICED[name], args.iterations)
         elif name in ENCODERS:
             profile, encoder = ENCODERS[name]
             if not Path(encoder).is_file():
