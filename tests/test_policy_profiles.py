@@ -56,8 +56,9 @@ def test_a_file_bundled_into_another_profiles_set_is_refused(monkeypatch):
 
 
 def test_profile_picks_bundled_policies_only(fidelity_policy):
-    with pytest.raises(ValueError, match="leave profile out"):
-        npst3_gym.load_policy(fidelity_policy, profile="fidelity")
+    for source in (fidelity_policy, fidelity_policy.parent, npst3_gym.load_policy(fidelity_policy)):
+        with pytest.raises(ValueError, match="leave profile out"):
+            npst3_gym.load_policy(source, profile="fidelity")
 
 
 @pytest.mark.parametrize(

@@ -411,15 +411,24 @@ def load_policy(
     """
     if action_mode is not None and action_mode not in ACTION_MODES:
         raise ValueError(f"action_mode must be one of {list(ACTION_MODES)} or None; got {action_mode!r}")
+    folder_source = isinstance(source, (str, os.PathLike)) and Path(source).is_dir()
+    style_name = isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source
+    if profile is not None and (folder_source or not style_name):
+        what = repr(str(source)) if isinstance(source, (str, os.PathLike)) else f"a {type(source).__name__}"
+        raise ValueError(
+            f"profile={profile!r} picks among the bundled policies of a style name; {what} is not one, and "
+            "its card says its profile (StylePolicy.profile): leave profile out"
+        )
     if isinstance(source, StylePolicy):
         return _agreeing(source, action_mode)
     check_robot(robot)
-    if isinstance(source, (str, os.PathLike)) and Path(source).is_dir():  # a train-style output folder
+    if folder_source:  # a train-style output folder
         folder = Path(source)
         if not (folder / "actor.pt").is_file():
             raise FileNotFoundError(f"{folder}: no actor.pt in this folder (npst3-gym train-style writes one)")
         return _agreeing(_load_actor_file(folder / "actor.pt"), action_mode)
-    if isinstance(source, str) and not source.endswith((".pt", ".zip")) and "/" not in source:
+    if style_name:
+        assert isinstance(source, str)
         if source not in list_styles():
             raise ValueError(f"unknown style {source!r}; bundled styles are {list_styles()} (or give a .pt/.zip file)")
         bundled = bundled_policy_path(source, robot, kind, profile)
@@ -438,11 +447,6 @@ def load_policy(
                 f"{loss_profile(profile).name} set; bundle it into its own profile's folder (tools/bundle_policies.py)"
             )
         return _agreeing(loaded, action_mode)
-    if profile is not None:
-        raise ValueError(
-            f"profile={profile!r} picks among the bundled policies of a style name; {source!r} is a file, whose card "
-            "says its profile (StylePolicy.profile): leave profile out"
-        )
     path = Path(source)
     if not path.is_file():
         raise FileNotFoundError(f"policy file not found: {path}")
