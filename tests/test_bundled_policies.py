@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 import npst3_gym
+from npst3_gym.core.losses import PROFILE_NAMES
 from npst3_gym.envs.episode import follow_act, policy_act, run_episode
 from npst3_gym.evaluation import held_out_contents
 from npst3_gym.motions.styles import list_styles
@@ -36,11 +37,13 @@ def test_bundled_policy_beats_following_the_content_on_held_out_motions(style):
     assert policy_return > follow_return
 
 
-@pytest.mark.parametrize("name", list_policies("td3"))
-def test_a_bundled_td3_policy_is_stock_td3_at_the_bar_and_beats_following(name):
+@pytest.mark.parametrize(
+    ("name", "profile"), [(name, profile) for profile in PROFILE_NAMES for name in list_policies("td3", profile)]
+)
+def test_a_bundled_td3_policy_is_stock_td3_at_the_bar_and_beats_following(name, profile):
     style = name.rsplit("_", 1)[0]
-    policy = npst3_gym.load_policy(style, kind="td3")
-    assert style in list_styles() and policy.card["method"] == "td3"
+    policy = npst3_gym.load_policy(style, kind="td3", profile=profile)
+    assert style in list_styles() and policy.card["method"] == "td3" and policy.profile == profile
     assert policy.card["evaluation"]["gain"] >= 0.5  # bundled only where TD3 reached the bar
     env = gym.make("NPST3-Point-v0", style=style, **policy.env_options)
     chosen = [held_out_contents(random=2)[name] for name in ("line", "circle", "linear_01", "smooth_00")]

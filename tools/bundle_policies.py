@@ -65,7 +65,7 @@ def main() -> int:
         kept = ("format", "sha256", "card_sha256", "weights", "policy_kwargs", "action_mode", "time_feature")
         card = {k: v for k, v in policy.card.items() if k not in kept}
         if path.endswith(".zip"):
-            card.update(source_zip=Path(path).name, trained_on=args.robot)
+            card.update(source_zip=Path(path).name, trained_on=args.robot, method="td3")  # a zip is SB3 TD3's
             meta = Path(path).parent / "0.monitor.csv"
             if meta.is_file():
                 monitor = pd.read_csv(meta, skiprows=1)
