@@ -27,6 +27,7 @@ import numpy as np
 import pandas as pd
 import torch
 
+from npst3_gym.core.losses import PROFILE_NAMES
 from npst3_gym.core.names import OPTIMIZE_ITERATIONS
 from npst3_gym.evaluation import (
     EvaluationResult,
@@ -441,6 +442,18 @@ def _td3_limit(data_dir: Path) -> list[str]:
             line += (
                 " With the optimiser's demonstrations in the replay buffer and the actor warm-started by cloning"
                 f" them (the `demos*clone*` levers) the best held-out gain is {', '.join(warm_started)}."
+            )
+    for profile in (name for name in PROFILE_NAMES if name != "faithful"):
+        gains = {}
+        for name in list_policies("td3", profile):
+            style, robot = name.split("_", 1)
+            path = Path(str(bundled_policy_path(style, robot, kind="td3", profile=profile)))
+            gains[style] = float(json.loads(path.with_suffix(".json").read_text())["evaluation"]["gain"])
+        if gains:
+            listed = ", ".join(f"{style} (held-out gain {gain:.3f})" for style, gain in sorted(gains.items()))
+            line += (
+                f' Trained on the `{profile}` profile (`kind="td3", profile="{profile}"`, gains on that profile\'s'
+                f" reward) it is bundled for {listed}."
             )
     return [line]
 
