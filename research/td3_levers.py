@@ -2,6 +2,9 @@
 
     .venv/bin/python -m research.td3_levers --style calm --levers base relative --steps 10000 --out runs/levers
 
+``--profile fidelity`` trains and scores on another loss profile (the run folder's name says it; the critic probe,
+which replays the faithful reward, is then skipped).
+
 Each run is ``OUT/<style>-<lever>-s<seed>/`` (a train-style folder: the best actor on the validation
 contents, checkpoints every 2000 steps, so a killed study resumes with the same command). After a run
 the study scores the last model's critic with the critic probe and the best actor on the held-out
@@ -22,6 +25,7 @@ from pathlib import Path
 
 import torch
 
+from npst3_gym.core.losses import PROFILE_NAMES
 from research.levers import LEVERS, lever_config
 
 
@@ -33,6 +37,9 @@ def main() -> int:
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--out", default="runs/levers")
     parser.add_argument("--no-probe", action="store_true", help="skip the critic probe")
+    parser.add_argument(
+        "--profile", default="faithful", choices=PROFILE_NAMES, help="the loss profile (default faithful)"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -46,7 +53,7 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     name = Path(args.style).stem
     for lever in args.levers:
-        folder = out / f"{name}-{lever}-s{args.seed}"
+        folder = out / f"{name}-{lever}{'' if args.profile == 'faithful' else '-' + args.profile}-s{args.seed}"
         config = {**lever_config(lever, args.style), "n_timesteps": args.steps}
         started = time.time()
         progress = folder / "progress.json"
@@ -61,12 +68,14 @@ def main() -> int:
                 seed=args.seed,
                 progress=False,
                 td3_config=config,
+                profile=args.profile,
             )
         state = json.loads(progress.read_text())
         policy = load_policy(folder / "actor.pt")
         row = {
             "style": name,
             "lever": lever,
+            "profile": args.profile,
             "seed": args.seed,
             "steps": state["td3_steps"],
             "updates": state.get("td3_updates"),
@@ -87,7 +96,7 @@ def main() -> int:
                     "clone_validation_gain": round(clone[0], 3) if clone else None,
                 }
             )
-        if not args.no_probe:
+        if not args.no_probe and args.profile == "faithful":
             model = TD3.load(folder / "model.zip", device="cpu")
             probe = critic_probe(model, policy.style_mm).summary
             row.update({f"probe_{k}": round(v, 4) for k, v in probe.items() if k != "states"})
