@@ -73,6 +73,22 @@ def test_styles_lists_the_bundled_styles(capsys):
     assert main(["styles"]) == 0
     out = capsys.readouterr().out
     assert all(name in out for name in ("angry", "happy", "calm", "sad"))
+    from npst3_gym.sb3.style_policy import list_policies
+
+    angry = next(line for line in out.splitlines() if line.startswith("angry "))
+    assert ("--kind td3 --profile fidelity" in angry) == ("angry_point" in list_policies("td3", "fidelity"))
+
+
+def test_a_reader_that_goes_away_ends_the_command_quietly(monkeypatch, capsys):
+    import io
+
+    class ClosedPipe(io.StringIO):
+        def write(self, text):
+            raise BrokenPipeError(32, "Broken pipe")
+
+    monkeypatch.setattr(sys, "stdout", ClosedPipe())  # restored after the test, whatever main put there
+    assert main(["styles"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 def _csv(path, text):

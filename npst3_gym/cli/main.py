@@ -158,13 +158,18 @@ def _styles(args: argparse.Namespace) -> int:
     from npst3_gym.motions.styles import bundled_demo, list_styles
     from npst3_gym.sb3.style_policy import list_policies
 
-    policies = list_policies()
+    sets = {(kind, profile): list_policies(kind, profile) for kind in POLICY_KINDS for profile in PROFILE_NAMES}
     for name in list_styles():
         motion, metadata = bundled_demo(name)
-        robots = [p.split("_", 1)[1] for p in policies if p.startswith(name + "_")]
+        robots = [p.split("_", 1)[1] for p in sets["refined", "faithful"] if p.startswith(name + "_")]
+        others = [  # the other bundled sets that hold this style, as --kind/--profile name them
+            f"--kind {kind}{'' if profile == 'faithful' else ' --profile ' + profile}"
+            for (kind, profile), names in sets.items()
+            if (kind, profile) != ("refined", "faithful") and any(p.startswith(name + "_") for p in names)
+        ]
         print(
             f"{name:6s} {len(motion) / RATE_HZ:.0f} s demo, default window {metadata.get('default_window', 0)}; "
-            f"policies: {', '.join(robots) or 'none'}"
+            f"policies: {', '.join(robots) or 'none'}" + (f"; also {', '.join(others)}" if others else "")
         )
     return 0
 
@@ -552,6 +557,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         _torch_threads(args.threads)
     try:
         return int(args.handler(args))
+    except BrokenPipeError:  # the reader went away (`npst3-gym styles | head -1`): stop quietly, as Unix tools do
+        sys.stdout = open(os.devnull, "w")  # the interpreter's exit flush must not fail again
+        return 0
     except (ValueError, OSError, EOFError) as error:  # bad input, or a file that cannot be read or written
         message = str(error).strip().splitlines()[0] if str(error).strip() else type(error).__name__
         print(f"npst3-gym {args.command}: error: {message}", file=sys.stderr)
