@@ -74,7 +74,7 @@ def main() -> int:
         policy = load_policy(folder / "actor.pt")
         row = {
             "style": name,
-            "lever": lever,
+            "lever": lever if args.profile == "faithful" else f"{lever}-{args.profile}",  # a row of its own
             "profile": args.profile,
             "seed": args.seed,
             "steps": state["td3_steps"],

@@ -412,6 +412,11 @@ def _td3_limit(data_dir: Path) -> list[str]:
         bundled[card["style"]] = float(card["evaluation"]["gain"])
     frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
     runs = pd.concat(frames) if frames else pd.DataFrame({"style": [], "lever": [], "held_out_gain": []})
+    if "profile" in runs:  # gains on another profile's reward are not faithful's: they get their own sentence
+        other = runs[runs["profile"].fillna("faithful") != "faithful"]
+        runs = runs[runs["profile"].fillna("faithful") == "faithful"]
+    else:
+        other = runs.iloc[:0].assign(profile=[])
     lever = runs["lever"].astype(str)  # an empty study (no CSV) has no strings for pandas' .str
     # from the follow start: not the polishers (the bundled actor) nor the demonstrations runs with a cloned actor
     warm = lever.str.contains("polish") | lever.str.contains("clone")
@@ -444,6 +449,14 @@ def _td3_limit(data_dir: Path) -> list[str]:
                 f" them (the `demos*clone*` levers) the best held-out gain is {', '.join(warm_started)}."
             )
     for profile in (name for name in PROFILE_NAMES if name != "faithful"):
+        studied = other[other["profile"] == profile]
+        if len(studied):
+            best_runs = studied.loc[studied.groupby("style")["held_out_gain"].idxmax()]
+            listed = ", ".join(
+                f"{row.style} {row.held_out_gain:.3f} ({row.lever}, best actor {_stage(str(row.best_stage))})"
+                for row in best_runs.itertuples()
+            )
+            line += f" The TD3 study's runs on the `{profile}` profile reach held-out gain {listed} on its reward."
         gains = {}
         for name in list_policies("td3", profile):
             style, robot = name.split("_", 1)
