@@ -53,7 +53,8 @@ def main() -> int:
     out.mkdir(parents=True, exist_ok=True)
     name = Path(args.style).stem
     for lever in args.levers:
-        folder = out / f"{name}-{lever}{'' if args.profile == 'faithful' else '-' + args.profile}-s{args.seed}"
+        run_lever = lever if args.profile == "faithful" else f"{lever}-{args.profile}"  # a run and a row of its own
+        folder = out / f"{name}-{run_lever}-s{args.seed}"
         config = {**lever_config(lever, args.style), "n_timesteps": args.steps}
         started = time.time()
         progress = folder / "progress.json"
@@ -74,7 +75,7 @@ def main() -> int:
         policy = load_policy(folder / "actor.pt")
         row = {
             "style": name,
-            "lever": lever if args.profile == "faithful" else f"{lever}-{args.profile}",  # a row of its own
+            "lever": run_lever,
             "profile": args.profile,
             "seed": args.seed,
             "steps": state["td3_steps"],
