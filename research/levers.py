@@ -173,6 +173,22 @@ LEVERS: dict[str, dict[str, Any]] = {
         ),
         "critic_warmup": 2000,
     },
+    # the clone's held-out gain still lags its validation gain (calm 0.36 / 0.43 on fidelity): the warm start
+    # relabelled by DAgger as train-style's full recipe relabels (6 rounds of 96 contents x 3 prefixes), every
+    # relabel kept (the demonstrations' store doubled to hold them), then held as its twin holds it
+    "demos1000-clone6-dagger-share0.5-warmup-actor0.01": {
+        **_demos(
+            {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+            episodes=1000,
+            demo_share=0.5,
+            demo_capacity=120_000,
+            clone_rounds=6,
+            clone_round_episodes=96,
+            **_CLONE,
+            **_DAGGER,
+        ),
+        "critic_warmup": 2000,
+    },
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
     "demos1000-dagger-share0.5-actor0.1": _demos(
