@@ -189,6 +189,21 @@ LEVERS: dict[str, dict[str, Any]] = {
         ),
         "critic_warmup": 2000,
     },
+    # the same with exploration that drifts over the episode (SB3's Ornstein-Uhlenbeck noise, rl_zoo3's
+    # `noise_type: ornstein-uhlenbeck`): per-step noise never improves on following calm or sad on fidelity, noise
+    # held over a few steps improves on it in half the samples (research/chunk_noise.py, research/results/notes.md)
+    "demos1000-clone-dagger-share0.5-warmup-actor0.01-ou": {
+        **_demos(
+            {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+            episodes=1000,
+            demo_share=0.5,
+            demo_capacity=60_000,
+            **_CLONE,
+            **_DAGGER,
+        ),
+        "critic_warmup": 2000,
+        "noise_type": "ornstein-uhlenbeck",
+    },
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
     "demos1000-dagger-share0.5-actor0.1": _demos(

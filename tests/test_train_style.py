@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from processes import run, started, wait_for_file
 from stable_baselines3 import TD3
+from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
 
 import npst3_gym
 from npst3_gym.cli import main
@@ -175,6 +176,7 @@ def test_train_style_cli_resumes_after_a_kill(demo_csv, tmp_path):
     [
         ("td3", {"batch_sise": 64}, "unknown key"),
         ("td3", {"policy": "MultiInputPolicy"}, "NPST3 policy"),
+        ("td3", {"noise_type": "pink"}, "noise_type must be one of"),
         ("refine", {"batch_size": 64}, "for method 'td3'"),
     ],
 )
@@ -216,9 +218,13 @@ def test_the_td3_method_takes_a_zoo_config_with_n_step_returns_and_the_relative_
 
     # 2000 env steps (one check), learning from step 1900: 100 gradient steps show the rate as 1500 would
     config = {**lever_config("relative-n10"), "n_timesteps": 2000, "learning_starts": 1900, "batch_size": 64}
+    config["noise_type"] = "ornstein-uhlenbeck"  # rl_zoo3's name: exploration that drifts, as the zoo builds it
     actor = train_style(demo_csv, "mine", out=tmp_path / "td3", method="td3", td3_config=config, progress=False)
     progress = json.loads((tmp_path / "td3" / "progress.json").read_text())
     assert progress["settings"]["n_steps"] == 10 and progress["td3_steps"] == 2000
+    assert progress["settings"]["noise_type"] == "ornstein-uhlenbeck"
+    noise = TD3.load(tmp_path / "td3" / "model.zip", device="cpu").action_noise
+    assert isinstance(noise, OrnsteinUhlenbeckActionNoise) and np.allclose(noise._sigma, 0.1)
     assert progress["settings"]["env_wrapper"][-1] == "npst3_gym.envs.wrappers.FlatObservation"
     assert 90 <= progress["td3_updates"] <= 101  # one gradient step per env step after learning_starts
     policy = npst3_gym.load_policy(actor)  # the flat-layout actor runs in the Dict env it makes

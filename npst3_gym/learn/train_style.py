@@ -580,7 +580,6 @@ class StyleTrainer:
         from stable_baselines3 import TD3
         from stable_baselines3.common.callbacks import BaseCallback, CallbackList
         from stable_baselines3.common.env_util import make_vec_env
-        from stable_baselines3.common.noise import NormalActionNoise
 
         from npst3_gym.core.names import ENV_BY_ROBOT
         from npst3_gym.envs.wrappers import apply_wrappers
@@ -599,12 +598,13 @@ class StyleTrainer:
         if state.get("steps") is not None:
             settings["buffer_size"] = int(min(settings["buffer_size"], max(10_000, total)))
         noise_std = float(settings.pop("noise_std"))
-        settings.pop("noise_type")
+        noise_type = str(settings.pop("noise_type"))
         warmup = int(config.get("critic_warmup", 0))
         state["settings"] = {
             **settings,
             "n_timesteps": total,
             "noise_std": noise_std,
+            "noise_type": noise_type,
             "env_wrapper": config["env_wrapper"],
             "init_policy": config.get("init_policy"),
             "critic_warmup": warmup,
@@ -653,7 +653,7 @@ class StyleTrainer:
             if run.exists("replay.pkl"):
                 model.load_replay_buffer(run.file("replay.pkl"))
         else:
-            noise = NormalActionNoise(np.zeros(3), noise_std * np.ones(3))
+            noise = action_noise(noise_type, noise_std)
             model = TD3(NPST3Policy, env, seed=self.seed, device="cpu", action_noise=noise, **settings)
             model = (
                 follow_start(model) if config.get("init_policy") is None else start_from(model, config["init_policy"])
@@ -725,7 +725,30 @@ def td3_config_entry(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
         )
     if config["policy"] != default["policy"]:
         raise ValueError(f"td3_config: policy must be {default['policy']} (the NPST3 policy); got {config['policy']!r}")
+    if config["noise_type"] not in NOISE_TYPES:
+        raise ValueError(
+            f"td3_config: noise_type must be one of {list(NOISE_TYPES)} (rl_zoo3's names); got {config['noise_type']!r}"
+        )
     return config
+
+
+#: The exploration noises a zoo TD3 entry's ``noise_type`` names, as rl_zoo3 spells them: Gaussian noise drawn
+#: afresh every step, or SB3's Ornstein-Uhlenbeck noise (its default theta 0.15 and dt 0.01: within a 49-step
+#: episode a slow drift from 0, so successive actions are perturbed alike).
+NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
+
+
+def action_noise(noise_type: str, noise_std: float, n_actions: int = 3) -> Any:
+    """SB3's action noise for a zoo entry's ``noise_type`` and ``noise_std`` (action units), built as rl_zoo3
+    builds it (the std is the Ornstein-Uhlenbeck process's sigma)."""
+    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
+
+    mean, sigma = np.zeros(n_actions), noise_std * np.ones(n_actions)
+    if noise_type == "normal":
+        return NormalActionNoise(mean, sigma)
+    if noise_type == "ornstein-uhlenbeck":
+        return OrnsteinUhlenbeckActionNoise(mean, sigma)
+    raise ValueError(f"noise_type must be one of {list(NOISE_TYPES)}; got {noise_type!r}")
 
 
 #: Callbacks of a zoo entry that train-style's td3 method runs itself (the reward critic's set-up) or leaves out
