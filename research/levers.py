@@ -53,6 +53,20 @@ _DAGGER = {"dagger_every": 500, "dagger_episodes": 8}
 
 #: The levers of the TD3 study (``python -m research.td3_levers``, research/results/td3.md): each changes the CPU
 #: profile in one way (or combines the ones that won), at equal env steps.
+# the clone of 1,000 optimised episodes, held while the critic learns it: 2,000 critic-only updates, then the actor at
+# 1/100 of the critic's rate (the `demos1000-clone-dagger-share0.5-warmup-actor0.01` lever and its variants)
+_CLONE_HELD: dict[str, Any] = {
+    **_demos(
+        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+        episodes=1000,
+        demo_share=0.5,
+        demo_capacity=60_000,
+        **_CLONE,
+        **_DAGGER,
+    ),
+    "critic_warmup": 2000,
+}
+
 LEVERS: dict[str, dict[str, Any]] = {
     "base": {},
     "relative": {"env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
@@ -162,17 +176,7 @@ LEVERS: dict[str, dict[str, Any]] = {
     # the clone's held-out gain is below its validation gain (calm 0.28 / 0.39, sad 0.37 / 0.53) and TD3 lowers it:
     # five times the optimiser's episodes for the clone to generalise, and the clone kept while the critic learns it
     # (the actor held still for 2,000 updates, then at 1/100 of the critic's rate)
-    "demos1000-clone-dagger-share0.5-warmup-actor0.01": {
-        **_demos(
-            {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
-            episodes=1000,
-            demo_share=0.5,
-            demo_capacity=60_000,
-            **_CLONE,
-            **_DAGGER,
-        ),
-        "critic_warmup": 2000,
-    },
+    "demos1000-clone-dagger-share0.5-warmup-actor0.01": _CLONE_HELD,
     # the clone's held-out gain still lags its validation gain (calm 0.36 / 0.43 on fidelity): the warm start
     # relabelled by DAgger as train-style's full recipe relabels (6 rounds of 96 contents x 3 prefixes), every
     # relabel kept (the demonstrations' store doubled to hold them), then held as its twin holds it
@@ -192,18 +196,7 @@ LEVERS: dict[str, dict[str, Any]] = {
     # the same with exploration that drifts over the episode (SB3's Ornstein-Uhlenbeck noise, rl_zoo3's
     # `noise_type: ornstein-uhlenbeck`): per-step noise never improves on following calm or sad on fidelity, noise
     # held over a few steps improves on it in half the samples (research/chunk_noise.py, research/results/notes.md)
-    "demos1000-clone-dagger-share0.5-warmup-actor0.01-ou": {
-        **_demos(
-            {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
-            episodes=1000,
-            demo_share=0.5,
-            demo_capacity=60_000,
-            **_CLONE,
-            **_DAGGER,
-        ),
-        "critic_warmup": 2000,
-        "noise_type": "ornstein-uhlenbeck",
-    },
+    "demos1000-clone-dagger-share0.5-warmup-actor0.01-ou": {**_CLONE_HELD, "noise_type": "ornstein-uhlenbeck"},
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
     "demos1000-dagger-share0.5-actor0.1": _demos(
