@@ -583,6 +583,7 @@ class StyleTrainer:
 
         from npst3_gym.core.names import ENV_BY_ROBOT
         from npst3_gym.envs.wrappers import apply_wrappers
+        from npst3_gym.sb3.noise import action_noise
         from npst3_gym.sb3.policies import NPST3Policy, follow_start, scalable_actor_optimizer
         from npst3_gym.sb3.style_policy import load_td3, start_from
 
@@ -715,6 +716,7 @@ def td3_config_entry(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
     checked."""
     from npst3_gym.core.names import ENV_BY_ROBOT
     from npst3_gym.sb3.hyperparams.td3 import DEFAULTS
+    from npst3_gym.sb3.noise import NOISE_TYPES
 
     default = DEFAULTS[ENV_BY_ROBOT["point"]]
     config = {**default, **dict(td3_config or {})}
@@ -730,25 +732,6 @@ def td3_config_entry(td3_config: Mapping[str, Any] | None) -> dict[str, Any]:
             f"td3_config: noise_type must be one of {list(NOISE_TYPES)} (rl_zoo3's names); got {config['noise_type']!r}"
         )
     return config
-
-
-#: The exploration noises a zoo TD3 entry's ``noise_type`` names, as rl_zoo3 spells them: Gaussian noise drawn
-#: afresh every step, or SB3's Ornstein-Uhlenbeck noise (its default theta 0.15 and dt 0.01: within a 49-step
-#: episode a slow drift from 0, so successive actions are perturbed alike).
-NOISE_TYPES = ("normal", "ornstein-uhlenbeck")
-
-
-def action_noise(noise_type: str, noise_std: float, n_actions: int = 3) -> Any:
-    """SB3's action noise for a zoo entry's ``noise_type`` and ``noise_std`` (action units), built as rl_zoo3
-    builds it (the std is the Ornstein-Uhlenbeck process's sigma)."""
-    from stable_baselines3.common.noise import NormalActionNoise, OrnsteinUhlenbeckActionNoise
-
-    mean, sigma = np.zeros(n_actions), noise_std * np.ones(n_actions)
-    if noise_type == "normal":
-        return NormalActionNoise(mean, sigma)
-    if noise_type == "ornstein-uhlenbeck":
-        return OrnsteinUhlenbeckActionNoise(mean, sigma)
-    raise ValueError(f"noise_type must be one of {list(NOISE_TYPES)}; got {noise_type!r}")
 
 
 #: Callbacks of a zoo entry that train-style's td3 method runs itself (the reward critic's set-up) or leaves out

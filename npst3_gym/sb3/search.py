@@ -407,13 +407,13 @@ def optimize(
     trial's parameters like sampled ones. ``trial_timeout_s`` > 0 stops a trial's training after that many seconds
     (wall clock, checked every env step): the trial is pruned, with its seconds in the user attribute
     ``timed_out_s``. The summary ends with the slowest trial's seconds (:func:`slowest_trial_line`)."""
-    import numpy as np
     import optuna
     import rl_zoo3.train
     from rl_zoo3 import hyperparams_opt
     from rl_zoo3.exp_manager import ExperimentManager
     from rl_zoo3.utils import get_wrapper_class
-    from stable_baselines3.common.noise import NormalActionNoise
+
+    from npst3_gym.sb3.noise import action_noise
 
     local = threading.local()  # the running trial's wrappers (Optuna runs --n-jobs trials in threads)
 
@@ -451,8 +451,7 @@ def optimize(
             if trial_timeout_s > 0 and TIME_LIMIT not in named:
                 self.specified_callbacks = [*entry_items(self.specified_callbacks), time_limit]
             std = hyperparams.pop("noise_std")
-            del hyperparams["noise_type"]
-            hyperparams["action_noise"] = NormalActionNoise(np.zeros(n_actions), std * np.ones(n_actions))
+            hyperparams["action_noise"] = action_noise(hyperparams.pop("noise_type"), std, n_actions)
             return hyperparams
 
         def create_envs(self, n_envs: int, eval_env: bool = False, no_log: bool = False) -> Any:
