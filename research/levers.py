@@ -13,6 +13,7 @@ from npst3_gym.sb3.hyperparams.td3 import CPU, FLAT_OBSERVATION, RELATIVE_TO_FOL
 
 #: The demonstrations' callback (npst3_gym.learn.demos): optimiser transitions in TD3's replay buffer.
 DEMOS = "npst3_gym.learn.demos.DemoCallback"
+HOLD_NOISE = "npst3_gym.sb3.callbacks.HoldActionNoise"
 
 
 def _wrappers(*extra: str) -> list[Any]:
@@ -49,6 +50,11 @@ _CRITIC_ACTOR01 = {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1
 #: them (40 epochs); dagger: 24 relabels (8 of the actor's episodes x 3 prefixes) every 500 env steps.
 _CLONE = {"clone_epochs": 40}
 _DAGGER = {"dagger_every": 500, "dagger_episodes": 8}
+
+
+def _held(lever: dict[str, Any], hold_steps: int) -> dict[str, Any]:
+    """``lever`` with its Gaussian exploration noise held for ``hold_steps`` env steps (HoldActionNoise)."""
+    return {**lever, "callback": [*lever["callback"], {HOLD_NOISE: {"hold_steps": hold_steps}}]}
 
 
 #: The levers of the TD3 study (``python -m research.td3_levers``, research/results/td3.md): each changes the CPU
@@ -197,6 +203,10 @@ LEVERS: dict[str, dict[str, Any]] = {
     # `noise_type: ornstein-uhlenbeck`): per-step noise never improves on following calm or sad on fidelity, noise
     # held over a few steps improves on it in half the samples (research/chunk_noise.py, research/results/notes.md)
     "demos1000-clone-dagger-share0.5-warmup-actor0.01-ou": {**_CLONE_HELD, "noise_type": "ornstein-uhlenbeck"},
+    # SB3's OU noise stays below 0.07 within an episode (less exploration, not held noise): the entry's own
+    # Gaussian noise (std 0.1) held for 7 steps (npst3_gym.sb3.callbacks.HoldActionNoise), the hold with which a
+    # perturbation of following improves on it in half of the samples (research/chunk_noise.py)
+    "demos1000-clone-dagger-share0.5-warmup-actor0.01-hold7": _held(_CLONE_HELD, 7),
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
     "demos1000-dagger-share0.5-actor0.1": _demos(
@@ -205,6 +215,11 @@ LEVERS: dict[str, dict[str, Any]] = {
         demo_share=0.5,
         demo_capacity=60_000,
         **_DAGGER,
+    ),
+    # the same from the follow start with the noise held for 7 steps: where a held perturbation of following
+    # improves on it in half of the samples and a per-step one never does (research/chunk_noise.py)
+    "demos1000-dagger-share0.5-actor0.1-hold7": _held(
+        _demos(_CRITIC_ACTOR01, episodes=1000, demo_share=0.5, demo_capacity=60_000, **_DAGGER), 7
     ),
     # the same warm start, but TD3 corrects the clone within a trust region (npst3_gym.sb3.policies.AnchoredActor:
     # the clone is the frozen anchor, the actor at most 0.15 per axis from it), where the unbounded actor lost it

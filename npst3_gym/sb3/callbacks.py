@@ -150,3 +150,44 @@ class RewardCriticSetup(BaseCallback):
 
     def _on_step(self) -> bool:
         return True
+
+
+class HoldActionNoise(BaseCallback):
+    """Holds the entry's Gaussian exploration noise (``noise_type: normal``, ``noise_std``) for ``hold_steps`` env
+    steps before drawing the next (:class:`npst3_gym.sb3.noise.HeldActionNoise`); rl_zoo3 knows only per-step
+    and Ornstein-Uhlenbeck noise, so the callback swaps the noise the zoo built before the first step::
+
+        noise_type: normal
+        noise_std: 0.1
+        callback:
+        - npst3_gym.sb3.callbacks.HoldActionNoise:
+            hold_steps: 7
+    """
+
+    def __init__(self, hold_steps: int, verbose: int = 0) -> None:
+        super().__init__(verbose)
+        if isinstance(hold_steps, bool) or not isinstance(hold_steps, int) or hold_steps < 1:
+            raise ValueError(
+                f"HoldActionNoise: hold_steps must be a whole number of env steps >= 1; got {hold_steps!r}"
+            )
+        self.hold_steps = hold_steps
+
+    def _on_training_start(self) -> None:
+        from stable_baselines3.common.noise import NormalActionNoise, VectorizedActionNoise
+
+        from npst3_gym.sb3.noise import HeldActionNoise
+
+        model: Any = self.model  # an off-policy model: it has action noise
+        noise = getattr(model, "action_noise", None)
+        envs = noise.n_envs if isinstance(noise, VectorizedActionNoise) else None
+        base = noise.base_noise if isinstance(noise, VectorizedActionNoise) else noise
+        if not isinstance(base, (NormalActionNoise, HeldActionNoise)):  # a resumed run holds a HeldActionNoise
+            raise ValueError(
+                "HoldActionNoise holds Gaussian exploration noise: give the entry noise_type: normal and a "
+                f"noise_std > 0; the model's action noise is {noise!r}"
+            )
+        held = HeldActionNoise(base._mu, base._sigma, self.hold_steps)
+        model.action_noise = held if envs is None else VectorizedActionNoise(held, envs)
+
+    def _on_step(self) -> bool:
+        return True
