@@ -73,6 +73,21 @@ _CLONE_HELD: dict[str, Any] = {
     "critic_warmup": 2000,
 }
 
+# the `demos1000-clone6-dagger-share0.5-warmup-actor0.01` lever (why: at its entry) and its variants
+_CLONE6_HELD: dict[str, Any] = {
+    **_demos(
+        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+        episodes=1000,
+        demo_share=0.5,
+        demo_capacity=120_000,
+        clone_rounds=6,
+        clone_round_episodes=96,
+        **_CLONE,
+        **_DAGGER,
+    ),
+    "critic_warmup": 2000,
+}
+
 LEVERS: dict[str, dict[str, Any]] = {
     "base": {},
     "relative": {"env_wrapper": _wrappers(RELATIVE_TO_FOLLOW)},
@@ -186,19 +201,9 @@ LEVERS: dict[str, dict[str, Any]] = {
     # the clone's held-out gain still lags its validation gain (calm 0.36 / 0.43 on fidelity): the warm start
     # relabelled by DAgger as train-style's full recipe relabels (6 rounds of 96 contents x 3 prefixes), every
     # relabel kept (the demonstrations' store doubled to hold them), then held as its twin holds it
-    "demos1000-clone6-dagger-share0.5-warmup-actor0.01": {
-        **_demos(
-            {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
-            episodes=1000,
-            demo_share=0.5,
-            demo_capacity=120_000,
-            clone_rounds=6,
-            clone_round_episodes=96,
-            **_CLONE,
-            **_DAGGER,
-        ),
-        "critic_warmup": 2000,
-    },
+    "demos1000-clone6-dagger-share0.5-warmup-actor0.01": _CLONE6_HELD,
+    # the same with the noise held for 7 steps (the -hold7 lever of the one-round clone)
+    "demos1000-clone6-dagger-share0.5-warmup-actor0.01-hold7": _held(_CLONE6_HELD, 7),
     # the same with exploration that drifts over the episode (SB3's Ornstein-Uhlenbeck noise, rl_zoo3's
     # `noise_type: ornstein-uhlenbeck`): per-step noise never improves on following calm or sad on fidelity, noise
     # held over a few steps improves on it in half the samples (research/chunk_noise.py, research/results/notes.md)
@@ -207,6 +212,8 @@ LEVERS: dict[str, dict[str, Any]] = {
     # Gaussian noise (std 0.1) held for 7 steps (npst3_gym.sb3.callbacks.HoldActionNoise), the hold with which a
     # perturbation of following improves on it in half of the samples (research/chunk_noise.py)
     "demos1000-clone-dagger-share0.5-warmup-actor0.01-hold7": _held(_CLONE_HELD, 7),
+    # held for 16 steps: from a good start a longer hold improves on it more often (research/chunk_noise.py)
+    "demos1000-clone-dagger-share0.5-warmup-actor0.01-hold16": _held(_CLONE_HELD, 16),
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
     "demos1000-dagger-share0.5-actor0.1": _demos(
