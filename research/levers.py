@@ -228,6 +228,23 @@ LEVERS: dict[str, dict[str, Any]] = {
     "demos1000-dagger-share0.5-actor0.1-hold7": _held(
         _demos(_CRITIC_ACTOR01, episodes=1000, demo_share=0.5, demo_capacity=60_000, **_DAGGER), 7
     ),
+    # the style's bundled (refined) actor as the start in place of the clone (on fidelity calm's scores 0.472
+    # held-out, above every calm clone), the optimiser's transitions in the buffer, held as the clone is held, and
+    # the noise held for 7 steps: the lever with which TD3 climbed above its calm start (research/results/notes.md)
+    "demos1000-dagger-share0.5-warmup-actor0.01-polish-hold7": _held(
+        {
+            **_demos(
+                {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
+                episodes=1000,
+                demo_share=0.5,
+                demo_capacity=60_000,
+                **_DAGGER,
+            ),
+            "critic_warmup": 2000,
+            "init_policy": "{style}",
+        },
+        7,
+    ),
     # the same warm start, but TD3 corrects the clone within a trust region (npst3_gym.sb3.policies.AnchoredActor:
     # the clone is the frozen anchor, the actor at most 0.15 per axis from it), where the unbounded actor lost it
     "demos1000-clone-dagger-share0.5-warmup-anchored": {
