@@ -331,6 +331,24 @@ def test_results_report_writes_the_report_at_a_small_scale(tmp_path):
     assert (tmp_path / "results_data" / "gains.csv").is_file()
 
 
+def test_the_results_page_lists_every_td3_lever_run_failed_ones_included(tmp_path):
+    from tools.results_report import td3_lever_section
+
+    assert td3_lever_section(tmp_path) == []  # no study data: no section
+    header = (
+        "style,lever,seed,steps,wall_clock_s,best_validation_gain,held_out_gain,best_stage,demo_optimiser_s,profile"
+    )
+    rows = [
+        "calm,base,0,10000,6.6,0.0,-0.017,,,",
+        "calm,polish-hold7-fidelity,0,10000,34.8,0.538,0.542,td3 step 10000,623,fidelity",
+    ]
+    (tmp_path / "td3_levers.csv").write_text("\n".join([header, *rows]) + "\n")
+    section = "\n".join(td3_lever_section(tmp_path))
+    assert section.startswith("## Stock TD3: every lever run") and "2 runs" in section
+    assert "| faithful | calm | base | 10,000 | 6.6 |  | 0.000 | -0.017 |  |" in section  # a failed run stays
+    assert "| fidelity | calm | polish-hold7 | 10,000 | 34.8 | 623 | 0.538 | 0.542 | after 10000 env steps |" in section
+
+
 def test_a_saved_run_folder_cannot_run_code_when_its_policy_loads(tmp_path, untrained_policy):
     """A clean TD3 zip beside an args.yml that carries a python/object tag: loading refuses the tag."""
     import gymnasium as gym

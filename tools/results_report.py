@@ -287,7 +287,7 @@ def main() -> int:
     tradeoff_file = data_dir / "loss_tradeoff.csv"
     tradeoff = pd.read_csv(tradeoff_file) if tradeoff_file.is_file() else None
     paper_lines, paper_table = _paper_section(paper, result.classifier)
-    extra = paper_lines + budget_section(docs).splitlines() + [""]
+    extra = paper_lines + budget_section(docs).splitlines() + [""] + td3_lever_section(data_dir)
     limits = _known_limits(result, paper_table, data_dir)
     text = _report(result, cards, movie_files, args, extra, limits)
     carried = sections_starting_with(docs / "results.md", CARRIED_PREFIX)  # written by the commands above
@@ -471,10 +471,58 @@ def _td3_limit(data_dir: Path) -> list[str]:
     return [line]
 
 
+#: The lever table's columns on docs/results.md (the full table, probes included, is research/results/td3.md's).
+LEVER_COLUMNS = {
+    "profile": "profile",
+    "style": "style",
+    "lever": "lever",
+    "steps": "env steps",
+    "wall_clock_s": "wall-clock (min)",
+    "demo_optimiser_s": "of it, optimiser (s)",
+    "best_validation_gain": "validation gain, best",
+    "held_out_gain": "held-out gain (best actor)",
+    "best_stage": "best actor at",
+}
+
+
+def td3_lever_section(data_dir: Path) -> list[str]:
+    """docs/results.md's "Stock TD3: every lever run" section: one row per run of the TD3 study
+    (``docs/results_data/td3_*.csv``, which ``research/td3_report.py`` writes), the runs that failed included;
+    wall-clock in minutes on the 2-core CPU, the optimiser's seconds part of it."""
+    frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
+    if not frames:
+        return []
+    runs = pd.concat(frames, ignore_index=True)
+    runs["profile"] = runs["profile"].fillna("faithful") if "profile" in runs else "faithful"
+    runs["lever"] = runs["lever"].astype(str).str.removesuffix("-fidelity")
+    table = runs.reindex(columns=list(LEVER_COLUMNS)).sort_values(["profile", "style", "lever"], kind="stable")
+    table["best_stage"] = [_stage(stage) if isinstance(stage, str) else "" for stage in table["best_stage"]]
+    table["steps"] = table["steps"].map(lambda steps: f"{steps:,.0f}")
+    table["demo_optimiser_s"] = table["demo_optimiser_s"].map(lambda s: "" if pd.isna(s) else f"{s:.0f}")
+    for column in ("best_validation_gain", "held_out_gain"):
+        table[column] = table[column].map(lambda gain: f"{gain:.3f}")
+    table["wall_clock_s"] = table["wall_clock_s"].map(lambda minutes: f"{minutes:.1f}")  # stored in minutes
+    return [
+        "## Stock TD3: every lever run",
+        "",
+        f"Every run of the TD3 study (issue 27), {len(runs)} runs, the ones that failed included: the lever"
+        " (research/levers.py), its env steps, the best actor on the 16 validation contents and its held-out gain on"
+        " its profile's reward (43 held-out contents; 0 is following, 1 the direct optimiser). Where the best actor"
+        " is the start (a polisher's bundled actor, a clone), TD3 did not improve on it. Commands,"
+        " curves and the probes: [research/results/td3.md](../research/results/td3.md),"
+        " [training.md](training.md#demonstrations-in-td3s-replay-buffer-npst3_gymlearndemos).",
+        "",
+        markdown_table(table.rename(columns=LEVER_COLUMNS)),
+        "",
+    ]
+
+
 def _stage(stage: str) -> str:
     """A train-style TD3 curve stage in words."""
     if stage == "td3 demos 0":
         return "the clone itself, before TD3's first step"
+    if stage == "td3 step 0":
+        return "the start itself, before TD3's first step"
     return stage.replace("td3 step", "after", 1) + " env steps"
 
 
