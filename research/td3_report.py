@@ -45,6 +45,8 @@ COLUMNS = {
     "clone_validation_gain": "demos: clone's validation gain",
     "best_stage": "best actor at",
 }
+#: The table's columns that hold text; every other column is a number.
+TEXT_COLUMNS = ["style", "lever", "best_stage", "profile", "validation_curve"]
 #: The key of a run in the table.
 KEY = ["style", "lever", "seed"]
 
@@ -91,6 +93,8 @@ def main() -> int:
         row["wall_clock_s"] = row["wall_clock_s"] / 60.0
         rows.append(row)
     table = pd.DataFrame(rows)
+    for column in table.columns.difference(TEXT_COLUMNS):  # a missing number (None) as NaN, not the text "None"
+        table[column] = pd.to_numeric(table[column])
     if Path(args.csv).is_file():  # the rows of runs not found here (earlier sessions) stay in the table
         earlier = pd.read_csv(args.csv)
         found = set(map(tuple, table[KEY].astype(str).values))
