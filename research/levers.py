@@ -50,6 +50,11 @@ _CRITIC_ACTOR01 = {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.1
 #: them (40 epochs); dagger: 24 relabels (8 of the actor's episodes x 3 prefixes) every 500 env steps.
 _CLONE = {"clone_epochs": 40}
 _DAGGER = {"dagger_every": 500, "dagger_episodes": 8}
+#: The reward critic's policy_kwargs with the actor at a hundredth of the critic's rate.
+_CRITIC_ACTOR001 = {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01}
+#: The `demos1000-*` levers' demonstrations: 1,000 optimised episodes, half of each batch from a 60,000-transition
+#: store of them, and the DAgger relabels.
+_DEMOS1000 = {"episodes": 1000, "demo_share": 0.5, "demo_capacity": 60_000, **_DAGGER}
 
 
 def _held(lever: dict[str, Any], hold_steps: int) -> dict[str, Any]:
@@ -61,32 +66,21 @@ def _held(lever: dict[str, Any], hold_steps: int) -> dict[str, Any]:
 #: profile in one way (or combines the ones that won), at equal env steps.
 # the clone of 1,000 optimised episodes, held while the critic learns it: 2,000 critic-only updates, then the actor at
 # 1/100 of the critic's rate (the `demos1000-clone-dagger-share0.5-warmup-actor0.01` lever and its variants)
-_CLONE_HELD: dict[str, Any] = {
-    **_demos(
-        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
-        episodes=1000,
-        demo_share=0.5,
-        demo_capacity=60_000,
-        **_CLONE,
-        **_DAGGER,
-    ),
-    "critic_warmup": 2000,
-}
+_CLONE_HELD: dict[str, Any] = {**_demos(_CRITIC_ACTOR001, **_DEMOS1000, **_CLONE), "critic_warmup": 2000}
 
 # the `demos1000-clone6-dagger-share0.5-warmup-actor0.01` lever (why: at its entry) and its variants
 _CLONE6_HELD: dict[str, Any] = {
     **_demos(
-        {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
-        episodes=1000,
-        demo_share=0.5,
-        demo_capacity=120_000,
+        _CRITIC_ACTOR001,
+        **{**_DEMOS1000, "demo_capacity": 120_000},
         clone_rounds=6,
         clone_round_episodes=96,
         **_CLONE,
-        **_DAGGER,
     ),
     "critic_warmup": 2000,
 }
+# the `demos1000-dagger-share0.5-actor0.1` lever: TD3 from the follow start with the 1,000 episodes
+_DEMOS1000_ACTOR01: dict[str, Any] = _demos(_CRITIC_ACTOR01, **_DEMOS1000)
 
 LEVERS: dict[str, dict[str, Any]] = {
     "base": {},
@@ -151,7 +145,7 @@ LEVERS: dict[str, dict[str, Any]] = {
     "reward-critic-polish": {
         "init_policy": "{style}",
         "critic_warmup": 2000,
-        "policy_kwargs": {"preset": "cpu", "actor_lr_scale": 0.01, "reward_critic": True},
+        "policy_kwargs": _CRITIC_ACTOR001,
     },
     # the polisher in a trust region: the actor a correction of at most 0.15 per axis (action units) of its frozen
     # start (npst3_gym.sb3.policies.AnchoredActor), so a critic that cannot yet judge the start cannot walk it away
@@ -216,45 +210,23 @@ LEVERS: dict[str, dict[str, Any]] = {
     "demos1000-clone-dagger-share0.5-warmup-actor0.01-hold16": _held(_CLONE_HELD, 16),
     # five times the optimiser's episodes from the follow start, without the clone: the lever with which TD3 itself
     # learns calm and sad (demos-dagger-share0.5-actor0.1) with more of the coordinated steps it cannot find alone
-    "demos1000-dagger-share0.5-actor0.1": _demos(
-        _CRITIC_ACTOR01,
-        episodes=1000,
-        demo_share=0.5,
-        demo_capacity=60_000,
-        **_DAGGER,
-    ),
+    "demos1000-dagger-share0.5-actor0.1": _DEMOS1000_ACTOR01,
     # the same from the follow start with the noise held for 7 steps: where a held perturbation of following
     # improves on it in half of the samples and a per-step one never does (research/chunk_noise.py)
-    "demos1000-dagger-share0.5-actor0.1-hold7": _held(
-        _demos(_CRITIC_ACTOR01, episodes=1000, demo_share=0.5, demo_capacity=60_000, **_DAGGER), 7
-    ),
+    "demos1000-dagger-share0.5-actor0.1-hold7": _held(_DEMOS1000_ACTOR01, 7),
     # the style's bundled (refined) actor as the start in place of the clone (on fidelity calm's scores 0.472
     # held-out, above every calm clone), the optimiser's transitions in the buffer, held as the clone is held, and
     # the noise held for 7 steps: the lever with which TD3 climbed above its calm start (research/results/notes.md)
     "demos1000-dagger-share0.5-warmup-actor0.01-polish-hold7": _held(
-        {
-            **_demos(
-                {"preset": "cpu", "reward_critic": True, "actor_lr_scale": 0.01},
-                episodes=1000,
-                demo_share=0.5,
-                demo_capacity=60_000,
-                **_DAGGER,
-            ),
-            "critic_warmup": 2000,
-            "init_policy": "{style}",
-        },
-        7,
+        {**_demos(_CRITIC_ACTOR001, **_DEMOS1000), "critic_warmup": 2000, "init_policy": "{style}"}, 7
     ),
     # the same warm start, but TD3 corrects the clone within a trust region (npst3_gym.sb3.policies.AnchoredActor:
     # the clone is the frozen anchor, the actor at most 0.15 per axis from it), where the unbounded actor lost it
     "demos1000-clone-dagger-share0.5-warmup-anchored": {
         **_demos(
             {"preset": "cpu", "reward_critic": True, "anchor_bound": 0.15, "actor_lr_scale": 0.1},
-            episodes=1000,
-            demo_share=0.5,
-            demo_capacity=60_000,
+            **_DEMOS1000,
             **_CLONE,
-            **_DAGGER,
         ),
         "critic_warmup": 2000,
     },

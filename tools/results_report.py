@@ -402,6 +402,16 @@ def _study_tables(result: EvaluationResult) -> tuple[pd.DataFrame, pd.DataFrame]
     return reversals, terms
 
 
+def td3_study_runs(data_dir: Path) -> pd.DataFrame:
+    """Every run of the TD3 study (``docs/results_data/td3_*.csv``, which ``research/td3_report.py`` writes), a
+    row each; ``profile`` is "faithful" for the runs recorded before the study took other profiles."""
+    frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
+    columns: dict[str, list[Any]] = {"style": [], "lever": [], "held_out_gain": []}
+    runs = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(columns)
+    runs["profile"] = runs["profile"].fillna("faithful") if "profile" in runs else "faithful"
+    return runs
+
+
 def _td3_limit(data_dir: Path) -> list[str]:
     """Stock TD3's known limit: its bundled policies' held-out gain and, for the styles without one, the best
     held-out gain of the TD3 study's runs from the follow start (the polisher starts from the bundled actor)."""
@@ -410,13 +420,9 @@ def _td3_limit(data_dir: Path) -> list[str]:
         style, robot = name.split("_", 1)
         card = json.loads(Path(str(bundled_policy_path(style, robot, kind="td3"))).with_suffix(".json").read_text())
         bundled[card["style"]] = float(card["evaluation"]["gain"])
-    frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
-    runs = pd.concat(frames) if frames else pd.DataFrame({"style": [], "lever": [], "held_out_gain": []})
-    if "profile" in runs:  # gains on another profile's reward are not faithful's: they get their own sentence
-        other = runs[runs["profile"].fillna("faithful") != "faithful"]
-        runs = runs[runs["profile"].fillna("faithful") == "faithful"]
-    else:
-        other = runs.iloc[:0].assign(profile=[])
+    runs = td3_study_runs(data_dir)
+    # gains on another profile's reward are not faithful's: they get their own sentence
+    other, runs = runs[runs["profile"] != "faithful"], runs[runs["profile"] == "faithful"]
     lever = runs["lever"].astype(str)  # an empty study (no CSV) has no strings for pandas' .str
     # from the follow start: not the polishers (the bundled actor) nor the demonstrations runs with a cloned actor
     warm = lever.str.contains("polish") | lever.str.contains("clone")
@@ -487,13 +493,11 @@ LEVER_COLUMNS = {
 
 def td3_lever_section(data_dir: Path) -> list[str]:
     """docs/results.md's "Stock TD3: every lever run" section: one row per run of the TD3 study
-    (``docs/results_data/td3_*.csv``, which ``research/td3_report.py`` writes), the runs that failed included;
+    (:func:`td3_study_runs`), the runs that failed included;
     wall-clock in minutes on the 2-core CPU, the optimiser's seconds part of it."""
-    frames = [pd.read_csv(data_dir / name) for name in TD3_STUDY_CSVS if (data_dir / name).is_file()]
-    if not frames:
+    runs = td3_study_runs(data_dir)
+    if runs.empty:
         return []
-    runs = pd.concat(frames, ignore_index=True)
-    runs["profile"] = runs["profile"].fillna("faithful") if "profile" in runs else "faithful"
     runs["lever"] = runs["lever"].astype(str).str.removesuffix("-fidelity")
     table = runs.reindex(columns=list(LEVER_COLUMNS)).sort_values(["profile", "style", "lever"], kind="stable")
     table["best_stage"] = [_stage(stage) if isinstance(stage, str) else "" for stage in table["best_stage"]]

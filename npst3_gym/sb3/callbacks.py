@@ -23,6 +23,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 
 from npst3_gym.core.files import atomic_write
 from npst3_gym.core.losses import TERMS, LossWeights
+from npst3_gym.sb3.noise import HeldActionNoise, check_hold_steps
 
 
 class LossTermsCallback(BaseCallback):
@@ -166,16 +167,10 @@ class HoldActionNoise(BaseCallback):
 
     def __init__(self, hold_steps: int, verbose: int = 0) -> None:
         super().__init__(verbose)
-        if isinstance(hold_steps, bool) or not isinstance(hold_steps, int) or hold_steps < 1:
-            raise ValueError(
-                f"HoldActionNoise: hold_steps must be a whole number of env steps >= 1; got {hold_steps!r}"
-            )
-        self.hold_steps = hold_steps
+        self.hold_steps = check_hold_steps(hold_steps, "HoldActionNoise")
 
     def _on_training_start(self) -> None:
         from stable_baselines3.common.noise import NormalActionNoise, VectorizedActionNoise
-
-        from npst3_gym.sb3.noise import HeldActionNoise
 
         model: Any = self.model  # an off-policy model: it has action noise
         noise = getattr(model, "action_noise", None)

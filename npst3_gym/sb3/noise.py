@@ -26,6 +26,14 @@ def action_noise(noise_type: str, noise_std: float, n_actions: int = 3) -> Any:
     raise ValueError(f"noise_type must be one of {list(NOISE_TYPES)}; got {noise_type!r}")
 
 
+def check_hold_steps(hold_steps: Any, owner: str = "") -> int:
+    """``hold_steps`` (env steps) as an int, or a ValueError naming ``owner`` when it is not a whole number >= 1."""
+    if isinstance(hold_steps, bool) or not isinstance(hold_steps, (int, np.integer)) or hold_steps < 1:
+        prefix = f"{owner}: " if owner else ""
+        raise ValueError(f"{prefix}hold_steps must be a whole number of env steps >= 1; got {hold_steps!r}")
+    return int(hold_steps)
+
+
 class HeldActionNoise(ActionNoise):
     """Gaussian exploration noise drawn afresh every ``hold_steps`` steps and held in between; drawn afresh at
     each episode's start (SB3 calls :meth:`reset` when an episode ends).
@@ -37,13 +45,11 @@ class HeldActionNoise(ActionNoise):
     """
 
     def __init__(self, mean: np.ndarray, sigma: np.ndarray, hold_steps: int) -> None:
-        if isinstance(hold_steps, bool) or not isinstance(hold_steps, (int, np.integer)) or hold_steps < 1:
-            raise ValueError(f"hold_steps must be a whole number of env steps >= 1; got {hold_steps!r}")
+        self.hold_steps = check_hold_steps(hold_steps)
         super().__init__()
         self._mu, self._sigma = np.asarray(mean, dtype=np.float64), np.asarray(sigma, dtype=np.float64)
         if self._mu.shape != self._sigma.shape or np.any(self._sigma < 0):
             raise ValueError("mean and sigma must have the same shape and sigma must be >= 0 (action units)")
-        self.hold_steps = int(hold_steps)
         self.reset()
 
     def reset(self) -> None:
