@@ -116,6 +116,10 @@ def test_stylize_content_scale_fits_a_room_sized_motion_into_the_frame(tmp_path,
     walk = _csv(tmp_path / "walk.csv", "t,x,y,z\n" + "".join(f"{k / 10:.1f},{12.0 * k},0,0\n" for k in range(50)))
     assert main(["stylize", "--content", walk, "--iterations", "1", "--out", str(tmp_path / "o")]) == 2
     assert "--content-scale 0.51" in capsys.readouterr().err  # 588 mm in 5 s; RT = 300 mm
+    # a scale that is still too large: the advice is the flag's whole value, not a factor on the scaled content
+    assert main(["stylize", "--content", walk, "--content-scale", "0.8", "--out", str(tmp_path / "o")]) == 2
+    assert "470 mm within window 0 at --content-scale 0.8" in (err := capsys.readouterr().err)
+    assert "pass --content-scale 0.51 or less" in err
     out = tmp_path / "scaled"
     assert main(["stylize", "--content", walk, "--iterations", "1", "--content-scale", "0.5", "--out", str(out)]) == 0
     assert pd.read_csv(out / "stylized.csv")["content_x_mm"].max() == pytest.approx(294.0)

@@ -13,6 +13,7 @@ Output folder contents:
 
 from __future__ import annotations
 
+import math
 import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -21,7 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from npst3_gym.core.losses import STYLIZE_PROFILE, loss_profile
-from npst3_gym.core.motion import RATE_HZ
+from npst3_gym.core.motion import RATE_HZ, RT_MM
 from npst3_gym.core.names import DEFAULT_JOINT, DEFAULT_MARKER, OPTIMIZE_ITERATIONS, Robot
 
 if TYPE_CHECKING:
@@ -65,7 +66,7 @@ def run_stylize(
     from npst3_gym.motions.contents import load_content
     from npst3_gym.stylize import score as score_motion
     from npst3_gym.stylize import stylize
-    from npst3_gym.stylize.offline import estimate_seconds
+    from npst3_gym.stylize.offline import ContentTooFastError, estimate_seconds
     from npst3_gym.stylize.playback import playback
     from npst3_gym.stylize.plots import plot_stylized, save
 
@@ -112,18 +113,28 @@ def run_stylize(
     rows: list[dict[str, Any]] = []
     for name, style in tqdm(named.items(), desc=f"stylizing {label}", unit="style", disable=len(named) == 1):
         scored_on = profile if profile is not None or method != "policy" else policies[name].profile
-        result = stylize(
-            motion,
-            style,
-            method=method,
-            policy=policies.get(name),
-            robot=robot,
-            strength=strength,
-            iterations=iterations,
-            encoder=encoder,
-            progress=True,
-            profile=profile,
-        )
+        try:
+            result = stylize(
+                motion,
+                style,
+                method=method,
+                policy=policies.get(name),
+                robot=robot,
+                strength=strength,
+                iterations=iterations,
+                encoder=encoder,
+                progress=True,
+                profile=profile,
+            )
+        except ContentTooFastError as error:  # its factor is on the scaled content: say the flag's whole value
+            if content_scale == 1.0:
+                raise
+            fits = math.floor(RT_MM / error.reach_mm * content_scale * 1000) / 1000
+            raise ValueError(
+                f"the content moves {error.reach_mm:.0f} mm within window {error.window} at --content-scale "
+                f"{content_scale:g}, more than RT = {RT_MM:g} mm in 5 s; pass --content-scale {fits:g} or less, "
+                "or slow it down"
+            ) from None
         stylized[name] = result
         row: dict[str, Any] = {
             "style": name,

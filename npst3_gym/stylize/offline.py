@@ -141,6 +141,19 @@ def estimate_seconds(
     return windows * SECONDS_PER_WINDOW["policy point" if robot == "point" else "policy robot"]
 
 
+class ContentTooFastError(ValueError):
+    """A content that moves more than RT (mm) from a window's start within that window; ``fits`` is the largest
+    factor on its positions (three decimals) that makes every window fit."""
+
+    def __init__(self, reach_mm: float, window: int, fits: float) -> None:
+        self.reach_mm, self.window, self.fits = reach_mm, window, fits
+        super().__init__(
+            f"the content moves {reach_mm:.0f} mm within window {window} (samples {window * SPAN}.."
+            f"{window * SPAN + SPAN}), more than RT = {RT_MM:g} mm in 5 s; scale it by {fits:g} or less "
+            f"(npst3-gym stylize --content-scale {fits:g}; in Python multiply content_mm) or slow it down"
+        )
+
+
 def stylize_windows(
     content_mm: NDArray[np.float64], window_stylizer: WindowStylizer, *, progress: bool = False
 ) -> NDArray[np.float64]:
@@ -156,12 +169,7 @@ def stylize_windows(
     ]
     worst = int(np.argmax(reaches))
     if reaches[worst] > RT_MM:  # checked for every window before any work, so that the fix fits them all
-        fits = math.floor(RT_MM / reaches[worst] * 1000) / 1000
-        raise ValueError(
-            f"the content moves {reaches[worst]:.0f} mm within window {worst} (samples {worst * SPAN}.."
-            f"{worst * SPAN + SPAN}), more than RT = {RT_MM:g} mm in 5 s; scale it by {fits:g} or less "
-            f"(npst3-gym stylize --content-scale {fits:g}; in Python multiply content_mm) or slow it down"
-        )
+        raise ContentTooFastError(reaches[worst], worst, math.floor(RT_MM / reaches[worst] * 1000) / 1000)
     out = np.empty_like(padded)
     out[0] = padded[0]
     for k in tqdm(range(windows), desc="windows", unit="window", disable=not progress or windows == 1):
